@@ -1,0 +1,17 @@
+"""mp_gym: imitation learning and refinement of Cartesian robot movements.
+
+The package has three pillars:
+
+- :mod:`mp_gym.policies`: movement primitives (DMP, Cartesian DMP, dual Cartesian DMP,
+  ProMP, ProDMP) as parametric policies with compiled kernels;
+- :mod:`mp_gym.envs`: MuJoCo Gymnasium environments for single- and dual-arm tasks;
+- this package: the glue (episodic environments, fit-then-optimize pipelines, the ``mp-gym``
+  command).
+
+Importing :mod:`mp_gym` has no side effect beyond registering the Gymnasium environment ids.
+"""
+
+from mp_gym._version import __version__
+from mp_gym.errors import MPGymError, NotImitatedError, PersistenceError
+
+__all__ = ["MPGymError", "NotImitatedError", "PersistenceError", "__version__"]

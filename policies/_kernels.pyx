@@ -1,0 +1,420 @@
+# Compiled kernels of the DMP family (DMP, DMPWithFinalVelocity, SpringDamper).
+#
+# The Python classes in policies/ validate every input and own the arrays; the kernel keeps
+# raw pointers to them and only computes. Docstrings live on the Python methods.
+# Equations: Ijspeert et al. 2013 (transformation system), Pastor et al. 2009 (smooth
+# scaling), Muelling et al. 2013 (moving quintic goal of the final-velocity DMP).
+import numpy as np
+cimport numpy as cnp
+from libc.math cimport ceil, sqrt, acos, exp, isfinite, NAN
+from libc.stdlib cimport malloc, free
+from libc.string cimport memcpy, memset
+
+from _dmp_core cimport (
+    DMPParams, Workspace, coupling_fn, integrate, workspace_bind, workspace_size,
+)
+
+cnp.import_array()
+
+# integrators
+EULER = 0
+RK4 = 1
+# goal modes
+GOAL_FIXED = 0
+GOAL_QUINTIC = 1
+# built-in coupling kinds understood by this module (0 = none, 1 = Python callback)
+COUPLING_NONE = 0
+COUPLING_PYTHON = 1
+COUPLING_OBSTACLE_2D = 2
+COUPLING_OBSTACLE_3D = 3
+COUPLING_POS1D = 4
+COUPLING_POS3D = 5
+
+# status codes returned to the Python layer
+STATUS_OK = 0
+STATUS_CALLBACK_ERROR = 1
+STATUS_NON_FINITE = 2
+
+cdef double EPSILON = 1e-10
+cdef double HALF_PI = 1.5707963267948966
+
+# --- built-in coupling terms (Gams et al. 2013; Ijspeert et al. 2013, eq. 4.12) -------------
+
+cdef inline double obstacle_angle_term(const double* diff, const double* yd, Py_ssize_t n,
+                                       double beta, double* theta_out) noexcept nogil:
+    cdef Py_ssize_t i
+    cdef double dot = 0.0, nd = 0.0, nv = 0.0, c
+    for i in range(n):
+        dot += diff[i] * yd[i]
+        nd += diff[i] * diff[i]
+        nv += yd[i] * yd[i]
+    c = dot / (sqrt(nd) * sqrt(nv) + EPSILON)
+    if c > 1.0:
+        c = 1.0
+    elif c < -1.0:
+        c = -1.0
+    theta_out[0] = acos(c)
+    return theta_out[0] * exp(-beta * theta_out[0])
+
+
+cdef int coupling_obstacle_2d(void* ctx, Py_ssize_t n, const double* y, const double* yd,
+                              double* cd, double* cdd) noexcept nogil:
+    # params: obstacle (2), gamma, beta. The velocity is rotated by +-90 degrees about the
+    # axis (o - y) x yd, i.e. towards the side away from the obstacle.
+    cdef const double* q = <const double*>ctx
+    cdef double diff[2]
+    cdef double theta, scale, cross
+    diff[0] = q[0] - y[0]
+    diff[1] = q[1] - y[1]
+    scale = q[2] * obstacle_angle_term(diff, yd, 2, q[3], &theta)
+    cross = diff[0] * yd[1] - diff[1] * yd[0]
+    if cross > 0.0:
+        cdd[0] = -scale * yd[1]
+        cdd[1] = scale * yd[0]
+    elif cross < 0.0:
+        cdd[0] = scale * yd[1]
+        cdd[1] = -scale * yd[0]
+    else:
+        # no rotation axis (yd zero or parallel to o - y): the rotation is the identity
+        cdd[0] = scale * yd[0]
+        cdd[1] = scale * yd[1]
+    return 0
+
+
+cdef int coupling_obstacle_3d(void* ctx, Py_ssize_t n, const double* y, const double* yd,
+                              double* cd, double* cdd) noexcept nogil:
+    # params: obstacle (3), gamma, beta. cdd = gamma R yd theta exp(-beta theta), R the
+    # rotation by 90 degrees about r = (o - y) x yd (Rodrigues with r unit, r . yd = 0).
+    cdef const double* q = <const double*>ctx
+    cdef double diff[3]
+    cdef double r[3]
+    cdef double theta, scale, nr
+    cdef Py_ssize_t i
+    for i in range(3):
+        diff[i] = q[i] - y[i]
+    scale = q[3] * obstacle_angle_term(diff, yd, 3, q[4], &theta)
+    r[0] = diff[1] * yd[2] - diff[2] * yd[1]
+    r[1] = diff[2] * yd[0] - diff[0] * yd[2]
+    r[2] = diff[0] * yd[1] - diff[1] * yd[0]
+    nr = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if nr == 0.0:
+        # no rotation axis (yd zero or parallel to o - y): the rotation is the identity
+        for i in range(3):
+            cdd[i] = scale * yd[i]
+        return 0
+    for i in range(3):
+        r[i] /= nr
+    # R yd = yd cos(90) + (r x yd) sin(90) + r (r . yd)(1 - cos(90)), with r . yd = 0
+    cdd[0] = scale * (r[1] * yd[2] - r[2] * yd[1])
+    cdd[1] = scale * (r[2] * yd[0] - r[0] * yd[2])
+    cdd[2] = scale * (r[0] * yd[1] - r[1] * yd[0])
+    return 0
+
+
+cdef int coupling_pos1d(void* ctx, Py_ssize_t n, const double* y, const double* yd,
+                        double* cd, double* cdd) noexcept nogil:
+    # params: desired distance, lf0, lf1, k, c1, c2 (Gams et al. 2013, virtual spring)
+    cdef const double* q = <const double*>ctx
+    cdef double f12 = q[3] * (-q[0] - (y[0] - y[1]))
+    cd[0] = q[4] * f12 * q[1]
+    cd[1] = -q[4] * f12 * q[2]
+    cdd[0] = q[5] * q[4] * f12 * q[1]
+    cdd[1] = -q[5] * q[4] * f12 * q[2]
+    return 0
+
+
+cdef int coupling_pos3d(void* ctx, Py_ssize_t n, const double* y, const double* yd,
+                        double* cd, double* cdd) noexcept nogil:
+    # params: desired distance (3), lf0, lf1, k, c1, c2
+    cdef const double* q = <const double*>ctx
+    cdef Py_ssize_t i
+    cdef double f12
+    for i in range(3):
+        f12 = q[5] * (-q[i] - (y[i] - y[3 + i]))
+        cd[i] = q[6] * f12 * q[3]
+        cd[3 + i] = -q[6] * f12 * q[4]
+        cdd[i] = q[7] * f12 * q[3]
+        cdd[3 + i] = -q[7] * f12 * q[4]
+    return 0
+
+
+cdef coupling_fn builtin_coupling(int kind) noexcept nogil:
+    if kind == 2:
+        return coupling_obstacle_2d
+    if kind == 3:
+        return coupling_obstacle_3d
+    if kind == 4:
+        return coupling_pos1d
+    if kind == 5:
+        return coupling_pos3d
+    return NULL
+
+
+def evaluate_builtin_coupling(int kind, const double[::1] params, const double[::1] y,
+                              const double[::1] yd):
+    """Evaluate a built-in coupling term once (used by the coupling classes' ``coupling``)."""
+    cdef coupling_fn fn = builtin_coupling(kind)
+    if fn == NULL:
+        raise ValueError(f"unknown built-in coupling kind {kind}")
+    cdef Py_ssize_t n = y.shape[0]
+    cd = np.zeros(n)
+    cdd = np.zeros(n)
+    cdef double[::1] cd_v = cd
+    cdef double[::1] cdd_v = cdd
+    fn(<void*>&params[0], n, &y[0], &yd[0], &cd_v[0], &cdd_v[0])
+    return cd, cdd
+
+
+# --- Python coupling callback (the slow path) -----------------------------------------------
+
+cdef class _PythonCoupling:
+    """Adapter that calls ``coupling(y, yd)`` of a user object from inside the integrator."""
+    cdef object coupling
+    cdef object y
+    cdef object yd
+    cdef double[::1] y_view
+    cdef double[::1] yd_view
+    cdef object error
+
+    def __cinit__(self, object coupling, Py_ssize_t n):
+        self.coupling = coupling
+        self.y = np.empty(n)
+        self.yd = np.empty(n)
+        self.y_view = self.y
+        self.yd_view = self.yd
+        self.error = None
+
+
+cdef int python_coupling(void* ctx, Py_ssize_t n, const double* y, const double* yd,
+                         double* cd, double* cdd) noexcept nogil:
+    with gil:
+        return _call_python_coupling(<_PythonCoupling>ctx, n, y, yd, cd, cdd)
+
+
+cdef int _call_python_coupling(_PythonCoupling adapter, Py_ssize_t n, const double* y,
+                               const double* yd, double* cd, double* cdd) noexcept:
+    cdef Py_ssize_t i
+    cdef double[::1] a
+    cdef double[::1] b
+    try:
+        memcpy(&adapter.y_view[0], y, n * sizeof(double))
+        memcpy(&adapter.yd_view[0], yd, n * sizeof(double))
+        result = adapter.coupling.coupling(adapter.y.copy(), adapter.yd.copy())
+        cd_arr = np.broadcast_to(np.asarray(result[0], dtype=np.float64), (n,))
+        cdd_arr = np.broadcast_to(np.asarray(result[1], dtype=np.float64), (n,))
+        cd_arr = np.ascontiguousarray(cd_arr)
+        cdd_arr = np.ascontiguousarray(cdd_arr)
+        a = cd_arr
+        b = cdd_arr
+        for i in range(n):
+            cd[i] = a[i]
+            cdd[i] = b[i]
+        return 0
+    except BaseException as exc:
+        adapter.error = exc
+        return 1
+
+
+# --- the kernel object ----------------------------------------------------------------------
+
+cdef class DMPKernel:
+    """State and integrator of one DMP-family primitive (see policies/_dmp.py)."""
+    cdef DMPParams p
+    cdef Workspace w
+    cdef object _refs
+    cdef object _workspace
+    cdef object _coupling_params
+    cdef int _coupling_kind
+    cdef readonly object current_y
+    cdef readonly object current_yd
+    cdef double[::1] _y
+    cdef double[::1] _yd
+    cdef object _tracking
+    cdef double[::1] _tracking_view
+    cdef public double t
+    cdef public double dt
+    cdef public double int_dt
+
+    def __cinit__(self, Py_ssize_t n_dims, Py_ssize_t n_weights):
+        self.p.n_dims = n_dims
+        self.p.n_weights = n_weights
+        self._workspace = np.zeros(workspace_size(n_dims, n_weights))
+        cdef double[::1] mem = self._workspace
+        workspace_bind(&self.w, &mem[0], n_dims, n_weights)
+        self.current_y = np.zeros(n_dims)
+        self.current_yd = np.zeros(n_dims)
+        self._y = self.current_y
+        self._yd = self.current_yd
+        self._tracking = np.zeros(n_dims)
+        self._tracking_view = self._tracking
+        self._refs = {}
+        self.t = 0.0
+
+    def bind(self, *, alpha_y, beta_y, centers, widths, weights, start_y, goal_y,
+             goal_poly=None):
+        """Keep references to the owner's arrays (C-contiguous float64) and their pointers."""
+        cdef Py_ssize_t n = self.p.n_dims
+        cdef Py_ssize_t m = self.p.n_weights
+        refs = {
+            "alpha_y": _contiguous(alpha_y, (n,)),
+            "beta_y": _contiguous(beta_y, (n,)),
+            "centers": _contiguous(centers, (m,)),
+            "widths": _contiguous(widths, (m,)),
+            "weights": _contiguous(weights, (n, m)),
+            "start_y": _contiguous(start_y, (n,)),
+            "goal_y": _contiguous(goal_y, (n,)),
+        }
+        refs["goal_poly"] = _contiguous(
+            goal_poly if goal_poly is not None else np.zeros((6, n)), (6, n))
+        self._refs = refs
+        self.p.alpha_y = _ptr(refs["alpha_y"])
+        self.p.beta_y = _ptr(refs["beta_y"])
+        self.p.centers = _ptr(refs["centers"])
+        self.p.widths = _ptr(refs["widths"])
+        self.p.weights = _ptr(refs["weights"])
+        self.p.start_y = _ptr(refs["start_y"])
+        self.p.goal_y = _ptr(refs["goal_y"])
+        self.p.goal_poly = _ptr(refs["goal_poly"])
+
+    def set_scalars(self, double execution_time, double alpha_z, double p_gain,
+                    bint smooth_scaling, int goal_mode):
+        self.p.tau = execution_time
+        self.p.alpha_z = alpha_z
+        self.p.p_gain = p_gain
+        self.p.smooth_scaling = smooth_scaling
+        self.p.goal_mode = goal_mode
+
+    def set_coupling(self, int kind, params):
+        """Select a built-in coupling term (kind >= 2) for open_loop_batch."""
+        self._coupling_kind = kind
+        self._coupling_params = np.ascontiguousarray(params, dtype=np.float64)
+
+    def reset(self, start_yd):
+        cdef double[::1] v = np.ascontiguousarray(start_yd, dtype=np.float64)
+        memcpy(&self._y[0], self.p.start_y, self.p.n_dims * sizeof(double))
+        memcpy(&self._yd[0], &v[0], self.p.n_dims * sizeof(double))
+        self.t = 0.0
+
+    cdef object _resolve(self, object coupling, coupling_fn* fn, void** ctx):
+        # returns the Python adapter (kept alive by the caller) or None
+        cdef _PythonCoupling adapter
+        fn[0] = NULL
+        ctx[0] = NULL
+        if coupling is None:
+            return None
+        spec = getattr(coupling, "_kernel_spec", None)
+        if spec is not None and builtin_coupling(spec[0]) != NULL:
+            fn[0] = builtin_coupling(spec[0])
+            ctx[0] = <void*>_ptr(spec[1])
+            return None
+        adapter = _PythonCoupling(coupling, self.p.n_dims)
+        fn[0] = python_coupling
+        ctx[0] = <void*>adapter
+        return adapter
+
+    def step(self, const double[::1] last_y, int integrator, object coupling):
+        """Advance by ``dt``; p-gain on (current - last_y). Returns a status code."""
+        cdef coupling_fn fn
+        cdef void* ctx
+        cdef Py_ssize_t d
+        cdef double t0 = self.t
+        cdef int status
+        adapter = self._resolve(coupling, &fn, &ctx)
+        for d in range(self.p.n_dims):
+            self._tracking_view[d] = self._y[d] - last_y[d]
+        self.t = t0 + self.dt
+        status = integrate(integrator, &self.p, t0, self.t, self.int_dt, &self._y[0],
+                           &self._yd[0], &self._tracking_view[0], fn, ctx, &self.w)
+        if status == 1:
+            raise (<_PythonCoupling>adapter).error
+        return status
+
+    def open_loop(self, double[::1] T, double[:, ::1] Y, double[:, ::1] Yd, int integrator,
+                  object coupling, start_yd):
+        """Integrate from the start state along the time grid ``T``; fills Y and Yd."""
+        cdef coupling_fn fn
+        cdef void* ctx
+        cdef Py_ssize_t i, n = self.p.n_dims
+        cdef int status = 0
+        adapter = self._resolve(coupling, &fn, &ctx)
+        self.reset(start_yd)
+        memcpy(&Y[0, 0], &self._y[0], n * sizeof(double))
+        memcpy(&Yd[0, 0], &self._yd[0], n * sizeof(double))
+        for i in range(1, T.shape[0]):
+            status = integrate(integrator, &self.p, T[i - 1], T[i], self.int_dt, &self._y[0],
+                               &self._yd[0], NULL, fn, ctx, &self.w)
+            if status:
+                break
+            memcpy(&Y[i, 0], &self._y[0], n * sizeof(double))
+            memcpy(&Yd[i, 0], &self._yd[0], n * sizeof(double))
+        self.t = T[T.shape[0] - 1]
+        if status == 1:
+            raise (<_PythonCoupling>adapter).error
+        return status
+
+    def open_loop_batch(self, double[::1] T, const double[:, ::1] weights,
+                        const double[:, ::1] goals, const double[::1] execution_times,
+                        const double[:, :, ::1] goal_polys, const double[::1] start_yd,
+                        double[:, :, ::1] Y, int integrator):
+        """Roll out many weight vectors without the GIL; built-in couplings only.
+
+        Returns the number of members whose state became non-finite (their rows hold NaN
+        from the failing step on).
+        """
+        cdef Py_ssize_t n = self.p.n_dims, m = self.p.n_weights
+        cdef Py_ssize_t n_members = weights.shape[0]
+        cdef Py_ssize_t member, i, j, d
+        cdef coupling_fn fn = builtin_coupling(self._coupling_kind)
+        cdef void* ctx = NULL
+        cdef double[::1] cparams
+        cdef int failures = 0
+        if fn != NULL:
+            cparams = self._coupling_params
+            ctx = <void*>&cparams[0]
+        cdef DMPParams q = self.p
+        cdef double* mem = <double*>malloc(
+            (workspace_size(n, m) + 2 * n) * sizeof(double))
+        if mem == NULL:
+            raise MemoryError()
+        cdef Workspace w
+        workspace_bind(&w, mem, n, m)
+        cdef double* y = mem + workspace_size(n, m)
+        cdef double* yd = y + n
+        cdef double alpha_z = self.p.alpha_z
+        cdef double int_dt = self.int_dt
+        cdef bint quintic = self.p.goal_mode == 1
+        try:
+            with nogil:
+                for member in range(n_members):
+                    q.weights = &weights[member, 0]
+                    q.goal_y = &goals[member, 0]
+                    q.tau = execution_times[member]
+                    if quintic:
+                        q.goal_poly = &goal_polys[member, 0, 0]
+                    memcpy(y, q.start_y, n * sizeof(double))
+                    memcpy(yd, &start_yd[0], n * sizeof(double))
+                    memcpy(&Y[member, 0, 0], y, n * sizeof(double))
+                    for i in range(1, T.shape[0]):
+                        if integrate(integrator, &q, T[i - 1], T[i], int_dt, y, yd, NULL,
+                                     fn, ctx, &w):
+                            failures += 1
+                            for j in range(i, T.shape[0]):
+                                for d in range(n):
+                                    Y[member, j, d] = NAN
+                            break
+                        memcpy(&Y[member, i, 0], y, n * sizeof(double))
+        finally:
+            free(mem)
+        return failures
+
+
+cdef object _contiguous(object array, tuple shape):
+    if not isinstance(array, np.ndarray) or array.dtype != np.float64 \
+            or not array.flags.c_contiguous or array.shape != shape:
+        raise ValueError(f"kernel arrays must be C-contiguous float64 of shape {shape}")
+    return array
+
+
+cdef const double* _ptr(object array):
+    cdef cnp.ndarray a = array
+    return <const double*>cnp.PyArray_DATA(a)

@@ -6,9 +6,57 @@ only numpy, scipy and pytransform3d (never mujoco, gymnasium, torch or cma).
 """
 
 # --- canonical system, forcing term, DMP family (issue: DMP core) ---
+from mp_gym.policies._base import DMP_STEP_FUNCTIONS
+from mp_gym.policies._canonical_system import canonical_system_alpha, phase
+from mp_gym.policies._coupling import (
+    CouplingTermObstacleAvoidance2D,
+    CouplingTermObstacleAvoidance3D,
+    CouplingTermPos1DToPos1D,
+    CouplingTermPos3DToPos3D,
+    obstacle_avoidance_acceleration_2d,
+    obstacle_avoidance_acceleration_3d,
+)
+from mp_gym.policies._dmp import DMP, DMPWithFinalVelocity, quintic_goal_coefficients
+from mp_gym.policies._forcing_term import ForcingTerm
+from mp_gym.policies._imitation import ridge_regression
+from mp_gym.policies._time_grid import time_grid
+
+__all__ = [
+    "DMP",
+    "DMP_STEP_FUNCTIONS",
+    "CouplingTermObstacleAvoidance2D",
+    "CouplingTermObstacleAvoidance3D",
+    "CouplingTermPos1DToPos1D",
+    "CouplingTermPos3DToPos3D",
+    "DMPWithFinalVelocity",
+    "ForcingTerm",
+    "canonical_system_alpha",
+    "obstacle_avoidance_acceleration_2d",
+    "obstacle_avoidance_acceleration_3d",
+    "phase",
+    "quintic_goal_coefficients",
+    "ridge_regression",
+    "time_grid",
+]
 
 # --- Cartesian and dual Cartesian DMPs, pose toolkit (issue: Cartesian DMPs) ---
 
 # --- ProMP, contextual ProMP, ProDMP, persistence (issue: ProMP) ---
+from ._persistence import (
+    Persistent,
+    from_dict,
+    read_json,
+    read_pickle,
+    read_yaml,
+    register_persistent,
+    write_json,
+    write_pickle,
+    write_yaml,
+)
+from ._promp import ProMP, blend_promps, via_points
 
-__all__: list[str] = []
+__all__ += [  # ProMP, contextual ProMP, ProDMP, persistence
+    "Persistent", "ProMP", "blend_promps", "from_dict", "read_json", "read_pickle",
+    "read_yaml", "register_persistent", "via_points", "write_json", "write_pickle",
+    "write_yaml",
+]

@@ -165,6 +165,23 @@ def evaluate_builtin_coupling(int kind, const double[::1] params, const double[:
     return cd, cdd
 
 
+def evaluate_builtin_coupling_batch(int kind, const double[::1] params,
+                                    const double[:, ::1] Y, const double[:, ::1] Yd):
+    """Evaluate a built-in coupling term for many states (rows of Y and Yd)."""
+    cdef coupling_fn fn = builtin_coupling(kind)
+    if fn == NULL:
+        raise ValueError(f"unknown built-in coupling kind {kind}")
+    cdef Py_ssize_t i, n_rows = Y.shape[0], n = Y.shape[1]
+    cd = np.zeros((n_rows, n))
+    cdd = np.zeros((n_rows, n))
+    cdef double[:, ::1] cd_v = cd
+    cdef double[:, ::1] cdd_v = cdd
+    with nogil:
+        for i in range(n_rows):
+            fn(<void*>&params[0], n, &Y[i, 0], &Yd[i, 0], &cd_v[i, 0], &cdd_v[i, 0])
+    return cd, cdd
+
+
 # --- Python coupling callback (the slow path) -----------------------------------------------
 
 cdef class _PythonCoupling:
@@ -330,24 +347,23 @@ cdef class DMPKernel:
         return status
 
     def open_loop(self, double[::1] T, double[:, ::1] Y, double[:, ::1] Yd, int integrator,
-                  object coupling, start_yd):
-        """Integrate from the start state along the time grid ``T``; fills Y and Yd."""
+                  object coupling):
+        """Integrate from Y[0], Yd[0] along ``T``, filling the rows in place.
+
+        The stepwise state (current_y, current_yd, t) is left untouched.
+        """
         cdef coupling_fn fn
         cdef void* ctx
         cdef Py_ssize_t i, n = self.p.n_dims
         cdef int status = 0
         adapter = self._resolve(coupling, &fn, &ctx)
-        self.reset(start_yd)
-        memcpy(&Y[0, 0], &self._y[0], n * sizeof(double))
-        memcpy(&Yd[0, 0], &self._yd[0], n * sizeof(double))
         for i in range(1, T.shape[0]):
-            status = integrate(integrator, &self.p, T[i - 1], T[i], self.int_dt, &self._y[0],
-                               &self._yd[0], NULL, fn, ctx, &self.w)
+            memcpy(&Y[i, 0], &Y[i - 1, 0], n * sizeof(double))
+            memcpy(&Yd[i, 0], &Yd[i - 1, 0], n * sizeof(double))
+            status = integrate(integrator, &self.p, T[i - 1], T[i], self.int_dt, &Y[i, 0],
+                               &Yd[i, 0], NULL, fn, ctx, &self.w)
             if status:
                 break
-            memcpy(&Y[i, 0], &self._y[0], n * sizeof(double))
-            memcpy(&Yd[i, 0], &self._yd[0], n * sizeof(double))
-        self.t = T[T.shape[0] - 1]
         if status == 1:
             raise (<_PythonCoupling>adapter).error
         return status

@@ -1,0 +1,206 @@
+"""Shared behaviour of DMP-like primitives: meta-parameters, time, weights."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Self
+
+import numpy as np
+import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_positive, check_real
+from mp_gym.errors import NotImitatedError
+
+__all__ = [
+    "DMP_STEP_FUNCTIONS",
+    "PointToPointMovement",
+    "WeightsMixin",
+    "check_dt_pair",
+    "resolve_step_function",
+]
+
+#: Step-function names of the DMP family and the compiled integrator each selects.
+#: Every name runs compiled code; the ``-cython`` aliases exist for compatibility.
+DMP_STEP_FUNCTIONS: Mapping[str, int] = {"rk4": 1, "euler": 0, "rk4-cython": 1, "euler-cython": 0}
+
+
+def resolve_step_function(name: Any, valid: Mapping[str, int] = DMP_STEP_FUNCTIONS) -> int:
+    """Integrator code of a step-function name; ``ValueError`` listing the valid names."""
+    try:
+        return valid[name]
+    except (KeyError, TypeError):
+        names = ", ".join(repr(k) for k in valid)
+        raise ValueError(f"`step_function` must be one of {names}; got {name!r}") from None
+
+
+def _meta_property(name: str, length_attr: str) -> property:
+    """A validated, copy-in-place property for a meta-parameter vector (start_y, goal_y...)."""
+    private = "_" + name
+
+    def getter(self: Any) -> np.ndarray:
+        return getattr(self, private)
+
+    def setter(self: Any, value: npt.ArrayLike) -> None:
+        array = getattr(self, private)
+        array[...] = check_array(value, name, (getattr(self, length_attr),))
+        self._meta_changed()
+
+    return property(getter, setter, doc=f"Meta-parameter ``{name}`` (copied in place).")
+
+
+class PointToPointMovement:
+    """Base of discrete (point-to-point) primitives with start and goal meta-parameters.
+
+    Parameters
+    ----------
+    n_pos_dims : int
+        Size of the state ``y`` (7 for a pose with a quaternion).
+    n_vel_dims : int
+        Size of the velocity ``yd`` (6 for a pose).
+
+    Attributes
+    ----------
+    t : float
+        Current time of the stepwise execution.
+    last_t : float or None
+        Time of the previous step.
+    """
+
+    start_y = _meta_property("start_y", "n_dims")
+    start_yd = _meta_property("start_yd", "n_vel_dims")
+    start_ydd = _meta_property("start_ydd", "n_vel_dims")
+    goal_y = _meta_property("goal_y", "n_dims")
+    goal_yd = _meta_property("goal_yd", "n_vel_dims")
+    goal_ydd = _meta_property("goal_ydd", "n_vel_dims")
+
+    def __init__(self, n_pos_dims: int, n_vel_dims: int) -> None:
+        self.n_dims = n_pos_dims
+        self.n_vel_dims = n_vel_dims
+        self.t = 0.0
+        self.last_t: float | None = None
+        self._start_y = np.zeros(n_pos_dims)
+        self._start_yd = np.zeros(n_vel_dims)
+        self._start_ydd = np.zeros(n_vel_dims)
+        self._goal_y = np.zeros(n_pos_dims)
+        self._goal_yd = np.zeros(n_vel_dims)
+        self._goal_ydd = np.zeros(n_vel_dims)
+
+    def _meta_changed(self) -> None:
+        """Hook called after a meta-parameter changed (recompute derived quantities)."""
+
+    def configure(
+        self,
+        t: float | None = None,
+        start_y: npt.ArrayLike | None = None,
+        start_yd: npt.ArrayLike | None = None,
+        start_ydd: npt.ArrayLike | None = None,
+        goal_y: npt.ArrayLike | None = None,
+        goal_yd: npt.ArrayLike | None = None,
+        goal_ydd: npt.ArrayLike | None = None,
+    ) -> Self:
+        """Set meta-parameters; the given arrays are copied (never aliased).
+
+        Parameters
+        ----------
+        t : float, optional
+            Current time of the stepwise execution.
+        start_y, goal_y : array-like, shape (n_dims,), optional
+            Start and goal state.
+        start_yd, start_ydd, goal_yd, goal_ydd : array-like, shape (n_vel_dims,), optional
+            Start and goal velocity and acceleration.
+
+        Returns
+        -------
+        self
+
+        Raises
+        ------
+        ValueError
+            If a value has the wrong shape or is not finite; nothing is changed then.
+        """
+        values = {
+            "start_y": (start_y, self.n_dims),
+            "start_yd": (start_yd, self.n_vel_dims),
+            "start_ydd": (start_ydd, self.n_vel_dims),
+            "goal_y": (goal_y, self.n_dims),
+            "goal_yd": (goal_yd, self.n_vel_dims),
+            "goal_ydd": (goal_ydd, self.n_vel_dims),
+        }
+        checked = {
+            name: self._check_meta(name, check_array(value, name, (length,)))
+            for name, (value, length) in values.items()
+            if value is not None
+        }
+        new_t = None if t is None else check_real(t, "t")
+        for name, array in checked.items():
+            getattr(self, "_" + name)[...] = array
+        if new_t is not None:
+            self.t = new_t
+        if checked:
+            self._meta_changed()
+        return self
+
+    def _check_meta(self, name: str, value: np.ndarray) -> np.ndarray:
+        """Extra validation of one meta-parameter (e.g. unit quaternions); returns it."""
+        return value
+
+
+class WeightsMixin:
+    """Access to the forcing-term weights for optimisation (black-box search, RL).
+
+    The weights are learned state: before :meth:`imitate` or :meth:`set_weights` the
+    primitive has none, and using them raises :class:`~mp_gym.errors.NotImitatedError`.
+    ``set_weights(np.zeros(n_weights))`` turns a primitive into a plain spring-damper.
+    """
+
+    _weights_ready: bool = False
+
+    def _weights_array(self) -> np.ndarray:
+        return self.forcing_term.weights_
+
+    def _require_weights(self) -> None:
+        if not self._weights_ready:
+            name = type(self).__name__
+            raise NotImitatedError(
+                f"{name} has no weights yet: call imitate(T, Y) or set_weights(w) first "
+                f"(set_weights(np.zeros({name.lower()}.n_weights)) gives a plain spring-damper)"
+            )
+
+    @property
+    def n_weights(self) -> int:
+        """Total number of forcing-term weights."""
+        return int(self._weights_array().size)
+
+    @property
+    def weights_(self) -> np.ndarray:
+        """Forcing-term weights, shape (n_weight_dims, n_weights_per_dim) (a view)."""
+        self._require_weights()
+        return self._weights_array()
+
+    def get_weights(self) -> np.ndarray:
+        """Flat copy of the weights, shape (n_weights,).
+
+        Raises
+        ------
+        NotImitatedError
+            Before :meth:`imitate` or :meth:`set_weights`.
+        """
+        self._require_weights()
+        return self._weights_array().ravel().copy()
+
+    def set_weights(self, weights: npt.ArrayLike) -> Self:
+        """Set the weights from a flat vector of shape (n_weights,) (copied).
+
+        Returns
+        -------
+        self
+        """
+        array = self._weights_array()
+        array[...] = check_array(weights, "weights", (array.size,)).reshape(array.shape)
+        self._weights_ready = True
+        return self
+
+
+def check_dt_pair(dt: Any, int_dt: Any) -> tuple[float, float]:
+    """Validate the step size and the Euler sub-step (both > 0)."""
+    return check_positive(dt, "dt"), check_positive(int_dt, "int_dt")

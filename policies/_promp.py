@@ -1,0 +1,551 @@
+"""Probabilistic movement primitives (ProMP), via-points and blending.
+
+A ProMP (Paraschos et al. 2013) is a Gaussian distribution over the weights of a normalised
+radial basis function model. Positions are linear in the weights,
+
+.. math::
+
+    y_d(s) = \\tilde\\phi(s)^\\top w_d, \\qquad w \\sim \\mathcal{N}(\\mu_w, \\Sigma_w),
+
+with the phase :math:`s = t / \\max(T)` in :math:`[0, 1]`. The weight vector is ordered
+dimension-major: ``w[d * M + i]`` is weight ``i`` of dimension ``d``.
+
+References
+----------
+Paraschos, A., Daniel, C., Peters, J., Neumann, G. (2013). Probabilistic movement primitives.
+NeurIPS 26.
+Lazaric, A., Ghavamzadeh, M. (2010). Bayesian multi-task reinforcement learning. ICML.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Self
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from mp_gym._checks import check_array, check_int, check_real, check_vector
+from mp_gym.errors import NotImitatedError
+
+from ._persistence import Persistent, register_persistent
+from ._promp_em import em_weight_distribution
+
+__all__ = ["ProMP", "blend_promps", "via_points"]
+
+#: Overlap of neighbouring basis functions (value of a neighbour at a centre, see the width).
+_OVERLAP = 0.7
+
+
+def _phase(T: npt.ArrayLike, name: str = "T") -> np.ndarray:
+    """Return ``T / max(T)`` as a new float array (the caller's array is never touched)."""
+    T = check_array(T, name, (None,))
+    if T.shape[0] == 0:
+        raise ValueError(f"`{name}` must contain at least one time; got shape {T.shape}")
+    t_max = T.max()
+    if t_max <= 0.0:
+        raise ValueError(f"`{name}` must have a positive maximum (it is normalised); got {t_max}")
+    return T / t_max
+
+
+def _rbf_basis(s: np.ndarray, n_weights_per_dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised Gaussian basis and its derivative with respect to the phase.
+
+    .. math::
+
+        \\psi_i(s) = \\exp\\left(-\\frac{(s - c_i)^2}{2 h}\\right), \\quad
+        \\tilde\\phi_i = \\frac{\\psi_i}{\\sum_j \\psi_j}, \\quad
+        h = -\\frac{1}{8 M^2 \\ln 0.7}
+
+    Returns ``Phi`` and ``dPhi`` of shape (n_steps, M).
+    """
+    centers = np.linspace(0.0, 1.0, n_weights_per_dim)
+    h = -1.0 / (8.0 * n_weights_per_dim**2 * np.log(_OVERLAP))
+    diff = centers[np.newaxis, :] - s[:, np.newaxis]
+    psi = np.exp(-(diff**2) / (2.0 * h))
+    total = psi.sum(axis=1, keepdims=True)
+    dpsi = psi * diff / h
+    dtotal = dpsi.sum(axis=1, keepdims=True)
+    phi = psi / total
+    dphi = (dpsi * total - psi * dtotal) / total**2
+    return phi, dphi
+
+
+@register_persistent
+class ProMP(Persistent):
+    """Probabilistic movement primitive (Paraschos et al. 2013).
+
+    Parameters
+    ----------
+    n_dims : int
+        Number of state dimensions D.
+    n_weights_per_dim : int, optional (default: 10)
+        Number of basis functions M per dimension.
+
+    Attributes
+    ----------
+    weight_mean_ : ndarray, shape (D * M,)
+        Mean of the weight distribution (also available as ``weight_mean``).
+    weight_cov_ : ndarray, shape (D * M, D * M)
+        Covariance of the weight distribution (also ``weight_cov``).
+    variance_ : float
+        Observation noise variance estimated by :meth:`imitate`.
+    n_iter_ : int
+        EM iterations used by the last :meth:`imitate`.
+
+    Notes
+    -----
+    Every method that takes times normalises them by their maximum, so a ProMP has no absolute
+    duration. Velocities are derivatives with respect to real time, :math:`\\dot y = dy/ds /
+    \\max(T)` (movement_primitives 0.9.1 returns :math:`dy/ds`; both agree when
+    ``max(T) == 1``). Using the distribution before :meth:`imitate` or
+    :meth:`from_weight_distribution` raises :class:`~mp_gym.errors.NotImitatedError`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mp_gym.policies import ProMP
+    >>> T = np.linspace(0.0, 1.0, 51)
+    >>> Ys = np.stack([np.sin(np.pi * T)[:, None] * a for a in (0.9, 1.0, 1.1)])
+    >>> promp = ProMP(n_dims=1, n_weights_per_dim=8).imitate(T, Ys)
+    >>> promp.mean_trajectory(T).shape
+    (51, 1)
+    """
+
+    def __init__(self, n_dims: int, n_weights_per_dim: int = 10) -> None:
+        self.n_dims = check_int(n_dims, "n_dims", minimum=1)
+        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=1)
+        self.n_weights = self.n_dims * self.n_weights_per_dim
+
+    @property
+    def centers(self) -> np.ndarray:
+        """Centres of the basis functions in phase, shape (M,)."""
+        return np.linspace(0.0, 1.0, self.n_weights_per_dim)
+
+    # --- learned state -------------------------------------------------------------------
+    def _require(self) -> None:
+        if not hasattr(self, "weight_mean_"):
+            raise NotImitatedError(
+                "This ProMP has no weight distribution yet: call `imitate(Ts, Ys)` or "
+                "`from_weight_distribution(mean, cov)` first"
+            )
+
+    @property
+    def weight_mean(self) -> np.ndarray:
+        """Mean of the weight distribution, shape (D * M,) (alias of ``weight_mean_``)."""
+        self._require()
+        return self.weight_mean_
+
+    @property
+    def weight_cov(self) -> np.ndarray:
+        """Covariance of the weight distribution, shape (D * M, D * M)."""
+        self._require()
+        return self.weight_cov_
+
+    def from_weight_distribution(self, mean: npt.ArrayLike, cov: npt.ArrayLike) -> Self:
+        """Set the weight distribution :math:`\\mathcal{N}(\\mu_w, \\Sigma_w)`.
+
+        Parameters
+        ----------
+        mean : array-like, shape (D * M,)
+        cov : array-like, shape (D * M, D * M)
+            Symmetric positive semi-definite (it is symmetrised; copies are stored).
+
+        Returns
+        -------
+        self : ProMP
+        """
+        n = self.n_weights
+        self.weight_mean_ = check_vector(mean, "mean", n, hint="(n_dims * n_weights_per_dim)")
+        cov = check_array(cov, "cov", (n, n))
+        self.weight_cov_ = 0.5 * (cov + cov.T)
+        return self
+
+    # --- basis ---------------------------------------------------------------------------
+    def _basis(self, T: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, float]:
+        T = check_array(T, "T", (None,))
+        s = _phase(T)
+        phi, dphi = _rbf_basis(s, self.n_weights_per_dim)
+        return phi, dphi, float(T.max())
+
+    def _weights_matrix(self, w: np.ndarray) -> np.ndarray:
+        """(..., D * M) -> (..., M, D) so that ``Phi @ W`` gives positions."""
+        shape = w.shape[:-1] + (self.n_dims, self.n_weights_per_dim)
+        return np.swapaxes(w.reshape(shape), -1, -2)
+
+    # --- single trajectories -------------------------------------------------------------
+    def weights(self, T: npt.ArrayLike, Y: npt.ArrayLike, lmbda: float = 1e-12) -> np.ndarray:
+        """Weights of one trajectory by ridge regression.
+
+        .. math:: w_d = (\\Phi^\\top \\Phi + \\lambda I)^{+} \\Phi^\\top y_d
+
+        Parameters
+        ----------
+        T : array-like, shape (n_steps,)
+        Y : array-like, shape (n_steps, D)
+        lmbda : float, optional (default: 1e-12)
+            Ridge coefficient (>= 0).
+
+        Returns
+        -------
+        weights : ndarray, shape (D * M,)
+        """
+        phi, _, _ = self._basis(T)
+        Y = check_array(Y, "Y", (phi.shape[0], self.n_dims), hint="(n_steps, n_dims)")
+        lmbda = check_real(lmbda, "lmbda")
+        gram = phi.T @ phi + lmbda * np.eye(self.n_weights_per_dim)
+        W = np.linalg.pinv(gram, hermitian=True) @ (phi.T @ Y)
+        return W.T.ravel()
+
+    def trajectory_from_weights(self, T: npt.ArrayLike, weights: npt.ArrayLike) -> np.ndarray:
+        """Positions of the weights ``weights``, shape (n_steps, D)."""
+        phi, _, _ = self._basis(T)
+        w = check_vector(weights, "weights", self.n_weights)
+        return phi @ self._weights_matrix(w)
+
+    # --- distribution of positions and velocities ----------------------------------------
+    def mean_trajectory(self, T: npt.ArrayLike) -> np.ndarray:
+        """Mean positions, shape (n_steps, D)."""
+        self._require()
+        phi, _, _ = self._basis(T)
+        return phi @ self._weights_matrix(self.weight_mean_)
+
+    def mean_velocities(self, T: npt.ArrayLike) -> np.ndarray:
+        """Mean velocities (with respect to time), shape (n_steps, D)."""
+        self._require()
+        _, dphi, t_max = self._basis(T)
+        return dphi @ self._weights_matrix(self.weight_mean_) / t_max
+
+    def _cov(self, basis: np.ndarray) -> np.ndarray:
+        D, M, n = self.n_dims, self.n_weights_per_dim, basis.shape[0]
+        blocks = self.weight_cov_.reshape(D, M, D, M).transpose(0, 2, 1, 3)
+        cov = basis @ blocks @ basis.T  # (D, D, n, n)
+        return cov.transpose(0, 2, 1, 3).reshape(D * n, D * n)
+
+    def _var(self, basis: np.ndarray) -> np.ndarray:
+        D, M = self.n_dims, self.n_weights_per_dim
+        blocks = self.weight_cov_.reshape(D, M, D, M)[np.arange(D), :, np.arange(D), :]
+        var = np.einsum("ti,dij,tj->td", basis, blocks, basis)
+        return np.maximum(var, 0.0)
+
+    def cov_trajectory(self, T: npt.ArrayLike) -> np.ndarray:
+        """Covariance of positions, shape (D * n_steps, D * n_steps), dimension-major."""
+        self._require()
+        return self._cov(self._basis(T)[0])
+
+    def var_trajectory(self, T: npt.ArrayLike) -> np.ndarray:
+        """Variance of positions, shape (n_steps, D) (clipped at 0)."""
+        self._require()
+        return self._var(self._basis(T)[0])
+
+    def cov_velocities(self, T: npt.ArrayLike) -> np.ndarray:
+        """Covariance of velocities, shape (D * n_steps, D * n_steps), dimension-major."""
+        self._require()
+        _, dphi, t_max = self._basis(T)
+        return self._cov(dphi / t_max)
+
+    def var_velocities(self, T: npt.ArrayLike) -> np.ndarray:
+        """Variance of velocities, shape (n_steps, D) (clipped at 0)."""
+        self._require()
+        _, dphi, t_max = self._basis(T)
+        return self._var(dphi / t_max)
+
+    def sample_trajectories(
+        self, T: npt.ArrayLike, n_samples: int, random_state: Any
+    ) -> np.ndarray:
+        """Sample trajectories from the weight distribution.
+
+        Parameters
+        ----------
+        T : array-like, shape (n_steps,)
+        n_samples : int
+        random_state : numpy.random.Generator, numpy.random.RandomState or int
+            Explicit source of randomness (an int seeds ``np.random.default_rng``). A
+            ``RandomState`` draws exactly the samples movement_primitives 0.9.1 draws.
+
+        Returns
+        -------
+        samples : ndarray, shape (n_samples, n_steps, D)
+        """
+        self._require()
+        n_samples = check_int(n_samples, "n_samples", minimum=0)
+        phi, _, _ = self._basis(T)
+        rng = _as_random_state(random_state)
+        w = rng.multivariate_normal(self.weight_mean_, self.weight_cov_, n_samples)
+        return phi @ self._weights_matrix(w)
+
+    # --- learning ------------------------------------------------------------------------
+    def imitate(
+        self,
+        Ts: npt.ArrayLike,
+        Ys: npt.ArrayLike,
+        n_iter: int = 1000,
+        min_delta: float = 1e-5,
+        verbose: int = 0,
+    ) -> Self:
+        """Learn the weight distribution from demonstrations by EM.
+
+        Hierarchical Bayesian model of Lazaric and Ghavamzadeh (2010, Sec. 3.2) with
+        :math:`P = I` and an uninformative prior, as in movement_primitives 0.9.1: the E-step
+        gives each demonstration's weight posterior
+
+        .. math::
+
+            C_k = (\\Psi H^\\top H \\Psi^\\top / \\sigma^2 + \\Sigma_w^{-1})^{-1}, \\quad
+            m_k = C_k (\\Psi H^\\top H y_k / \\sigma^2 + \\Sigma_w^{-1} \\mu_w),
+
+        the M-step sets :math:`\\mu_w, \\Sigma_w` to the moments of the posteriors. Demos that
+        share a time grid share :math:`C_k` (one factorisation per grid per iteration).
+
+        Parameters
+        ----------
+        Ts : array-like, shape (n_demos, n_steps) or (n_steps,)
+            Times of each demonstration, or one grid shared by all.
+        Ys : array-like, shape (n_demos, n_steps, D), or a list of (n_steps_k, D) arrays
+        n_iter : int, optional (default: 1000)
+            Maximum number of EM iterations.
+        min_delta : float, optional (default: 1e-5)
+            Stop when the mean moves less than this (Euclidean norm).
+        verbose : int, optional (default: 0)
+            Print the change of the mean per iteration.
+
+        Returns
+        -------
+        self : ProMP
+        """
+        n_iter = check_int(n_iter, "n_iter", minimum=1)
+        min_delta = check_real(min_delta, "min_delta")
+        phases, demos = _split_demos(Ts, Ys, self.n_dims)
+        grids: dict[bytes, tuple[np.ndarray, list[np.ndarray]]] = {}
+        for s, Y in zip(phases, demos, strict=True):
+            grids.setdefault(s.tobytes(), (s, []))[1].append(Y)
+        groups = [
+            (_rbf_basis(s, self.n_weights_per_dim)[0], np.stack(Ys_g))
+            for s, Ys_g in grids.values()
+        ]
+        result = em_weight_distribution(groups, n_iter, min_delta, verbose)
+        self.weight_mean_, self.weight_cov_, self.variance_, self.n_iter_ = result
+        return self
+
+    # --- conditioning --------------------------------------------------------------------
+    def condition_position(
+        self,
+        y_mean: npt.ArrayLike,
+        y_cov: npt.ArrayLike | None = None,
+        t: float = 0,
+        t_max: float = 1.0,
+    ) -> ProMP:
+        """Condition on observing position ``y_mean`` at time ``t`` (Paraschos 2013, eqs. 5-6).
+
+        .. math::
+
+            K = \\Sigma_w \\Psi_t (\\Sigma_y + \\Psi_t^\\top \\Sigma_w \\Psi_t)^{-1}, \\quad
+            \\mu_w' = \\mu_w + K (y - \\Psi_t^\\top \\mu_w), \\quad
+            \\Sigma_w' = \\Sigma_w - K \\Psi_t^\\top \\Sigma_w
+
+        Parameters
+        ----------
+        y_mean : array-like, shape (D,)
+        y_cov : array-like, shape (D, D), scalar or None, optional (default: None = 0)
+            Observation covariance; zero reproduces ``y_mean`` exactly with zero variance.
+        t : float, optional (default: 0)
+        t_max : float, optional (default: 1)
+            The phase is ``t / t_max``.
+
+        Returns
+        -------
+        conditional_promp : ProMP
+            A new ProMP; ``self`` is unchanged.
+        """
+        self._require()
+        D, M = self.n_dims, self.n_weights_per_dim
+        y = check_vector(y_mean, "y_mean", D)
+        if y_cov is None:
+            cov_y = np.zeros((D, D))
+        else:
+            cov_y = check_array(y_cov, "y_cov", copy=False)
+            if cov_y.ndim == 0 or cov_y.shape == (D, D):
+                cov_y = np.broadcast_to(cov_y, (D, D))
+            else:
+                raise ValueError(f"`y_cov` must be a scalar or have shape ({D}, {D}); "
+                                 f"got {cov_y.shape}")
+        s = check_real(t, "t") / check_real(t_max, "t_max")
+        phi = _rbf_basis(np.array([s]), M)[0][0]
+        mean, cov = self.weight_mean_, self.weight_cov_
+        # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D)
+        cov_psi = cov.reshape(D * M, D, M) @ phi
+        gram = cov_psi.reshape(D, M, D).transpose(0, 2, 1) @ phi + cov_y
+        innovation = y - self._weights_matrix(mean).T @ phi
+        try:
+            factor = scipy.linalg.cho_factor(gram, check_finite=False)
+            gain_t = scipy.linalg.cho_solve(factor, cov_psi.T, check_finite=False)
+        except np.linalg.LinAlgError:  # singular gram: already conditioned at this phase
+            gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
+        new = ProMP(D, M)
+        new.weight_mean_ = mean + gain_t.T @ innovation
+        new_cov = cov - cov_psi @ gain_t
+        new.weight_cov_ = 0.5 * (new_cov + new_cov.T)
+        return new
+
+    # --- persistence ---------------------------------------------------------------------
+    def _constructor_args(self) -> dict[str, Any]:
+        return {"n_dims": self.n_dims, "n_weights_per_dim": self.n_weights_per_dim}
+
+    def _state(self) -> dict[str, Any]:
+        if not hasattr(self, "weight_mean_"):
+            return {}
+        return {"weight_mean_": self.weight_mean_, "weight_cov_": self.weight_cov_}
+
+    def _restore_state(self, state: dict[str, Any]) -> None:
+        if state:
+            self.from_weight_distribution(state["weight_mean_"], state["weight_cov_"])
+
+    def _rollout(self) -> np.ndarray:
+        return self.mean_trajectory(np.linspace(0.0, 1.0, 11))
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> ProMP:
+        T = np.linspace(0.0, 1.0, 21)
+        Ys = np.sin(np.pi * T)[None, :, None] * rng.uniform(0.5, 1.5, (5, 1, 2))
+        return cls(n_dims=2, n_weights_per_dim=4).imitate(T, Ys, n_iter=20)
+
+
+def _as_random_state(random_state: Any) -> Any:
+    if isinstance(random_state, np.random.Generator | np.random.RandomState):
+        return random_state
+    if isinstance(random_state, int | np.integer) and not isinstance(random_state, bool):
+        return np.random.default_rng(int(random_state))
+    raise ValueError("`random_state` must be a numpy Generator, RandomState or int; got "
+                     f"{type(random_state).__name__}")
+
+
+def _split_demos(
+    Ts: npt.ArrayLike, Ys: npt.ArrayLike, n_dims: int
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Validate demonstrations; return per-demo phases and (n_steps, D) position arrays."""
+    if isinstance(Ys, np.ndarray) and Ys.ndim == 3:
+        demos = [check_array(Ys, "Ys", (None, None, n_dims))[k] for k in range(len(Ys))]
+    else:
+        demos = [check_array(Y, f"Ys[{k}]", (None, n_dims)) for k, Y in enumerate(Ys)]
+    if not demos:
+        raise ValueError("`Ys` must contain at least one demonstration; got 0")
+    Ts_arr = np.asarray(Ts, dtype=object) if not isinstance(Ts, np.ndarray) else Ts
+    if Ts_arr.ndim == 1 and np.issubdtype(np.asarray(Ts_arr).dtype, np.number):
+        shared = _phase(Ts)
+        phases = [shared] * len(demos)
+    else:
+        phases = [_phase(T, f"Ts[{k}]") for k, T in enumerate(Ts)]
+        if len(phases) != len(demos):
+            raise ValueError(f"`Ts` and `Ys` must have the same number of demonstrations; "
+                             f"got {len(phases)} and {len(demos)}")
+    for k, (s, Y) in enumerate(zip(phases, demos, strict=True)):
+        if s.shape[0] != Y.shape[0]:
+            raise ValueError(f"`Ts[{k}]` has {s.shape[0]} times but `Ys[{k}]` has "
+                             f"{Y.shape[0]} steps")
+    return phases, demos
+
+
+def via_points(
+    promp: ProMP,
+    ts: npt.ArrayLike,
+    y_cond: npt.ArrayLike,
+    y_conditional_cov: npt.ArrayLike | None = None,
+) -> ProMP:
+    """Condition a ProMP on several via-points, one after the other (Paraschos 2013, 2.2).
+
+    Parameters
+    ----------
+    promp : ProMP
+    ts : array-like, shape (n_points,)
+        Phases in [0, 1] (``t_max = 1``).
+    y_cond : array-like, shape (n_points, D) or (n_points,) when D == 1
+    y_conditional_cov : array-like, optional (default: None = zero)
+        Shape (n_points,) (one variance per point, D == 1), (n_points, D) (diagonal variances)
+        or (n_points, D, D).
+
+    Returns
+    -------
+    conditional_promp : ProMP
+    """
+    ts = check_array(ts, "ts", (None,))
+    n, D = ts.shape[0], promp.n_dims
+    y = check_array(y_cond, "y_cond")
+    if y.shape == (n,) and D == 1:
+        y = y[:, None]
+    if y.shape != (n, D):
+        raise ValueError(f"`y_cond` must have shape ({n}, {D}); got {y.shape}")
+    covs = np.zeros((n, D, D))
+    if y_conditional_cov is not None:
+        c = check_array(y_conditional_cov, "y_conditional_cov")
+        if c.shape == (n,) and D == 1:
+            covs[:, 0, 0] = c
+        elif c.shape == (n, D):
+            covs[:, np.arange(D), np.arange(D)] = c
+        elif c.shape == (n, D, D):
+            covs = c
+        else:
+            raise ValueError(f"`y_conditional_cov` must have shape ({n},), ({n}, {D}) or "
+                             f"({n}, {D}, {D}); got {c.shape}")
+    for k in range(n):
+        promp = promp.condition_position(y[k], covs[k], t=ts[k], t_max=1.0)
+    return promp
+
+
+def blend_promps(
+    promp_a: ProMP, promp_b: ProMP, T: npt.ArrayLike, alpha: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """Blend two ProMPs over time (Paraschos 2013, Sec. 2.3).
+
+    The blended state distribution is the weighted product of the two marginals,
+
+    .. math::
+
+        \\Sigma_t = ((1-\\alpha_t) \\Sigma_{a,t}^{-1} + \\alpha_t \\Sigma_{b,t}^{-1})^{-1}
+                  = \\Sigma_{b,t} S_t^{-1} \\Sigma_{a,t},\\quad
+        S_t = (1-\\alpha_t) \\Sigma_{b,t} + \\alpha_t \\Sigma_{a,t},
+
+        \\mu_t = (1-\\alpha_t) \\Sigma_{b,t} S_t^{-1} \\mu_{a,t}
+               + \\alpha_t \\Sigma_{a,t} S_t^{-1} \\mu_{b,t},
+
+    written with :math:`S_t` so that no marginal covariance needs to be inverted.
+
+    Parameters
+    ----------
+    promp_a, promp_b : ProMP
+        Same ``n_dims``.
+    T : array-like, shape (n_steps,)
+    alpha : array-like, shape (n_steps,)
+        Activation of ``promp_b`` in [0, 1]; ``promp_a`` has ``1 - alpha``.
+
+    Returns
+    -------
+    mean : ndarray, shape (n_steps, D)
+    cov : ndarray, shape (n_steps, D, D)
+        Per-step covariance of the blended positions.
+    """
+    if promp_a.n_dims != promp_b.n_dims:
+        raise ValueError(f"both ProMPs must have the same `n_dims`; got {promp_a.n_dims} "
+                         f"and {promp_b.n_dims}")
+    T = check_array(T, "T", (None,))
+    n, D = T.shape[0], promp_a.n_dims
+    alpha = check_array(alpha, "alpha", (n,))
+    if np.any((alpha < 0.0) | (alpha > 1.0)):
+        raise ValueError("`alpha` must lie in [0, 1]")
+    moments = []
+    for p in (promp_a, promp_b):
+        full = p.cov_trajectory(T).reshape(D, n, D, n)
+        moments.append((p.mean_trajectory(T), full[:, np.arange(n), :, np.arange(n)]))
+    (mu_a, cov_a), (mu_b, cov_b) = moments
+    a = alpha[:, None, None]
+    S = (1.0 - a) * cov_b + a * cov_a
+    rhs = np.concatenate([cov_a, mu_a[:, :, None], mu_b[:, :, None]], axis=2)
+    try:
+        sol = np.linalg.solve(S, rhs)
+    except np.linalg.LinAlgError as exc:
+        raise ValueError("blending needs (1 - alpha) cov_b + alpha cov_a to be positive "
+                         "definite at every step; a marginal covariance is singular") from exc
+    cov = cov_b @ sol[:, :, :D]
+    cov = 0.5 * (cov + np.swapaxes(cov, 1, 2))
+    mean = ((1.0 - alpha)[:, None] * (cov_b @ sol[:, :, D:D + 1])[:, :, 0]
+            + alpha[:, None] * (cov_a @ sol[:, :, D + 1:])[:, :, 0])
+    return mean, cov

@@ -1,0 +1,1 @@
+"""NumPy reference implementations (oracles) used by the kernel parity tests."""

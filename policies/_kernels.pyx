@@ -211,18 +211,16 @@ cdef int python_coupling(void* ctx, Py_ssize_t n, const double* y, const double*
 cdef int _call_python_coupling(_PythonCoupling adapter, Py_ssize_t n, const double* y,
                                const double* yd, double* cd, double* cdd) noexcept:
     cdef Py_ssize_t i
-    cdef double[::1] a
-    cdef double[::1] b
+    cdef const double[::1] a
+    cdef const double[::1] b
     try:
         memcpy(&adapter.y_view[0], y, n * sizeof(double))
         memcpy(&adapter.yd_view[0], yd, n * sizeof(double))
         result = adapter.coupling.coupling(adapter.y.copy(), adapter.yd.copy())
-        cd_arr = np.broadcast_to(np.asarray(result[0], dtype=np.float64), (n,))
-        cdd_arr = np.broadcast_to(np.asarray(result[1], dtype=np.float64), (n,))
-        cd_arr = np.ascontiguousarray(cd_arr)
-        cdd_arr = np.ascontiguousarray(cdd_arr)
-        a = cd_arr
-        b = cdd_arr
+        a = np.ascontiguousarray(
+            np.broadcast_to(np.asarray(result[0], dtype=np.float64), (n,)))
+        b = np.ascontiguousarray(
+            np.broadcast_to(np.asarray(result[1], dtype=np.float64), (n,)))
         for i in range(n):
             cd[i] = a[i]
             cdd[i] = b[i]

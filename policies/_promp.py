@@ -372,19 +372,25 @@ class ProMP(Persistent):
         s = check_real(t, "t") / check_real(t_max, "t_max")
         phi = _rbf_basis(np.array([s]), M)[0][0]
         mean, cov = self.weight_mean_, self.weight_cov_
-        # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D)
-        cov_psi = cov.reshape(D * M, D, M) @ phi
-        gram = cov_psi.reshape(D, M, D).transpose(0, 2, 1) @ phi + cov_y
-        innovation = y - self._weights_matrix(mean).T @ phi
+        # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D). The products are
+        # einsum loops, not BLAS: with these thin shapes OpenBLAS's threading cost up to 20x on
+        # a loaded 2-core machine.
+        cov_psi = np.einsum("nm,m->n", cov.reshape(D * M * D, M), phi).reshape(D * M, D)
+        gram = np.einsum("dme,m->de", cov_psi.reshape(D, M, D), phi) + cov_y
+        innovation = y - np.einsum("dm,m->d", mean.reshape(D, M), phi)
+        new = ProMP(D, M)
         try:
-            factor = scipy.linalg.cho_factor(gram, check_finite=False)
-            gain_t = scipy.linalg.cho_solve(factor, cov_psi.T, check_finite=False)
+            L = np.linalg.cholesky(gram)
+            # K Psi_t^T Sigma_w = V^T V with V = L^{-1} (Sigma_w Psi_t)^T
+            L_inv, info = scipy.linalg.lapack.dtrtri(L, lower=1)
+            V = np.einsum("de,ne->dn", L_inv, cov_psi)
+            new.weight_mean_ = mean + np.einsum("dn,d->n", V, L_inv @ innovation)
+            new.weight_cov_ = cov - np.einsum("dn,dm->nm", V, V)
         except np.linalg.LinAlgError:  # singular gram: already conditioned at this phase
             gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
-        new = ProMP(D, M)
-        new.weight_mean_ = mean + gain_t.T @ innovation
-        new_cov = cov - cov_psi @ gain_t
-        new.weight_cov_ = 0.5 * (new_cov + new_cov.T)
+            new.weight_mean_ = mean + gain_t.T @ innovation
+            new_cov = cov - cov_psi @ gain_t
+            new.weight_cov_ = 0.5 * (new_cov + new_cov.T)
         return new
 
     # --- persistence ---------------------------------------------------------------------

@@ -306,7 +306,8 @@ cdef struct PoseWork:
     double* f                  # (3, 6 n_arms) forcing term at up to three stage times
     double* cd                 # (6 n_arms,)
     double* cdd                # (6 n_arms,)
-    double* tdd                # (6 n_arms,) p-gain tracking term
+    double* tdd                # (6 n_arms,) p-gain tracking term of the current sub-step
+    double* terr               # (6 n_arms,) p-gain times the tracking error of the step
     double* smoothing          # (6 n_arms,) beta (g - y0) per velocity dimension
     double* k                  # (4, 6 n_arms) RK4 accelerations
     double* ys                 # (6 n_arms,) stage positions
@@ -314,7 +315,7 @@ cdef struct PoseWork:
 
 
 cdef inline Py_ssize_t pose_work_size(Py_ssize_t n_arms, Py_ssize_t m) noexcept nogil:
-    return m + 3 * 6 * n_arms + 4 * 6 * n_arms + 4 * 6 * n_arms + 2 * 6 * n_arms
+    return m + 3 * 6 * n_arms + 5 * 6 * n_arms + 4 * 6 * n_arms + 2 * 6 * n_arms
 
 
 cdef inline void pose_work_bind(PoseWork* w, double* mem, Py_ssize_t n_arms,
@@ -330,6 +331,8 @@ cdef inline void pose_work_bind(PoseWork* w, double* mem, Py_ssize_t n_arms,
     mem += n
     w.tdd = mem
     mem += n
+    w.terr = mem
+    mem += n
     w.smoothing = mem
     mem += n
     w.k = mem
@@ -340,7 +343,7 @@ cdef inline void pose_work_bind(PoseWork* w, double* mem, Py_ssize_t n_arms,
 
 
 cdef inline void prepare_step(const PoseParams* p, const double* y, const double* last_y,
-                              double h, PoseWork* w) noexcept nogil:
+                              PoseWork* w) noexcept nogil:
     # smooth-scaling offsets (Pastor 2009) and p-gain tracking accelerations of one step
     cdef Py_ssize_t a, i, pv, po, vv
     cdef double e[3]
@@ -355,14 +358,21 @@ cdef inline void prepare_step(const PoseParams* p, const double* y, const double
             w.smoothing[vv + 3 + i] = p.beta_y[vv + 3 + i] * e[i]
         if last_y != NULL and p.p_gain != 0.0:
             for i in range(3):
-                w.tdd[vv + i] = p.p_gain * (y[pv + i] - last_y[pv + i]) / h
+                w.terr[vv + i] = p.p_gain * (y[pv + i] - last_y[pv + i])
             q_mul_conj(y + pv + 3, last_y + pv + 3, d)
             q_log(d, e)
             for i in range(3):
-                w.tdd[vv + 3 + i] = p.p_gain * e[i] / h
+                w.terr[vv + 3 + i] = p.p_gain * e[i]
         else:
             for i in range(6):
-                w.tdd[vv + i] = 0.0
+                w.terr[vv + i] = 0.0
+
+
+cdef inline void tracking(const PoseParams* p, double h, PoseWork* w) noexcept nogil:
+    # p-gain term as an acceleration over the current (sub-)step h
+    cdef Py_ssize_t v
+    for v in range(6 * p.n_arms):
+        w.tdd[v] = w.terr[v] / h
 
 
 cdef inline void eval_forcing(const PoseParams* p, double t, Py_ssize_t slot,
@@ -413,6 +423,7 @@ cdef inline int pose_euler_step(const PoseParams* p, double t0, double t1, doubl
         memset(w.cdd, 0, n * sizeof(double))
         if fn != NULL and fn(ctx, t, y, yd, w.cd, w.cdd):
             return 1
+        tracking(p, h, w)
         z = phase_of(t + h, p.alpha_z, p.tau)
         eval_forcing(p, t + h, 0, w)
         for a in range(p.n_arms):
@@ -456,6 +467,7 @@ cdef inline int pose_rk4_step(const PoseParams* p, double t0, double t1, double 
     memset(w.cdd, 0, n * sizeof(double))
     if fn != NULL and fn(ctx, t0, y, yd, w.cd, w.cdd):
         return 1
+    tracking(p, h, w)
     eval_forcing(p, t0, 0, w)
     eval_forcing(p, t0 + h2, 1, w)
     eval_forcing(p, t1, 2, w)
@@ -491,6 +503,7 @@ cdef inline int pose_rk4_step(const PoseParams* p, double t0, double t1, double 
     for s in range(n_sub):
         hs = int_dt if s < n_sub - 1 else h - (n_sub - 1) * int_dt
         t = t0 + s * int_dt + hs
+        tracking(p, hs, w)
         z = phase_of(t, p.alpha_z, p.tau)
         eval_forcing(p, t, 0, w)
         for a in range(p.n_arms):
@@ -505,6 +518,7 @@ cdef inline int orientation_euler(const PoseParams* p, double t0, double t1, dou
     cdef double h, t
     memset(w.cd, 0, 6 * sizeof(double))
     memset(w.cdd, 0, 6 * sizeof(double))
+    memset(w.tdd, 0, 6 * sizeof(double))
     for s in range(n_sub):
         h = int_dt if s < n_sub - 1 else (t1 - t0) - (n_sub - 1) * int_dt
         t = t0 + s * int_dt + h
@@ -523,3 +537,253 @@ cdef inline int finite_state(const PoseParams* p, const double* y,
         if not isfinite(yd[i]):
             return 0
     return 1
+
+
+cdef struct Integrator:
+    # everything one rollout needs; copied per member by the batch rollout
+    PoseParams p
+    DMPParams pos              # position part of a single-arm DMP (the shared DMP core)
+
+
+cdef inline int pose_step(Integrator* it, int integrator, double t0, double t1, double int_dt,
+                          double* y, double* yd, coupling_fn pos_fn, pose_coupling_fn fn,
+                          void* ctx, PoseWork* w, Workspace* cw) noexcept nogil:
+    # one step of either primitive; status 0 ok, 1 callback error, 2 non-finite
+    cdef int status
+    if it.p.n_arms == 1:
+        status = integrate(integrator, &it.pos, t0, t1, int_dt, y, yd, NULL, pos_fn, ctx, cw)
+        if status == 1:
+            return 1
+        orientation_euler(&it.p, t0, t1, int_dt, y, yd, w)
+    elif integrator == 1:
+        status = pose_rk4_step(&it.p, t0, t1, int_dt, y, yd, fn, ctx, w)
+    else:
+        status = pose_euler_step(&it.p, t0, t1, int_dt, y, yd, fn, ctx, w)
+    if status == 1:
+        return 1
+    return 0 if finite_state(&it.p, y, yd) else 2
+
+
+cdef class PoseDMPKernel:
+    """State and integrators of CartesianDMP (n_arms=1) and DualCartesianDMP (n_arms=2)."""
+    cdef Integrator it
+    cdef PoseWork w
+    cdef Workspace cw
+    cdef object _mem
+    cdef object _refs
+    cdef int _coupling_kind
+    cdef object _coupling_params
+    cdef readonly object current_y
+    cdef readonly object current_yd
+    cdef double[::1] _y
+    cdef double[::1] _yd
+    cdef object _last
+    cdef double[::1] _last_view
+    cdef public double t
+    cdef public double dt
+    cdef public double int_dt
+
+    def __cinit__(self, Py_ssize_t n_arms, Py_ssize_t n_weights):
+        self.it.p.n_arms = n_arms
+        self.it.p.n_weights = n_weights
+        self.it.pos.n_dims = 3
+        self.it.pos.n_weights = n_weights
+        self.it.pos.goal_mode = 0
+        cdef Py_ssize_t size = pose_work_size(n_arms, n_weights) + workspace_size(3, n_weights)
+        self._mem = np.zeros(size + 18)   # + unused quintic goal of the position core (6, 3)
+        cdef double[::1] mem = self._mem
+        pose_work_bind(&self.w, &mem[0], n_arms, n_weights)
+        workspace_bind(&self.cw, &mem[pose_work_size(n_arms, n_weights)], 3, n_weights)
+        self.it.pos.goal_poly = &mem[size]
+        self.current_y = np.zeros(7 * n_arms)
+        self.current_yd = np.zeros(6 * n_arms)
+        self._y = self.current_y
+        self._yd = self.current_yd
+        self._last = np.zeros(7 * n_arms)
+        self._last_view = self._last
+        self._refs = {}
+        self.t = 0.0
+
+    def bind(self, *, alpha_y, beta_y, centers, widths, weights, start_y, goal_y):
+        """Keep references to the owner's arrays (C-contiguous float64) and their pointers."""
+        cdef Py_ssize_t a = self.it.p.n_arms, m = self.it.p.n_weights
+        refs = {
+            "alpha_y": _contiguous(alpha_y, (6 * a,)),
+            "beta_y": _contiguous(beta_y, (6 * a,)),
+            "centers": _contiguous(centers, (m,)),
+            "widths": _contiguous(widths, (m,)),
+            "weights": _contiguous(weights, (6 * a, m)),
+            "start_y": _contiguous(start_y, (7 * a,)),
+            "goal_y": _contiguous(goal_y, (7 * a,)),
+        }
+        self._refs = refs
+        self.it.p.alpha_y = _ptr(refs["alpha_y"])
+        self.it.p.beta_y = _ptr(refs["beta_y"])
+        self.it.p.centers = _ptr(refs["centers"])
+        self.it.p.widths = _ptr(refs["widths"])
+        self.it.p.weights = _ptr(refs["weights"])
+        self.it.p.start_y = _ptr(refs["start_y"])
+        self.it.p.goal_y = _ptr(refs["goal_y"])
+        _sync_position(&self.it)
+
+    def set_scalars(self, double execution_time, double alpha_z, double p_gain,
+                    bint smooth_scaling):
+        self.it.p.tau = execution_time
+        self.it.p.alpha_z = alpha_z
+        self.it.p.p_gain = p_gain
+        self.it.p.smooth_scaling = smooth_scaling
+        _sync_position(&self.it)
+
+    def set_coupling(self, int kind, params):
+        """Select a built-in coupling (kind >= 10) for open_loop_batch."""
+        self._coupling_kind = kind
+        self._coupling_params = np.ascontiguousarray(params, dtype=np.float64)
+
+    def reset(self, start_yd):
+        cdef double[::1] v = np.ascontiguousarray(start_yd, dtype=np.float64)
+        memcpy(&self._y[0], self.it.p.start_y, 7 * self.it.p.n_arms * sizeof(double))
+        memcpy(&self._yd[0], &v[0], 6 * self.it.p.n_arms * sizeof(double))
+        self.t = 0.0
+
+    cdef object _resolve(self, object coupling, coupling_fn* pos_fn, pose_coupling_fn* fn,
+                         void** ctx):
+        # returns the Python adapter (kept alive by the caller) or None
+        cdef _PythonCoupling adapter
+        pos_fn[0] = NULL
+        fn[0] = NULL
+        ctx[0] = NULL
+        if coupling is None:
+            return None
+        spec = getattr(coupling, "_kernel_spec", None)
+        if self.it.p.n_arms == 2 and spec is not None and builtin_pose_coupling(spec[0]) != NULL:
+            fn[0] = builtin_pose_coupling(spec[0])
+            ctx[0] = <void*>_ptr(spec[1])
+            return None
+        if self.it.p.n_arms == 1:
+            adapter = _PythonCoupling(coupling, 3, 3, 3)
+            pos_fn[0] = python_position_coupling
+        else:
+            adapter = _PythonCoupling(coupling, 14, 12, 12)
+            fn[0] = python_pose_coupling
+        ctx[0] = <void*>adapter
+        return adapter
+
+    def step(self, const double[::1] last_y, const double[::1] last_yd, int integrator,
+             object coupling):
+        """Advance by ``dt`` from (last_y, last_yd); p-gain on (current - last_y)."""
+        cdef coupling_fn pos_fn
+        cdef pose_coupling_fn fn
+        cdef void* ctx
+        cdef double t0 = self.t
+        cdef int status
+        cdef Py_ssize_t a = self.it.p.n_arms
+        adapter = self._resolve(coupling, &pos_fn, &fn, &ctx)
+        prepare_step(&self.it.p, &self._y[0], &last_y[0], &self.w)
+        memcpy(&self._y[0], &last_y[0], 7 * a * sizeof(double))
+        memcpy(&self._yd[0], &last_yd[0], 6 * a * sizeof(double))
+        self.t = t0 + self.dt
+        status = pose_step(&self.it, integrator, t0, self.t, self.int_dt, &self._y[0],
+                           &self._yd[0], pos_fn, fn, ctx, &self.w, &self.cw)
+        if status == 1:
+            raise (<_PythonCoupling>adapter).error
+        return status
+
+    def open_loop(self, double[::1] T, double[:, ::1] Y, double[:, ::1] Yd, int integrator,
+                  object coupling):
+        """Integrate from Y[0], Yd[0] along ``T``, filling the rows in place."""
+        cdef coupling_fn pos_fn
+        cdef pose_coupling_fn fn
+        cdef void* ctx
+        cdef Py_ssize_t i, a = self.it.p.n_arms
+        cdef int status = 0
+        adapter = self._resolve(coupling, &pos_fn, &fn, &ctx)
+        prepare_step(&self.it.p, &Y[0, 0], NULL, &self.w)
+        for i in range(1, T.shape[0]):
+            memcpy(&Y[i, 0], &Y[i - 1, 0], 7 * a * sizeof(double))
+            memcpy(&Yd[i, 0], &Yd[i - 1, 0], 6 * a * sizeof(double))
+            status = pose_step(&self.it, integrator, T[i - 1], T[i], self.int_dt, &Y[i, 0],
+                               &Yd[i, 0], pos_fn, fn, ctx, &self.w, &self.cw)
+            if status:
+                break
+        if status == 1:
+            raise (<_PythonCoupling>adapter).error
+        return status
+
+    def open_loop_batch(self, double[::1] T, const double[:, ::1] weights,
+                        const double[:, ::1] goals, const double[::1] execution_times,
+                        const double[::1] start_yd, double[:, :, ::1] Y, int integrator):
+        """Roll out many members without the GIL (built-in couplings only).
+
+        Returns the number of members whose state became non-finite (NaN from then on).
+        """
+        cdef Py_ssize_t a = self.it.p.n_arms, m = self.it.p.n_weights
+        cdef Py_ssize_t n_members = weights.shape[0], member, i, j, d
+        cdef pose_coupling_fn fn = builtin_pose_coupling(self._coupling_kind)
+        cdef void* ctx = NULL
+        cdef double[::1] cparams
+        cdef int failures = 0
+        if fn != NULL:
+            cparams = self._coupling_params
+            ctx = <void*>&cparams[0]
+        cdef Integrator it = self.it
+        cdef Py_ssize_t size = pose_work_size(a, m) + workspace_size(3, m)
+        cdef double* mem = <double*>malloc((size + 13 * a) * sizeof(double))
+        if mem == NULL:
+            raise MemoryError()
+        cdef PoseWork w
+        cdef Workspace cw
+        pose_work_bind(&w, mem, a, m)
+        workspace_bind(&cw, mem + pose_work_size(a, m), 3, m)
+        cdef double* y = mem + size
+        cdef double* yd = y + 7 * a
+        cdef double int_dt = self.int_dt
+        try:
+            with nogil:
+                for member in range(n_members):
+                    it.p.weights = &weights[member, 0]
+                    it.p.goal_y = &goals[member, 0]
+                    it.p.tau = execution_times[member]
+                    _sync_position(&it)
+                    memcpy(y, it.p.start_y, 7 * a * sizeof(double))
+                    memcpy(yd, &start_yd[0], 6 * a * sizeof(double))
+                    memcpy(&Y[member, 0, 0], y, 7 * a * sizeof(double))
+                    prepare_step(&it.p, y, NULL, &w)
+                    for i in range(1, T.shape[0]):
+                        if pose_step(&it, integrator, T[i - 1], T[i], int_dt, y, yd, NULL, fn,
+                                     ctx, &w, &cw):
+                            failures += 1
+                            for j in range(i, T.shape[0]):
+                                for d in range(7 * a):
+                                    Y[member, j, d] = NAN
+                            break
+                        memcpy(&Y[member, i, 0], y, 7 * a * sizeof(double))
+        finally:
+            free(mem)
+        return failures
+
+
+cdef inline void _sync_position(Integrator* it) noexcept nogil:
+    # the position core of a single-arm DMP views the first rows of the pose arrays
+    it.pos.tau = it.p.tau
+    it.pos.alpha_z = it.p.alpha_z
+    it.pos.p_gain = 0.0
+    it.pos.smooth_scaling = it.p.smooth_scaling
+    it.pos.alpha_y = it.p.alpha_y
+    it.pos.beta_y = it.p.beta_y
+    it.pos.centers = it.p.centers
+    it.pos.widths = it.p.widths
+    it.pos.weights = it.p.weights
+    it.pos.start_y = it.p.start_y
+    it.pos.goal_y = it.p.goal_y
+
+
+cdef object _contiguous(object array, tuple shape):
+    if not isinstance(array, np.ndarray) or array.dtype != np.float64 \
+            or not array.flags.c_contiguous or array.shape != shape:
+        raise ValueError(f"kernel arrays must be C-contiguous float64 of shape {shape}")
+    return array
+
+
+cdef const double* _ptr(object array):
+    cdef cnp.ndarray a = array
+    return <const double*>cnp.PyArray_DATA(a)

@@ -412,7 +412,7 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
 
     def _fit(self, T: np.ndarray, Y: np.ndarray, allow_final_velocity: bool,
              regularization_coefficient: float) -> None:
-        Yd, Ydd = demo_derivatives(T, Y, allow_final_velocity)
+        Yd, Ydd = demo_derivatives(T, Y, allow_final_velocity, self._goal_mode == 1)
         tau = T[-1] - T[0]
         self._configure_from_demo(Y, Yd, Ydd)
         F = self._forces(T, Y, Yd, Ydd, tau)
@@ -617,7 +617,7 @@ class DMPWithFinalVelocity(_DMPFamily):
             + \tau (\dot g_m - \dot y_t)\right) - \tau^2 \ddot g_m
 
         Derivatives by central differences (the old library used forward differences,
-        which lag by half a step); the final velocity is kept.
+        which lag by half a step); the final velocity and acceleration are kept.
 
         Parameters
         ----------

@@ -105,8 +105,8 @@ cdef inline void eval_goal(const DMPParams* p, double t, double* g, double* gd,
     cdef Py_ssize_t d, n = p.n_dims
     cdef const double* c = p.goal_poly
     cdef double t2, t3, t4, t5
-    if p.goal_mode == 0 or t > p.tau:
-        # fixed goal; after tau the quintic goal rests at the final goal
+    if p.goal_mode == 0 or t > p.tau * (1.0 + 1e-9):
+        # fixed goal; after tau (with a margin for accumulated time) the quintic goal rests
         for d in range(n):
             g[d] = p.goal_y[d]
             gd[d] = 0.0

@@ -34,23 +34,28 @@ def check_demonstration(
 
 
 def demo_derivatives(
-    T: np.ndarray, Y: np.ndarray, allow_final_velocity: bool = False
+    T: np.ndarray,
+    Y: np.ndarray,
+    allow_final_velocity: bool = False,
+    allow_final_acceleration: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Velocities and accelerations of a demonstration by central differences.
 
-    Second-order central differences inside, one-sided at the ends (``numpy.gradient``).
-    The final velocity is set to zero unless ``allow_final_velocity``; the final
-    acceleration is always set to zero.
+    Second-order central differences inside and second-order one-sided ones at the ends
+    (``numpy.gradient`` with ``edge_order=2``).
+    The final velocity and acceleration are set to zero unless allowed (a DMP with a final
+    velocity keeps both: they are meta-parameters of its moving goal).
 
     Returns
     -------
     Yd, Ydd : array, shape (n_steps, n_dims)
     """
-    Yd = np.gradient(Y, T, axis=0)
+    Yd = np.gradient(Y, T, axis=0, edge_order=2)
     if not allow_final_velocity:
         Yd[-1] = 0.0
-    Ydd = np.gradient(Yd, T, axis=0)
-    Ydd[-1] = 0.0
+    Ydd = np.gradient(Yd, T, axis=0, edge_order=2)
+    if not allow_final_acceleration:
+        Ydd[-1] = 0.0
     return Yd, Ydd
 
 

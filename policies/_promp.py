@@ -24,6 +24,8 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
+import scipy.linalg.blas
+import scipy.linalg.lapack
 
 from mp_gym._checks import check_array, check_int, check_real, check_vector
 from mp_gym.errors import NotImitatedError
@@ -347,7 +349,8 @@ class ProMP(Persistent):
         ----------
         y_mean : array-like, shape (D,)
         y_cov : array-like, shape (D, D), scalar or None, optional (default: None = 0)
-            Observation covariance; zero reproduces ``y_mean`` exactly with zero variance.
+            Observation covariance; a scalar means ``y_cov * I`` (movement_primitives adds a
+            scalar to every entry). Zero reproduces ``y_mean`` exactly with zero variance.
         t : float, optional (default: 0)
         t_max : float, optional (default: 1)
             The phase is ``t / t_max``.
@@ -364,9 +367,9 @@ class ProMP(Persistent):
             cov_y = np.zeros((D, D))
         else:
             cov_y = check_array(y_cov, "y_cov", copy=False)
-            if cov_y.ndim == 0 or cov_y.shape == (D, D):
-                cov_y = np.broadcast_to(cov_y, (D, D))
-            else:
+            if cov_y.ndim == 0:
+                cov_y = float(cov_y) * np.eye(D)
+            elif cov_y.shape != (D, D):
                 raise ValueError(f"`y_cov` must be a scalar or have shape ({D}, {D}); "
                                  f"got {cov_y.shape}")
         s = check_real(t, "t") / check_real(t_max, "t_max")
@@ -385,7 +388,10 @@ class ProMP(Persistent):
             L_inv, info = scipy.linalg.lapack.dtrtri(L, lower=1)
             V = np.einsum("de,ne->dn", L_inv, cov_psi)
             new.weight_mean_ = mean + np.einsum("dn,d->n", V, L_inv @ innovation)
-            new.weight_cov_ = cov - np.einsum("dn,dm->nm", V, V)
+            # Sigma_w - V^T V in one dgemm (cov is symmetric, so the transposed Fortran result
+            # is the C-ordered answer)
+            new.weight_cov_ = scipy.linalg.blas.dgemm(
+                -1.0, V, V, beta=1.0, c=cov, trans_a=1).T
         except np.linalg.LinAlgError:  # singular gram: already conditioned at this phase
             gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
             new.weight_mean_ = mean + gain_t.T @ innovation

@@ -35,7 +35,7 @@ def forcing(z, weights, centers, widths):
 
 def quintic(coefficients, t, tau):
     """Moving goal and its derivatives; the final goal at rest after tau."""
-    if t > tau:
+    if t > tau * (1.0 + 1e-9):  # the margin absorbs round-off of accumulated step times
         g = sum(coefficients[k] * tau**k for k in range(6))
         return g, np.zeros_like(g), np.zeros_like(g)
     g = sum(coefficients[k] * t**k for k in range(6))

@@ -412,7 +412,10 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
 
     def _fit(self, T: np.ndarray, Y: np.ndarray, allow_final_velocity: bool,
              regularization_coefficient: float) -> None:
-        Yd, Ydd = demo_derivatives(T, Y, allow_final_velocity, self._goal_mode == 1)
+        # the final-velocity DMP needs accurate end derivatives: they are meta-parameters
+        moving_goal = self._goal_mode == 1
+        Yd, Ydd = demo_derivatives(T, Y, allow_final_velocity, moving_goal,
+                                   edge_order=2 if moving_goal else 1)
         tau = T[-1] - T[0]
         self._configure_from_demo(Y, Yd, Ydd)
         F = self._forces(T, Y, Yd, Ydd, tau)
@@ -616,8 +619,9 @@ class DMPWithFinalVelocity(_DMPFamily):
             f_t = \tau^2 \ddot{y}_t - \alpha_y \left(\beta_y (g_m - y_t)
             + \tau (\dot g_m - \dot y_t)\right) - \tau^2 \ddot g_m
 
-        Derivatives by central differences (the old library used forward differences,
-        which lag by half a step); the final velocity and acceleration are kept.
+        Derivatives by central differences with second-order one-sided ones at the ends
+        (the old library used forward differences, which lag by half a step); the final
+        velocity and acceleration are kept.
 
         Parameters
         ----------

@@ -38,11 +38,12 @@ def demo_derivatives(
     Y: np.ndarray,
     allow_final_velocity: bool = False,
     allow_final_acceleration: bool = False,
+    edge_order: int = 1,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Velocities and accelerations of a demonstration by central differences.
 
-    Second-order central differences inside and second-order one-sided ones at the ends
-    (``numpy.gradient`` with ``edge_order=2``).
+    Second-order central differences inside, one-sided differences of order
+    ``edge_order`` at the ends (``numpy.gradient``).
     The final velocity and acceleration are set to zero unless allowed (a DMP with a final
     velocity keeps both: they are meta-parameters of its moving goal).
 
@@ -50,10 +51,10 @@ def demo_derivatives(
     -------
     Yd, Ydd : array, shape (n_steps, n_dims)
     """
-    Yd = np.gradient(Y, T, axis=0, edge_order=2)
+    Yd = np.gradient(Y, T, axis=0, edge_order=edge_order)
     if not allow_final_velocity:
         Yd[-1] = 0.0
-    Ydd = np.gradient(Yd, T, axis=0, edge_order=2)
+    Ydd = np.gradient(Yd, T, axis=0, edge_order=edge_order)
     if not allow_final_acceleration:
         Ydd[-1] = 0.0
     return Yd, Ydd

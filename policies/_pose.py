@@ -11,8 +11,10 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_positive
+from mp_gym.policies._time_grid import time_grid
 
 __all__ = [
+    "angular_velocities",
     "check_poses",
     "check_quaternions",
     "minimum_jerk_phase",
@@ -125,6 +127,34 @@ def _make_continuous(q: np.ndarray) -> np.ndarray:
     return q
 
 
+def angular_velocities(T: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    r"""Angular velocities (base frame) of a quaternion sequence by central differences.
+
+    .. math:: \omega_t = \operatorname{Log}(q_{t+1} \otimes \bar q_{t-1}) / (t_{t+1} - t_{t-1})
+
+    one-sided at both ends. Sign flips between samples do not matter (the logarithm takes
+    the short way).
+
+    Parameters
+    ----------
+    T : ndarray, shape (n_steps,)
+        Strictly increasing times (checked by the caller).
+    Q : ndarray, shape (n_steps, 4)
+        Unit quaternions (checked by the caller).
+
+    Returns
+    -------
+    omega : ndarray, shape (n_steps, 3)
+    """
+    omega = np.empty((len(Q), 3))
+    omega[1:-1] = (quaternion_log(quaternion_product(Q[2:], quaternion_conjugate(Q[:-2])))
+                   / (T[2:] - T[:-2])[:, None])
+    omega[0] = quaternion_log(quaternion_product(Q[1], quaternion_conjugate(Q[0]))) / (T[1] - T[0])
+    omega[-1] = (quaternion_log(quaternion_product(Q[-1], quaternion_conjugate(Q[-2])))
+                 / (T[-1] - T[-2]))
+    return omega
+
+
 # --- transforms -----------------------------------------------------------------------------
 
 
@@ -232,17 +262,6 @@ def relative_pose(pose_a: npt.ArrayLike, pose_b: npt.ArrayLike) -> np.ndarray:
 # --- minimum-jerk trajectories --------------------------------------------------------------
 
 
-def _time_grid(run_t: float, dt: float) -> np.ndarray:
-    # step times: accumulate t += dt as step() does; a final partial step ends at run_t
-    try:
-        from ._time_grid import time_grid
-    except ImportError:  # pragma: no cover - the shared helper lands with the DMP core
-        n = int(np.floor(run_t / dt + 1e-9))
-        T = np.arange(n + 1) * dt
-        return T if abs(T[-1] - run_t) <= 1e-9 * max(1.0, run_t) else np.append(T, run_t)
-    return time_grid(run_t, dt)
-
-
 def minimum_jerk_phase(T: npt.ArrayLike, execution_time: float) -> tuple[np.ndarray, np.ndarray]:
     r"""Minimum-jerk phase :math:`s(t)` and its time derivative (Flash and Hogan 1985).
 
@@ -307,7 +326,7 @@ def minimum_jerk_pose_trajectory(
     goal = check_poses(goal_pose, "goal_pose", ndim=1)
     tau = check_positive(execution_time, "execution_time")
     step = check_positive(dt, "dt")
-    T = _time_grid(tau, step)
+    T = time_grid(tau, step)
     s, sd = minimum_jerk_phase(T, tau)
     rotvec = quaternion_log(quaternion_product(goal[3:], quaternion_conjugate(start[3:])))
     P = np.empty((len(T), 7))

@@ -1,0 +1,511 @@
+# Compiled inner loop of the Cartesian controller (see _controller.py for the documentation).
+# Serial-chain forward kinematics and Jacobian, damped least squares with nullspace posture,
+# and MuJoCo physics steps called through the C function pointer of mj_step, so one env step
+# (frame_skip physics steps) runs without Python in between.
+
+from libc.math cimport atan2, cos, fabs, isfinite, sin, sqrt
+
+import numpy as np
+
+cdef enum:
+    MAXARM = 2
+    MAXJ = 8
+    MAXL = 24
+
+ctypedef void (*mj_step_fn)(const void* m, void* d) noexcept nogil
+
+
+cdef inline void quat2mat(const double* q, double* R) noexcept nogil:
+    cdef double w = q[0], x = q[1], y = q[2], z = q[3]
+    R[0] = 1 - 2 * (y * y + z * z); R[1] = 2 * (x * y - w * z); R[2] = 2 * (x * z + w * y)
+    R[3] = 2 * (x * y + w * z); R[4] = 1 - 2 * (x * x + z * z); R[5] = 2 * (y * z - w * x)
+    R[6] = 2 * (x * z - w * y); R[7] = 2 * (y * z + w * x); R[8] = 1 - 2 * (x * x + y * y)
+
+
+cdef inline void mat2quat(const double* R, double* q) noexcept nogil:
+    cdef double tr = R[0] + R[4] + R[8], s
+    if tr > 0:
+        s = 0.5 / sqrt(tr + 1.0)
+        q[0] = 0.25 / s; q[1] = (R[7] - R[5]) * s; q[2] = (R[2] - R[6]) * s
+        q[3] = (R[3] - R[1]) * s
+    elif R[0] > R[4] and R[0] > R[8]:
+        s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8])
+        q[0] = (R[7] - R[5]) / s; q[1] = 0.25 * s; q[2] = (R[1] + R[3]) / s
+        q[3] = (R[2] + R[6]) / s
+    elif R[4] > R[8]:
+        s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8])
+        q[0] = (R[2] - R[6]) / s; q[1] = (R[1] + R[3]) / s; q[2] = 0.25 * s
+        q[3] = (R[5] + R[7]) / s
+    else:
+        s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4])
+        q[0] = (R[3] - R[1]) / s; q[1] = (R[2] + R[6]) / s; q[2] = (R[5] + R[7]) / s
+        q[3] = 0.25 * s
+    if q[0] < 0:
+        q[0] = -q[0]; q[1] = -q[1]; q[2] = -q[2]; q[3] = -q[3]
+
+
+cdef inline void quat_mul(const double* a, const double* b, double* out) noexcept nogil:
+    cdef double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    cdef double x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    cdef double y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    cdef double z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+    out[0] = w; out[1] = x; out[2] = y; out[3] = z
+
+
+cdef inline void quat_log(const double* a, const double* b, double* r) noexcept nogil:
+    """Rotation vector r with exp(r) * b = a (world-frame difference a * b^-1)."""
+    cdef double binv[4]
+    cdef double d[4]
+    binv[0] = b[0]; binv[1] = -b[1]; binv[2] = -b[2]; binv[3] = -b[3]
+    quat_mul(a, binv, d)
+    if d[0] < 0:
+        d[0] = -d[0]; d[1] = -d[1]; d[2] = -d[2]; d[3] = -d[3]
+    cdef double n = sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
+    cdef double f
+    if n < 1e-12:
+        f = 2.0 / d[0] if d[0] > 0 else 2.0
+    else:
+        f = 2.0 * atan2(n, d[0]) / n
+    r[0] = f * d[1]; r[1] = f * d[2]; r[2] = f * d[3]
+
+
+cdef inline void quat_exp(const double* r, double s, double* q) noexcept nogil:
+    cdef double a = s * sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    cdef double f
+    if a < 1e-12:
+        q[0] = 1.0; f = 0.5 * s
+    else:
+        q[0] = cos(0.5 * a); f = sin(0.5 * a) * s / a
+    q[1] = f * r[0]; q[2] = f * r[1]; q[3] = f * r[2]
+
+
+cdef inline void mat_mul3(const double* A, const double* B, double* C) noexcept nogil:
+    cdef int i, j
+    for i in range(3):
+        for j in range(3):
+            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j]
+
+
+cdef inline void mat_vec3(const double* A, const double* v, double* out) noexcept nogil:
+    out[0] = A[0] * v[0] + A[1] * v[1] + A[2] * v[2]
+    out[1] = A[3] * v[0] + A[4] * v[1] + A[5] * v[2]
+    out[2] = A[6] * v[0] + A[7] * v[1] + A[8] * v[2]
+
+
+cdef inline void axis_rot(const double* u, double t, double* R) noexcept nogil:
+    cdef double c = cos(t), s = sin(t), v = 1.0 - c
+    R[0] = c + u[0] * u[0] * v; R[1] = u[0] * u[1] * v - u[2] * s
+    R[2] = u[0] * u[2] * v + u[1] * s
+    R[3] = u[1] * u[0] * v + u[2] * s; R[4] = c + u[1] * u[1] * v
+    R[5] = u[1] * u[2] * v - u[0] * s
+    R[6] = u[2] * u[0] * v - u[1] * s; R[7] = u[2] * u[1] * v + u[0] * s
+    R[8] = c + u[2] * u[2] * v
+
+
+cdef int cholesky_solve6(double* A, double* b) noexcept nogil:
+    """Solve A x = b in place (A symmetric positive definite 6x6, overwritten by L)."""
+    cdef int i, j, k
+    cdef double s
+    for j in range(6):
+        s = A[6 * j + j]
+        for k in range(j):
+            s -= A[6 * j + k] * A[6 * j + k]
+        if s <= 0:
+            return -1
+        A[6 * j + j] = sqrt(s)
+        for i in range(j + 1, 6):
+            s = A[6 * i + j]
+            for k in range(j):
+                s -= A[6 * i + k] * A[6 * j + k]
+            A[6 * i + j] = s / A[6 * j + j]
+    for i in range(6):
+        s = b[i]
+        for k in range(i):
+            s -= A[6 * i + k] * b[k]
+        b[i] = s / A[6 * i + i]
+    for i in range(5, -1, -1):
+        s = b[i]
+        for k in range(i + 1, 6):
+            s -= A[6 * k + i] * b[k]
+        b[i] = s / A[6 * i + i]
+    return 0
+
+
+cdef class ControllerKernel:
+    cdef public int narm
+    cdef int nlink[MAXARM]
+    cdef int nj[MAXARM]
+    cdef double link_pos[MAXARM][MAXL][3]
+    cdef double link_rot[MAXARM][MAXL][9]
+    cdef int link_jnt[MAXARM][MAXL]
+    cdef double jnt_anchor[MAXARM][MAXJ][3]
+    cdef double jnt_axis[MAXARM][MAXJ][3]
+    cdef double jnt_ref[MAXARM][MAXJ]
+    cdef double base_pos[MAXARM][3]
+    cdef double base_rot[MAXARM][9]
+    cdef double site_pos[MAXARM][3]
+    cdef double site_rot[MAXARM][9]
+    cdef double q[MAXARM][MAXJ]
+    cdef double qd[MAXARM][MAXJ]
+    cdef double qrest[MAXARM][MAXJ]
+    cdef double qlo[MAXARM][MAXJ]
+    cdef double qhi[MAXARM][MAXJ]
+    cdef double vmax[MAXARM][MAXJ]
+    cdef double kvkp[MAXARM][MAXJ]
+    cdef int qpos_adr[MAXARM][MAXJ]
+    cdef int dof_adr[MAXARM][MAXJ]
+    cdef int act_id[MAXARM][MAXJ]
+    cdef double tgt_pos[MAXARM][3]
+    cdef double tgt_quat[MAXARM][4]
+    cdef double residual[MAXARM][2]
+    cdef double manip[MAXARM]
+    cdef public double gain, damping, ns_gain, dt
+    cdef double[::1] qpos
+    cdef double[::1] qvel
+    cdef double[::1] ctrl
+    cdef int nq
+    cdef int nu
+    cdef void* m_ptr
+    cdef void* d_ptr
+    cdef mj_step_fn step_fn
+
+    def __init__(self, size_t step_address, size_t model_address, size_t data_address,
+                 double[::1] qpos, double[::1] qvel, double[::1] ctrl, list arms,
+                 double gain, double damping, double ns_gain, double dt):
+        self.step_fn = <mj_step_fn> step_address
+        self.m_ptr = <void*> model_address
+        self.d_ptr = <void*> data_address
+        self.qpos = qpos
+        self.qvel = qvel
+        self.ctrl = ctrl
+        self.nq = qpos.shape[0]
+        self.nu = ctrl.shape[0]
+        self.gain = gain
+        self.damping = damping
+        self.ns_gain = ns_gain
+        self.dt = dt
+        if not 1 <= len(arms) <= MAXARM:
+            raise ValueError(f"the controller supports 1 or {MAXARM} arms; got {len(arms)}")
+        self.narm = len(arms)
+        cdef int a, i, k
+        for a in range(self.narm):
+            arm = arms[a]
+            nl = len(arm["link_pos"])
+            nj = len(arm["qpos_adr"])
+            if nl > MAXL or nj > MAXJ:
+                raise ValueError(f"at most {MAXL} chain bodies and {MAXJ} joints per arm")
+            self.nlink[a] = nl
+            self.nj[a] = nj
+            for i in range(nl):
+                self.link_jnt[a][i] = arm["link_jnt"][i]
+                for k in range(3):
+                    self.link_pos[a][i][k] = arm["link_pos"][i][k]
+                for k in range(9):
+                    self.link_rot[a][i][k] = arm["link_rot"][i][k]
+            for i in range(nj):
+                self.jnt_ref[a][i] = arm["jnt_ref"][i]
+                self.qrest[a][i] = arm["rest"][i]
+                self.qlo[a][i] = arm["lo"][i]
+                self.qhi[a][i] = arm["hi"][i]
+                self.vmax[a][i] = arm["vmax"][i]
+                self.kvkp[a][i] = arm["kvkp"][i]
+                self.qpos_adr[a][i] = arm["qpos_adr"][i]
+                self.dof_adr[a][i] = arm["dof_adr"][i]
+                self.act_id[a][i] = arm["act_id"][i]
+                for k in range(3):
+                    self.jnt_anchor[a][i][k] = arm["jnt_anchor"][i][k]
+                    self.jnt_axis[a][i][k] = arm["jnt_axis"][i][k]
+            for k in range(3):
+                self.base_pos[a][k] = arm["base_pos"][k]
+                self.site_pos[a][k] = arm["site_pos"][k]
+            for k in range(9):
+                self.base_rot[a][k] = arm["base_rot"][k]
+                self.site_rot[a][k] = arm["site_rot"][k]
+
+    # ----------------------------------------------------------------- kinematics
+    cdef void _fk(self, int a, const double* qv, double* p, double* R,
+                  double* axes, double* anchors) noexcept nogil:
+        cdef double Rtmp[9]
+        cdef double Rj[9]
+        cdef double v[3]
+        cdef int i, j, k
+        for k in range(3):
+            p[k] = self.base_pos[a][k]
+        for k in range(9):
+            R[k] = self.base_rot[a][k]
+        for i in range(self.nlink[a]):
+            mat_vec3(R, &self.link_pos[a][i][0], v)
+            p[0] += v[0]; p[1] += v[1]; p[2] += v[2]
+            mat_mul3(R, &self.link_rot[a][i][0], Rtmp)
+            for k in range(9):
+                R[k] = Rtmp[k]
+            j = self.link_jnt[a][i]
+            if j >= 0:
+                mat_vec3(R, &self.jnt_anchor[a][j][0], v)
+                v[0] += p[0]; v[1] += p[1]; v[2] += p[2]
+                if anchors != NULL:
+                    anchors[3 * j] = v[0]; anchors[3 * j + 1] = v[1]; anchors[3 * j + 2] = v[2]
+                    mat_vec3(R, &self.jnt_axis[a][j][0], &axes[3 * j])
+                axis_rot(&self.jnt_axis[a][j][0], qv[j] - self.jnt_ref[a][j], Rj)
+                mat_mul3(R, Rj, Rtmp)
+                for k in range(9):
+                    R[k] = Rtmp[k]
+                mat_vec3(R, &self.jnt_anchor[a][j][0], Rj)
+                p[0] = v[0] - Rj[0]; p[1] = v[1] - Rj[1]; p[2] = v[2] - Rj[2]
+        mat_vec3(R, &self.site_pos[a][0], v)
+        p[0] += v[0]; p[1] += v[1]; p[2] += v[2]
+        mat_mul3(R, &self.site_rot[a][0], Rtmp)
+        for k in range(9):
+            R[k] = Rtmp[k]
+
+    cdef void _jac(self, int a, const double* p, const double* axes, const double* anchors,
+                   double* J) noexcept nogil:
+        """J is 6 x nj row-major (linear rows 0-2, angular rows 3-5)."""
+        cdef int j, n = self.nj[a]
+        cdef double rx, ry, rz
+        for j in range(n):
+            rx = p[0] - anchors[3 * j]; ry = p[1] - anchors[3 * j + 1]
+            rz = p[2] - anchors[3 * j + 2]
+            J[j] = axes[3 * j + 1] * rz - axes[3 * j + 2] * ry
+            J[n + j] = axes[3 * j + 2] * rx - axes[3 * j] * rz
+            J[2 * n + j] = axes[3 * j] * ry - axes[3 * j + 1] * rx
+            J[3 * n + j] = axes[3 * j]
+            J[4 * n + j] = axes[3 * j + 1]
+            J[5 * n + j] = axes[3 * j + 2]
+
+    # ------------------------------------------------------------- one DLS update
+    cdef void _update(self, int a, const double* pd, const double* quatd,
+                      const double* vd) noexcept nogil:
+        cdef double p[3]
+        cdef double R[9]
+        cdef double quat[4]
+        cdef double axes[3 * MAXJ]
+        cdef double anchors[3 * MAXJ]
+        cdef double J[6 * MAXJ]
+        cdef double A[36]
+        cdef double r[6]
+        cdef double eo[3]
+        cdef double z[MAXJ]
+        cdef double qdot[MAXJ]
+        cdef int i, j, k, n = self.nj[a]
+        cdef double s, scale, qn, det
+        self._fk(a, &self.q[a][0], p, R, axes, anchors)
+        self._jac(a, p, axes, anchors, J)
+        mat2quat(R, quat)
+        quat_log(quatd, quat, eo)
+        for k in range(3):
+            r[k] = vd[k] + self.gain * (pd[k] - p[k])
+            r[3 + k] = vd[3 + k] + self.gain * eo[k]
+        for j in range(n):
+            z[j] = self.ns_gain * (self.qrest[a][j] - self.q[a][j])
+        for i in range(6):
+            s = 0.0
+            for j in range(n):
+                s += J[i * n + j] * z[j]
+            r[i] -= s
+        for i in range(6):
+            for k in range(i + 1):
+                s = 0.0
+                for j in range(n):
+                    s += J[i * n + j] * J[k * n + j]
+                A[6 * i + k] = s
+                A[6 * k + i] = s
+            A[6 * i + i] += self.damping * self.damping
+        cholesky_solve6(A, r)
+        det = 1.0
+        for i in range(6):
+            det *= A[6 * i + i]
+        self.manip[a] = det  # sqrt(det(J J^T + lambda^2 I))
+        scale = 1.0
+        for j in range(n):
+            s = z[j]
+            for i in range(6):
+                s += J[i * n + j] * r[i]
+            qdot[j] = s
+            if fabs(s) * scale > self.vmax[a][j]:
+                scale = self.vmax[a][j] / fabs(s)
+        for j in range(n):
+            qn = self.q[a][j] + scale * qdot[j] * self.dt
+            if qn < self.qlo[a][j]:
+                qn = self.qlo[a][j]
+            elif qn > self.qhi[a][j]:
+                qn = self.qhi[a][j]
+            self.qd[a][j] = (qn - self.q[a][j]) / self.dt
+            self.q[a][j] = qn
+            if self.act_id[a][j] >= 0:
+                self.ctrl[self.act_id[a][j]] = qn + self.kvkp[a][j] * self.qd[a][j]
+
+    cdef void _residual(self, int a, const double* pd, const double* quatd) noexcept nogil:
+        cdef double p[3]
+        cdef double R[9]
+        cdef double quat[4]
+        cdef double eo[3]
+        self._fk(a, &self.q[a][0], p, R, NULL, NULL)
+        mat2quat(R, quat)
+        quat_log(quatd, quat, eo)
+        self.residual[a][0] = sqrt((pd[0] - p[0]) ** 2 + (pd[1] - p[1]) ** 2 + (pd[2] - p[2]) ** 2)
+        self.residual[a][1] = sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
+
+    cdef int _physics_step(self) noexcept nogil:
+        cdef int i
+        self.step_fn(self.m_ptr, self.d_ptr)
+        for i in range(self.nq):
+            if not isfinite(self.qpos[i]):
+                return 1
+        return 0
+
+    # --------------------------------------------------------------- Python API
+    def set_reference(self, int a, double[::1] q):
+        cdef int j
+        for j in range(self.nj[a]):
+            self.q[a][j] = q[j]
+            self.qd[a][j] = 0.0
+
+    def set_reference_from_data(self):
+        """q_ref <- measured q for every arm, targets <- FK(q_ref)."""
+        cdef int a, j
+        cdef double R[9]
+        for a in range(self.narm):
+            for j in range(self.nj[a]):
+                self.q[a][j] = self.qpos[self.qpos_adr[a][j]]
+                self.qd[a][j] = 0.0
+            self._fk(a, &self.q[a][0], &self.tgt_pos[a][0], R, NULL, NULL)
+            mat2quat(R, &self.tgt_quat[a][0])
+
+    def reference(self, int a):
+        return np.array([self.q[a][j] for j in range(self.nj[a])]), np.array(
+            [self.qd[a][j] for j in range(self.nj[a])])
+
+    def target(self, int a):
+        return (np.array([self.tgt_pos[a][k] for k in range(3)]),
+                np.array([self.tgt_quat[a][k] for k in range(4)]))
+
+    def set_target(self, int a, double[::1] pos, double[::1] quat):
+        cdef int k
+        for k in range(3):
+            self.tgt_pos[a][k] = pos[k]
+        for k in range(4):
+            self.tgt_quat[a][k] = quat[k]
+
+    def fk(self, int a, double[::1] q, double[::1] pos_out, double[::1] quat_out,
+           double[:, ::1] jac_out=None):
+        cdef double R[9]
+        cdef double axes[3 * MAXJ]
+        cdef double anchors[3 * MAXJ]
+        cdef double J[6 * MAXJ]
+        cdef int i, j
+        self._fk(a, &q[0], &pos_out[0], R, axes, anchors)
+        mat2quat(R, &quat_out[0])
+        if jac_out is not None:
+            self._jac(a, &pos_out[0], axes, anchors, J)
+            for i in range(6):
+                for j in range(self.nj[a]):
+                    jac_out[i, j] = J[i * self.nj[a] + j]
+
+    def tcp_state(self, double[:, ::1] out):
+        """Measured TCP state per arm: out[a] = (pos 3, quat wxyz 4, lin vel 3, ang vel 3)."""
+        cdef double q[MAXJ]
+        cdef double R[9]
+        cdef double axes[3 * MAXJ]
+        cdef double anchors[3 * MAXJ]
+        cdef double J[6 * MAXJ]
+        cdef int a, i, j, n
+        cdef double s
+        with nogil:
+            for a in range(self.narm):
+                n = self.nj[a]
+                for j in range(n):
+                    q[j] = self.qpos[self.qpos_adr[a][j]]
+                self._fk(a, q, &out[a, 0], R, axes, anchors)
+                mat2quat(R, &out[a, 3])
+                self._jac(a, &out[a, 0], axes, anchors, J)
+                for i in range(6):
+                    s = 0.0
+                    for j in range(n):
+                        s += J[i * n + j] * self.qvel[self.dof_adr[a][j]]
+                    out[a, 7 + i] = s
+
+    def step_to(self, double[:, ::1] pos, double[:, ::1] quat, int nsub):
+        """Interpolate every arm's target to (pos, quat) over nsub physics steps; 0 if ok."""
+        cdef double p0[MAXARM][3]
+        cdef double q0[MAXARM][4]
+        cdef double rv[MAXARM][3]
+        cdef double vd[MAXARM][6]
+        cdef double pd[3]
+        cdef double dq[4]
+        cdef double qd[4]
+        cdef double T = nsub * self.dt
+        cdef double s
+        cdef int a, k, i, status = 0
+        with nogil:
+            for a in range(self.narm):
+                for k in range(3):
+                    p0[a][k] = self.tgt_pos[a][k]
+                    vd[a][k] = (pos[a, k] - p0[a][k]) / T
+                for k in range(4):
+                    q0[a][k] = self.tgt_quat[a][k]
+                quat_log(&quat[a, 0], &q0[a][0], &rv[a][0])
+                for k in range(3):
+                    vd[a][3 + k] = rv[a][k] / T
+            for i in range(1, nsub + 1):
+                s = i / <double> nsub
+                for a in range(self.narm):
+                    for k in range(3):
+                        pd[k] = p0[a][k] + s * (pos[a, k] - p0[a][k])
+                    quat_exp(&rv[a][0], s, dq)
+                    quat_mul(dq, &q0[a][0], qd)
+                    self._update(a, pd, qd, &vd[a][0])
+                if self._physics_step():
+                    status = 1
+                    break
+            for a in range(self.narm):
+                for k in range(3):
+                    self.tgt_pos[a][k] = pos[a, k]
+                for k in range(4):
+                    self.tgt_quat[a][k] = quat[a, k]
+        return status
+
+    def track(self, double[:, :, ::1] pos, double[:, :, ::1] quat, double[:, :, ::1] vel,
+              bint physics, double[:, :, ::1] q_out, double[:, :, ::1] qd_out,
+              double[:, :, ::1] res_out, double[:, ::1] manip_out, double[:, ::1] ctrl_out):
+        """Follow sampled poses, one sample per physics step (kinematics only if not physics).
+
+        Returns the number of steps done (< n if the physics diverged).
+        """
+        cdef int n = pos.shape[0], i, a, j, k, done = n
+        with nogil:
+            for i in range(n):
+                for a in range(self.narm):
+                    self._update(a, &pos[i, a, 0], &quat[i, a, 0], &vel[i, a, 0])
+                    self._residual(a, &pos[i, a, 0], &quat[i, a, 0])
+                    for j in range(self.nj[a]):
+                        q_out[i, a, j] = self.q[a][j]
+                        qd_out[i, a, j] = self.qd[a][j]
+                    res_out[i, a, 0] = self.residual[a][0]
+                    res_out[i, a, 1] = self.residual[a][1]
+                    manip_out[i, a] = self.manip[a]
+                for k in range(self.nu):
+                    ctrl_out[i, k] = self.ctrl[k]
+                if physics and self._physics_step():
+                    done = i
+                    break
+            for a in range(self.narm):
+                for k in range(3):
+                    self.tgt_pos[a][k] = pos[n - 1, a, k]
+                for k in range(4):
+                    self.tgt_quat[a][k] = quat[n - 1, a, k]
+        return done
+
+    def play(self, double[:, ::1] ctrl_seq, double[:, ::1] qpos_out):
+        """Run physics with a precomputed ctrl sequence; records qpos after each step."""
+        cdef int n = ctrl_seq.shape[0], i, k, done = n
+        with nogil:
+            for i in range(n):
+                for k in range(self.nu):
+                    self.ctrl[k] = ctrl_seq[i, k]
+                if self._physics_step():
+                    done = i
+                    break
+                for k in range(self.nq):
+                    qpos_out[i, k] = self.qpos[k]
+        return done

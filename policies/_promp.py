@@ -24,7 +24,6 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
-import scipy.linalg.blas
 import scipy.linalg.lapack
 
 from mp_gym._checks import check_array, check_int, check_real, check_vector
@@ -375,10 +374,10 @@ class ProMP(Persistent):
         s = check_real(t, "t") / check_real(t_max, "t_max")
         phi = _rbf_basis(np.array([s]), M)[0][0]
         mean, cov = self.weight_mean_, self.weight_cov_
-        # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D). The products are
-        # einsum loops, not BLAS: with these thin shapes OpenBLAS's threading cost up to 20x on
-        # a loaded 2-core machine.
-        cov_psi = np.einsum("nm,m->n", cov.reshape(D * M * D, M), phi).reshape(D * M, D)
+        # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D). Thin products use
+        # einsum or single-threaded blocks: OpenBLAS's threaded trsm/gemm for these shapes cost
+        # up to 30x on a loaded 2-core machine.
+        cov_psi = (cov.reshape(D * M * D, M) @ phi).reshape(D * M, D)
         gram = np.einsum("dme,m->de", cov_psi.reshape(D, M, D), phi) + cov_y
         innovation = y - np.einsum("dm,m->d", mean.reshape(D, M), phi)
         new = ProMP(D, M)
@@ -388,10 +387,7 @@ class ProMP(Persistent):
             L_inv, info = scipy.linalg.lapack.dtrtri(L, lower=1)
             V = np.einsum("de,ne->dn", L_inv, cov_psi)
             new.weight_mean_ = mean + np.einsum("dn,d->n", V, L_inv @ innovation)
-            # Sigma_w - V^T V in one dgemm (cov is symmetric, so the transposed Fortran result
-            # is the C-ordered answer)
-            new.weight_cov_ = scipy.linalg.blas.dgemm(
-                -1.0, V, V, beta=1.0, c=cov, trans_a=1).T
+            new.weight_cov_ = _minus_gram(cov, V)
         except np.linalg.LinAlgError:  # singular gram: already conditioned at this phase
             gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
             new.weight_mean_ = mean + gain_t.T @ innovation
@@ -420,6 +416,21 @@ class ProMP(Persistent):
         T = np.linspace(0.0, 1.0, 21)
         Ys = np.sin(np.pi * T)[None, :, None] * rng.uniform(0.5, 1.5, (5, 1, 2))
         return cls(n_dims=2, n_weights_per_dim=4).imitate(T, Ys, n_iter=20)
+
+
+def _minus_gram(cov: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``cov - V.T @ V`` for a thin ``V`` (k x N), in row blocks.
+
+    Each block is small enough that OpenBLAS runs it on one thread: on a loaded 2-core
+    machine its threaded gemm for this shape took 3.5 ms instead of 0.1 ms.
+    """
+    n = cov.shape[0]
+    out = np.empty_like(cov)
+    block = max(8, 200_000 // max(1, n * V.shape[0]))
+    for i in range(0, n, block):
+        np.matmul(V[:, i:i + block].T, V, out=out[i:i + block])
+    np.subtract(cov, out, out=out)
+    return out
 
 
 def _as_random_state(random_state: Any) -> Any:

@@ -40,6 +40,30 @@ __all__ = [
 ]
 
 # --- Cartesian and dual Cartesian DMPs, pose toolkit (issue: Cartesian DMPs) ---
+from mp_gym.policies._cartesian_dmp import CartesianDMP
+from mp_gym.policies._dual_cartesian_dmp import DualCartesianDMP
+from mp_gym.policies._dual_coupling import (
+    CouplingTermDualCartesianDistance,
+    CouplingTermDualCartesianPose,
+    CouplingTermDualCartesianTrajectory,
+)
+from mp_gym.policies._pose import (
+    minimum_jerk_pose_trajectory,
+    object_frame_grasp_trajectories,
+    panel_grasp_poses,
+    panel_rotation_demo,
+    poses_to_transforms,
+    relative_pose,
+    transforms_to_poses,
+)
+from mp_gym.policies._pose_dmp import CARTESIAN_STEP_FUNCTIONS
+
+__all__ += [  # Cartesian and dual Cartesian DMPs, pose toolkit
+    "CARTESIAN_STEP_FUNCTIONS", "CartesianDMP", "CouplingTermDualCartesianDistance",
+    "CouplingTermDualCartesianPose", "CouplingTermDualCartesianTrajectory", "DualCartesianDMP",
+    "minimum_jerk_pose_trajectory", "object_frame_grasp_trajectories", "panel_grasp_poses",
+    "panel_rotation_demo", "poses_to_transforms", "relative_pose", "transforms_to_poses",
+]
 
 # --- ProMP, contextual ProMP, ProDMP, persistence (issue: ProMP) ---
 from ._persistence import (

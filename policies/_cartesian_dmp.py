@@ -6,9 +6,9 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
-from mp_gym.policies._pose_dmp import _QUATERNION_STEP_FUNCTIONS, PoseDMPBase
 
 from mp_gym._checks import check_choice
+from mp_gym.policies._pose_dmp import _QUATERNION_STEP_FUNCTIONS, PoseDMPBase
 
 __all__ = ["CartesianDMP"]
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from mp_gym.policies._time_grid import time_grid
 
 from mp_gym._checks import check_array, check_positive
+from mp_gym.policies._time_grid import time_grid
 
 __all__ = [
     "angular_velocities",

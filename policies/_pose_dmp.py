@@ -7,6 +7,9 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.errors import MPGymError
 from mp_gym.policies import _cartesian_kernels
 from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
@@ -20,9 +23,6 @@ from mp_gym.policies._pose import (
     quaternion_product,
 )
 from mp_gym.policies._time_grid import time_grid
-
-from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import MPGymError
 
 __all__ = ["CARTESIAN_STEP_FUNCTIONS", "PoseDMPBase"]
 

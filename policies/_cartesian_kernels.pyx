@@ -254,8 +254,8 @@ cdef class _PythonCoupling:
 cdef int _call_python(_PythonCoupling adapter, const double* y, const double* yd,
                       double* cd, double* cdd) noexcept:
     cdef Py_ssize_t i, n = adapter.n_out
-    cdef double[::1] a
-    cdef double[::1] b
+    cdef const double[::1] a
+    cdef const double[::1] b
     try:
         memcpy(&adapter.y_view[0], y, adapter.y_view.shape[0] * sizeof(double))
         memcpy(&adapter.yd_view[0], yd, adapter.yd_view.shape[0] * sizeof(double))

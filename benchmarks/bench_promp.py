@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from mp_gym.policies import ProMP
 
 N_DEMOS, N_STEPS, N_WEIGHTS = 100, 101, 50
@@ -44,6 +43,64 @@ def median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
+def run_case(n_dims: int, OldProMP, repeats: int, quick: bool, rows: list) -> dict:
+    """Time one dimension count; append table rows; return the JSON record."""
+    T, Ys = demos(n_dims)
+    Ts = np.tile(T, (N_DEMOS, 1))
+    ours = ProMP(n_dims, N_WEIGHTS).imitate(T, Ys)
+    t_ours = median_time(lambda: ProMP(n_dims, N_WEIGHTS).imitate(T, Ys), repeats)
+    case: dict[str, object] = {"em_mp_gym_s": t_ours, "em_iterations": ours.n_iter_}
+    if OldProMP is not None:
+        note = f"median of {repeats} runs"
+        if n_dims == 1:
+            old = OldProMP(n_dims, N_WEIGHTS)
+            old.imitate(Ts, Ys.copy())
+            t_old = median_time(
+                lambda: OldProMP(n_dims, N_WEIGHTS).imitate(Ts, Ys.copy()), repeats)
+        elif not quick:
+            note = "one full run"
+            old = OldProMP(n_dims, N_WEIGHTS)
+            t0 = time.perf_counter()
+            old.imitate(Ts, Ys.copy())
+            t_old = time.perf_counter() - t0
+        else:
+            note = f"one EM iteration, scaled to {ours.n_iter_} iterations"
+            old = None
+            t1 = median_time(lambda: OldProMP(n_dims, N_WEIGHTS).imitate(
+                Ts, Ys.copy(), n_iter=1), 1)
+            t_old = t1 * ours.n_iter_
+        case.update(em_movement_primitives_s=t_old, em_ratio=t_old / t_ours,
+                    em_old_timing=note)
+        if old is not None:
+            case["max_abs_diff_mean"] = float(np.abs(old.weight_mean - ours.weight_mean).max())
+            case["max_abs_diff_cov"] = float(np.abs(old.weight_cov - ours.weight_cov).max())
+            case["max_abs_cov"] = float(np.abs(old.weight_cov).max())
+        rows.append((f"EM imitation, {n_dims} dim(s) [s]", t_old, t_ours, note))
+    else:
+        rows.append((f"EM imitation, {n_dims} dim(s) [s]", float("nan"), t_ours, ""))
+    if n_dims == 7:
+        y = ours.mean_trajectory(np.array([0.0, 0.5, 1.0]))[1] + 0.05
+        n_calls = 50 if quick else 300
+        t_c = median_time(lambda: [ours.condition_position(y, t=0.5) for _ in range(n_calls)],
+                          repeats) / n_calls
+        case["condition_mp_gym_s"] = t_c
+        if OldProMP is not None:
+            old_c = OldProMP(n_dims, N_WEIGHTS).from_weight_distribution(
+                ours.weight_mean.copy(), ours.weight_cov.copy())
+            t_co = median_time(
+                lambda: [old_c.condition_position(y, t=0.5) for _ in range(n_calls)],
+                repeats) / n_calls
+            a, b = ours.condition_position(y, t=0.5), old_c.condition_position(y, t=0.5)
+            case.update(condition_movement_primitives_s=t_co, condition_ratio=t_co / t_c,
+                        condition_max_abs_diff_mean=float(
+                            np.abs(a.weight_mean - b.weight_mean).max()),
+                        condition_max_abs_diff_cov=float(
+                            np.abs(a.weight_cov - b.weight_cov).max()))
+            rows.append(("condition_position, 7 dims [ms]", 1e3 * t_co, 1e3 * t_c,
+                         f"median of {repeats} x {n_calls} calls"))
+    return case
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repeats (smoke run)")
@@ -58,62 +115,10 @@ def main() -> int:
     results: dict[str, object] = {"quick": args.quick, "python": platform.python_version(),
                                   "n_demos": N_DEMOS, "n_steps": N_STEPS,
                                   "n_weights_per_dim": N_WEIGHTS, "cases": {}}
-    rows = []
+    rows: list = []
     for n_dims in (1, 7):
-        T, Ys = demos(n_dims)
-        Ts = np.tile(T, (N_DEMOS, 1))
-        ours = ProMP(n_dims, N_WEIGHTS).imitate(T, Ys)
-        t_ours = median_time(lambda: ProMP(n_dims, N_WEIGHTS).imitate(T, Ys), repeats)
-        case: dict[str, object] = {"em_mp_gym_s": t_ours, "em_iterations": ours.n_iter_}
-        if OldProMP is not None:
-            note = "median of %d runs" % repeats
-            if n_dims == 1:
-                old = OldProMP(n_dims, N_WEIGHTS)
-                old.imitate(Ts, Ys.copy())
-                t_old = median_time(
-                    lambda: OldProMP(n_dims, N_WEIGHTS).imitate(Ts, Ys.copy()), repeats)
-            elif not args.quick:
-                note = "one full run"
-                old = OldProMP(n_dims, N_WEIGHTS)
-                t0 = time.perf_counter()
-                old.imitate(Ts, Ys.copy())
-                t_old = time.perf_counter() - t0
-            else:
-                note = f"one EM iteration, scaled to {ours.n_iter_} iterations"
-                old = None
-                t1 = median_time(lambda: OldProMP(n_dims, N_WEIGHTS).imitate(
-                    Ts, Ys.copy(), n_iter=1), 1)
-                t_old = t1 * ours.n_iter_
-            case.update(em_movement_primitives_s=t_old, em_ratio=t_old / t_ours,
-                        em_old_timing=note)
-            if old is not None:
-                case["max_abs_diff_mean"] = float(np.abs(old.weight_mean - ours.weight_mean).max())
-                case["max_abs_diff_cov"] = float(np.abs(old.weight_cov - ours.weight_cov).max())
-                case["max_abs_cov"] = float(np.abs(old.weight_cov).max())
-            rows.append((f"EM imitation, {n_dims} dim(s) [s]", t_old, t_ours, note))
-        else:
-            rows.append((f"EM imitation, {n_dims} dim(s) [s]", float("nan"), t_ours, ""))
-        if n_dims == 7:
-            y = ours.mean_trajectory(np.array([0.0, 0.5, 1.0]))[1] + 0.05
-            n_calls = 50 if args.quick else 300
-            t_c = median_time(lambda: [ours.condition_position(y, t=0.5) for _ in range(n_calls)],
-                              repeats) / n_calls
-            case["condition_mp_gym_s"] = t_c
-            if OldProMP is not None:
-                old_c = OldProMP(n_dims, N_WEIGHTS).from_weight_distribution(
-                    ours.weight_mean.copy(), ours.weight_cov.copy())
-                t_co = median_time(
-                    lambda: [old_c.condition_position(y, t=0.5) for _ in range(n_calls)],
-                    repeats) / n_calls
-                a, b = ours.condition_position(y, t=0.5), old_c.condition_position(y, t=0.5)
-                case.update(condition_movement_primitives_s=t_co, condition_ratio=t_co / t_c,
-                            condition_max_abs_diff_mean=float(
-                                np.abs(a.weight_mean - b.weight_mean).max()),
-                            condition_max_abs_diff_cov=float(
-                                np.abs(a.weight_cov - b.weight_cov).max()))
-                rows.append(("condition_position, 7 dims [ms]", 1e3 * t_co, 1e3 * t_c,
-                             f"median of {repeats} x {n_calls} calls"))
-        results["cases"][f"{n_dims}d"] = case  # type: ignore[index]
+        results["cases"][f"{n_dims}d"] = run_case(  # type: ignore[index]
+            n_dims, OldProMP, repeats, args.quick, rows)
 
     print(f"{'case':36s} {'movement-primitives':>20s} {'mp_gym':>12s} {'ratio':>8s}  note")
     for name, old_t, new_t, note in rows:

@@ -41,7 +41,6 @@ from pathlib import Path
 from typing import Any, Self, TypeVar
 
 import numpy as np
-import yaml
 
 from mp_gym.errors import PersistenceError
 
@@ -333,8 +332,8 @@ def _load(parse: Callable[[bytes], Any], data: bytes, what: str) -> Persistent:
         tree = parse(data)
     except PersistenceError:
         raise
-    except (ValueError, TypeError, RecursionError, yaml.YAMLError, pickle.UnpicklingError,
-            EOFError, IndexError, KeyError, AttributeError, OverflowError) as exc:
+    except Exception as exc:
+        # are refused), so any failure of theirs means malformed input; they raise many types
         raise PersistenceError(f"not a valid {what} file: {exc}"[:500]) from exc
     try:
         return from_dict(tree)
@@ -356,6 +355,9 @@ def loads_json(data: bytes | str) -> Persistent:
     return _load(lambda b: json.loads(b, parse_constant=_reject_constant), data, "JSON")
 
 
+# PyYAML is a dependency of mp_gym but not of the primitives: import it on first use.
+
+
 def write_json(filename: str | os.PathLike[str], obj: Persistent) -> None:
     """Save ``obj`` as JSON (atomically: temporary file, then rename)."""
     _atomic_write(filename, dumps_json(obj))
@@ -366,8 +368,16 @@ def read_json(filename: str | os.PathLike[str]) -> Persistent:
     return loads_json(_read_bytes(filename))
 
 
+def _yaml() -> Any:
+    """PyYAML, imported on first use (``mp_gym.policies`` imports only numpy and scipy)."""
+    import yaml
+
+    return yaml
+
+
 def _safe_yaml(data: bytes | str) -> Any:
     """``yaml.safe_load`` that also refuses tags and aliases (no objects, no alias bombs)."""
+    yaml = _yaml()
     for event in yaml.parse(data, Loader=yaml.SafeLoader):
         if isinstance(event, yaml.AliasEvent):
             raise PersistenceError("YAML aliases are not allowed")
@@ -378,7 +388,7 @@ def _safe_yaml(data: bytes | str) -> Any:
 
 def dumps_yaml(obj: Persistent) -> bytes:
     """YAML bytes of ``obj.to_dict()`` (``yaml.safe_dump``)."""
-    return yaml.safe_dump(_to_payload(obj), sort_keys=False).encode("utf-8")
+    return _yaml().safe_dump(_to_payload(obj), sort_keys=False).encode("utf-8")
 
 
 def loads_yaml(data: bytes | str) -> Persistent:

@@ -72,6 +72,13 @@ def _rbf_basis(s: np.ndarray, n_weights_per_dim: int) -> tuple[np.ndarray, np.nd
     return phi, dphi
 
 
+def _rbf_point(s: float, n_weights_per_dim: int) -> np.ndarray:
+    """Normalised basis at one phase, shape (M,) (the fast path of :func:`_rbf_basis`)."""
+    centers = np.linspace(0.0, 1.0, n_weights_per_dim)
+    psi = np.exp((centers - s) ** 2 * (4.0 * n_weights_per_dim**2 * np.log(_OVERLAP)))
+    return psi / psi.sum()
+
+
 @register_persistent
 class ProMP(Persistent):
     """Probabilistic movement primitive (Paraschos et al. 2013).
@@ -171,7 +178,7 @@ class ProMP(Persistent):
 
     def _weights_matrix(self, w: np.ndarray) -> np.ndarray:
         """(..., D * M) -> (..., M, D) so that ``Phi @ W`` gives positions."""
-        shape = w.shape[:-1] + (self.n_dims, self.n_weights_per_dim)
+        shape = (*w.shape[:-1], self.n_dims, self.n_weights_per_dim)
         return np.swapaxes(w.reshape(shape), -1, -2)
 
     # --- single trajectories -------------------------------------------------------------
@@ -372,7 +379,7 @@ class ProMP(Persistent):
                 raise ValueError(f"`y_cov` must be a scalar or have shape ({D}, {D}); "
                                  f"got {cov_y.shape}")
         s = check_real(t, "t") / check_real(t_max, "t_max")
-        phi = _rbf_basis(np.array([s]), M)[0][0]
+        phi = _rbf_point(s, M)
         mean, cov = self.weight_mean_, self.weight_cov_
         # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D). Thin products use
         # einsum or single-threaded blocks: OpenBLAS's threaded trsm/gemm for these shapes cost
@@ -381,10 +388,12 @@ class ProMP(Persistent):
         gram = np.einsum("dme,m->de", cov_psi.reshape(D, M, D), phi) + cov_y
         innovation = y - np.einsum("dm,m->d", mean.reshape(D, M), phi)
         new = ProMP(D, M)
+        L, info = scipy.linalg.lapack.dpotrf(gram, lower=1, clean=1)
         try:
-            L = np.linalg.cholesky(gram)
+            if info != 0 or not np.all(np.isfinite(L)):
+                raise np.linalg.LinAlgError("innovation covariance is not positive definite")
             # K Psi_t^T Sigma_w = V^T V with V = L^{-1} (Sigma_w Psi_t)^T
-            L_inv, info = scipy.linalg.lapack.dtrtri(L, lower=1)
+            L_inv, _ = scipy.linalg.lapack.dtrtri(L, lower=1)
             V = np.einsum("de,ne->dn", L_inv, cov_psi)
             new.weight_mean_ = mean + np.einsum("dn,d->n", V, L_inv @ innovation)
             new.weight_cov_ = _minus_gram(cov, V)

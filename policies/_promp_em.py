@@ -86,7 +86,7 @@ def em_weight_distribution(
     cov = np.eye(N)
     variance = 1.0
     it = 0
-    for it in range(1, n_iter + 1):  # noqa: B007
+    for it in range(1, n_iter + 1):
         mean_old = mean
         prior_prec = spd_inverse(cov)
         prior_term = prior_prec @ mean
@@ -100,7 +100,7 @@ def em_weight_distribution(
         mean = all_means.mean(axis=0)
         centered = all_means - mean
         scatter = centered.T @ centered
-        for (_, b), m, C in zip(prepared, means, post_covs, strict=True):
+        for (_, b), C in zip(prepared, post_covs, strict=True):
             scatter += len(b) * C
         cov = scatter / n_demos
         cov = 0.5 * (cov + cov.T)

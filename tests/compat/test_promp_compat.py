@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
-from numpy.testing import assert_allclose
-
 from mp_gym.policies import ProMP, via_points
+from numpy.testing import assert_allclose
 
 mp_promp = pytest.importorskip("movement_primitives.promp")
 

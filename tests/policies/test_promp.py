@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from mp_gym.policies import ProMP, blend_promps, via_points
 from numpy.testing import assert_allclose
 
 from mp_gym.errors import NotImitatedError
-from mp_gym.policies import ProMP, blend_promps, via_points
 
 
 def _demos(rng, n_demos=30, n_steps=101, n_dims=2):
@@ -59,7 +59,7 @@ def test_imitate_returns_self_and_accepts_per_demo_times_and_lists():
 
 def test_inputs_are_not_mutated_and_integer_times_work():
     rng = np.random.default_rng(3)
-    T, Ys = _demos(rng, n_demos=5, n_steps=11)
+    _T, Ys = _demos(rng, n_demos=5, n_steps=11)
     T_int = np.arange(11)
     Ys_copy, T_copy = Ys.copy(), T_int.copy()
     promp = ProMP(2, 5).imitate(T_int, Ys)
@@ -74,7 +74,7 @@ def test_inputs_are_not_mutated_and_integer_times_work():
 
 
 def test_zero_covariance_conditioning_is_exact(fitted):
-    promp, T, _ = fitted
+    promp, _T, _ = fitted
     y = np.array([0.3, -0.2])
     cond = promp.condition_position(y, t=0.5, t_max=1.0)
     T_q = np.array([0.0, 0.5, 1.0])
@@ -85,7 +85,7 @@ def test_zero_covariance_conditioning_is_exact(fitted):
 
 
 def test_conditioning_with_noise_shrinks_variance(fitted):
-    promp, T, _ = fitted
+    promp, _T, _ = fitted
     cond = promp.condition_position([0.3, -0.2], y_cov=0.01 * np.eye(2), t=0.5)
     before = promp.var_trajectory(np.array([0.5, 1.0]))[0]
     after = cond.var_trajectory(np.array([0.5, 1.0]))[0]
@@ -104,7 +104,7 @@ def test_repeated_conditioning_at_same_phase_stays_finite(fitted):
 
 
 def test_via_points_pass_through_all_points(fitted):
-    promp, T, _ = fitted
+    promp, _T, _ = fitted
     ts = np.array([0.0, 0.4, 1.0])
     ys = np.array([[0.0, 0.1], [0.8, 1.0], [0.05, 0.0]])
     cond = via_points(promp, ts, ys)

@@ -276,10 +276,12 @@ class PoseDMPBase(WeightsMixin, PointToPointMovement):
         n_members = W.shape[0]
         if n_members == 0:
             raise ValueError("`weights` must contain at least one member; got shape (0, ...)")
-        G = (np.tile(self._goal_y, (n_members, 1)) if goals is None
-             else check_array(goals, "goals", (n_members, self.n_dims)))
-        for sl in self._quaternion_slices():
-            G[:, sl] = check_quaternions(G[:, sl], f"goals[:, {sl.start}:{sl.stop}]")
+        if goals is None:
+            G = np.tile(self._goal_y, (n_members, 1))
+        else:  # normalised exactly as configure(goal_y=...) does
+            G = check_array(goals, "goals", (n_members, self.n_dims))
+            for sl in self._quaternion_slices():
+                G[:, sl] = check_quaternions(G[:, sl], f"goals[:, {sl.start}:{sl.stop}]")
         taus = (np.full(n_members, self._execution_time) if execution_times is None
                 else check_array(execution_times, "execution_times", (n_members,)))
         if np.any(taus <= 0.0):

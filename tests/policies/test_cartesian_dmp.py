@@ -136,7 +136,7 @@ def test_smooth_scaling_reduces_the_peak_acceleration_after_a_goal_change():
         goal[:3] += 0.3
         goal[3:] = qmul(quaternion_exp(np.array([0.0, 0.0, 0.5])), goal[3:])
         dmp.configure(goal_y=goal)
-        T, _, Yd = dmp.open_loop(return_velocities=True)
+        _, _, Yd = dmp.open_loop(return_velocities=True)
         peaks.append(np.abs(np.diff(Yd, axis=0) / 0.01).max(axis=0))
     assert np.all(peaks[1] < peaks[0])
 
@@ -148,7 +148,7 @@ def test_batch_open_loop_equals_individual_rollouts():
     goals = np.tile(Y[-1], (4, 1))
     goals[:, :3] += rng.normal(size=(4, 3)) * 0.1
     taus = np.array([0.8, 1.0, 1.1, 1.0])
-    T, Yb = dmp.open_loop_batch(W, goals, taus, run_t=1.0, n_threads=2)
+    _, Yb = dmp.open_loop_batch(W, goals, taus, run_t=1.0, n_threads=2)
     for i in range(4):
         dmp.set_weights(W[i])
         dmp.configure(goal_y=goals[i])

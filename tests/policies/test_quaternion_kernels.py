@@ -78,9 +78,8 @@ def test_log_is_the_short_way_rotation_vector(seed):
 @pytest.mark.parametrize("seed", range(4))
 def test_exp_inverts_log(seed):
     rng = np.random.default_rng(seed)
-    vectors = list(rng.normal(size=(40, 3))) + [np.zeros(3), np.array([1e-12, 0, 0]),
-                                               np.array([0, 3e-6, -2e-6]),
-                                               np.array([0, 0, np.pi])]
+    vectors = [*rng.normal(size=(40, 3)), np.zeros(3), np.array([1e-12, 0, 0]),
+               np.array([0, 3e-6, -2e-6]), np.array([0, 0, np.pi])]
     for r in vectors:
         q = ck.quaternion_exp(r)
         expected = pr.quaternion_from_compact_axis_angle(r)

@@ -203,3 +203,12 @@ def test_blending_interpolates_between_promps():
     prec = 0.5 / va + 0.5 / vb
     assert_allclose(cov[10, 0, 0], 1.0 / prec, rtol=1e-12)
     assert_allclose(mean[10, 0], (0.5 / vb) / prec, rtol=1e-12)
+
+
+@pytest.mark.parametrize("module", ["_promp", "_contextual_promp", "_persistence", "_gmm"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"mp_gym.policies.{module}"))
+    assert result.failed == 0

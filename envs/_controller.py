@@ -145,6 +145,9 @@ def _chain(model: mujoco.MjModel, data: mujoco.MjData, arm: ArmInfo) -> dict:
         "qpos_adr": arm.qpos_adr,
         "dof_adr": arm.dof_adr,
         "act_id": arm.actuator_ids,
+        "gripper_act": arm.gripper_actuator_id,
+        "range_lo": lo,
+        "range_hi": hi,
     }
 
 
@@ -196,7 +199,7 @@ class CartesianController:
         self.nj = max(arm.n_joints for arm in self.arms)
         self._kernel = ControllerKernel(
             _mj_step_address(), model._address, data._address,
-            data.qpos, data.qvel, data.ctrl, chains,
+            data.qpos, data.qvel, data.ctrl, data.actuator_length, chains,
             self.gain, self.damping, self.nullspace_gain, dt,
         )
         self._tcp = np.zeros((len(self.arms), 13))

@@ -141,6 +141,8 @@ cdef class ControllerKernel:
     cdef double jnt_anchor[MAXARM][MAXJ][3]
     cdef double jnt_axis[MAXARM][MAXJ][3]
     cdef double jnt_ref[MAXARM][MAXJ]
+    cdef bint jnt_zaxis[MAXARM][MAXJ]
+    cdef bint jnt_anchored[MAXARM][MAXJ]
     cdef double base_pos[MAXARM][3]
     cdef double base_rot[MAXARM][9]
     cdef double site_pos[MAXARM][3]
@@ -163,14 +165,38 @@ cdef class ControllerKernel:
     cdef double[::1] qpos
     cdef double[::1] qvel
     cdef double[::1] ctrl
+    cdef double[::1] act_length
+    cdef int grip_act[MAXARM]
+    cdef double rlo[MAXARM][MAXJ]
+    cdef double rhi[MAXARM][MAXJ]
     cdef int nq
     cdef int nu
+    # env step configuration (env_configure)
+    cdef double[::1] e_lo
+    cdef double[::1] e_hi
+    cdef double[::1] e_clipped
+    cdef double[::1] e_prev
+    cdef double[::1] e_obs
+    cdef double[:, ::1] e_tcp
+    cdef double[::1] e_safety
+    cdef double[:, ::1] e_ws_lo
+    cdef double[:, ::1] e_ws_hi
+    cdef double[:, ::1] e_act6
+    cdef double[:, ::1] e_pos
+    cdef double[:, ::1] e_quat
+    cdef int e_pose_off[MAXARM]
+    cdef int e_grip_off[MAXARM]
+    cdef double e_grip_width[MAXARM]
+    cdef double e_max_dp, e_max_dr, e_margin, e_vfrac
+    cdef int e_nsub
+    cdef bint e_absolute
     cdef void* m_ptr
     cdef void* d_ptr
     cdef mj_step_fn step_fn
 
     def __init__(self, size_t step_address, size_t model_address, size_t data_address,
-                 double[::1] qpos, double[::1] qvel, double[::1] ctrl, list arms,
+                 double[::1] qpos, double[::1] qvel, double[::1] ctrl,
+                 double[::1] act_length, list arms,
                  double gain, double damping, double ns_gain, double dt):
         self.step_fn = <mj_step_fn> step_address
         self.m_ptr = <void*> model_address
@@ -178,6 +204,7 @@ cdef class ControllerKernel:
         self.qpos = qpos
         self.qvel = qvel
         self.ctrl = ctrl
+        self.act_length = act_length
         self.nq = qpos.shape[0]
         self.nu = ctrl.shape[0]
         self.gain = gain
@@ -196,6 +223,7 @@ cdef class ControllerKernel:
                 raise ValueError(f"at most {MAXL} chain bodies and {MAXJ} joints per arm")
             self.nlink[a] = nl
             self.nj[a] = nj
+            self.grip_act[a] = arm["gripper_act"]
             for i in range(nl):
                 self.link_jnt[a][i] = arm["link_jnt"][i]
                 for k in range(3):
@@ -207,6 +235,8 @@ cdef class ControllerKernel:
                 self.qrest[a][i] = arm["rest"][i]
                 self.qlo[a][i] = arm["lo"][i]
                 self.qhi[a][i] = arm["hi"][i]
+                self.rlo[a][i] = arm["range_lo"][i]
+                self.rhi[a][i] = arm["range_hi"][i]
                 self.vmax[a][i] = arm["vmax"][i]
                 self.kvkp[a][i] = arm["kvkp"][i]
                 self.qpos_adr[a][i] = arm["qpos_adr"][i]
@@ -215,6 +245,12 @@ cdef class ControllerKernel:
                 for k in range(3):
                     self.jnt_anchor[a][i][k] = arm["jnt_anchor"][i][k]
                     self.jnt_axis[a][i][k] = arm["jnt_axis"][i][k]
+                self.jnt_zaxis[a][i] = (self.jnt_axis[a][i][0] == 0.0 and
+                                        self.jnt_axis[a][i][1] == 0.0 and
+                                        self.jnt_axis[a][i][2] == 1.0)
+                self.jnt_anchored[a][i] = (self.jnt_anchor[a][i][0] != 0.0 or
+                                           self.jnt_anchor[a][i][1] != 0.0 or
+                                           self.jnt_anchor[a][i][2] != 0.0)
             for k in range(3):
                 self.base_pos[a][k] = arm["base_pos"][k]
                 self.site_pos[a][k] = arm["site_pos"][k]
@@ -228,6 +264,7 @@ cdef class ControllerKernel:
         cdef double Rtmp[9]
         cdef double Rj[9]
         cdef double v[3]
+        cdef double c, sn, x0, x1
         cdef int i, j, k
         for k in range(3):
             p[k] = self.base_pos[a][k]
@@ -246,12 +283,21 @@ cdef class ControllerKernel:
                 if anchors != NULL:
                     anchors[3 * j] = v[0]; anchors[3 * j + 1] = v[1]; anchors[3 * j + 2] = v[2]
                     mat_vec3(R, &self.jnt_axis[a][j][0], &axes[3 * j])
-                axis_rot(&self.jnt_axis[a][j][0], qv[j] - self.jnt_ref[a][j], Rj)
-                mat_mul3(R, Rj, Rtmp)
-                for k in range(9):
-                    R[k] = Rtmp[k]
-                mat_vec3(R, &self.jnt_anchor[a][j][0], Rj)
-                p[0] = v[0] - Rj[0]; p[1] = v[1] - Rj[1]; p[2] = v[2] - Rj[2]
+                if self.jnt_zaxis[a][j]:
+                    # R <- R RotZ(t): only the first two columns change
+                    c = cos(qv[j] - self.jnt_ref[a][j]); sn = sin(qv[j] - self.jnt_ref[a][j])
+                    for k in range(3):
+                        x0 = R[3 * k]; x1 = R[3 * k + 1]
+                        R[3 * k] = c * x0 + sn * x1
+                        R[3 * k + 1] = c * x1 - sn * x0
+                else:
+                    axis_rot(&self.jnt_axis[a][j][0], qv[j] - self.jnt_ref[a][j], Rj)
+                    mat_mul3(R, Rj, Rtmp)
+                    for k in range(9):
+                        R[k] = Rtmp[k]
+                if self.jnt_anchored[a][j]:
+                    mat_vec3(R, &self.jnt_anchor[a][j][0], Rj)
+                    p[0] = v[0] - Rj[0]; p[1] = v[1] - Rj[1]; p[2] = v[2] - Rj[2]
         mat_vec3(R, &self.site_pos[a][0], v)
         p[0] += v[0]; p[1] += v[1]; p[2] += v[2]
         mat_mul3(R, &self.site_rot[a][0], Rtmp)
@@ -424,6 +470,134 @@ cdef class ControllerKernel:
                     for j in range(n):
                         s += J[i * n + j] * self.qvel[self.dof_adr[a][j]]
                     out[a, 7 + i] = s
+
+    def step_action(self, double[:, ::1] act, bint absolute, double[:, ::1] ws_lo,
+                    double[:, ::1] ws_hi, double max_dp, double max_dr, int nsub,
+                    double[:, ::1] pos_buf, double[:, ::1] quat_buf):
+        """New targets from a per-arm (dpos, drotvec) or (pos, rotvec) action, then step_to."""
+        cdef int a, k
+        cdef double dq[4]
+        cdef double r[3]
+        cdef double n, f
+        for a in range(self.narm):
+            if absolute:
+                for k in range(3):
+                    pos_buf[a, k] = act[a, k]
+                quat_exp(&act[a, 3], 1.0, &quat_buf[a, 0])
+                # limit the per-step change of the target
+                n = 0.0
+                for k in range(3):
+                    n += (pos_buf[a, k] - self.tgt_pos[a][k]) ** 2
+                n = sqrt(n)
+                if n > max_dp:
+                    for k in range(3):
+                        pos_buf[a, k] = self.tgt_pos[a][k] + (pos_buf[a, k] - self.tgt_pos[a][k]) * max_dp / n
+                quat_log(&quat_buf[a, 0], &self.tgt_quat[a][0], r)
+                n = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+                f = max_dr / n if n > max_dr else 1.0
+                quat_exp(r, f, dq)
+                quat_mul(dq, &self.tgt_quat[a][0], &quat_buf[a, 0])
+            else:
+                for k in range(3):
+                    pos_buf[a, k] = self.tgt_pos[a][k] + act[a, k]
+                quat_exp(&act[a, 3], 1.0, dq)
+                quat_mul(dq, &self.tgt_quat[a][0], &quat_buf[a, 0])
+            n = sqrt(quat_buf[a, 0] ** 2 + quat_buf[a, 1] ** 2 + quat_buf[a, 2] ** 2
+                     + quat_buf[a, 3] ** 2)
+            for k in range(4):
+                quat_buf[a, k] /= n
+            for k in range(3):
+                if pos_buf[a, k] < ws_lo[a, k]:
+                    pos_buf[a, k] = ws_lo[a, k]
+                elif pos_buf[a, k] > ws_hi[a, k]:
+                    pos_buf[a, k] = ws_hi[a, k]
+        return self.step_to(pos_buf, quat_buf, nsub)
+
+    def env_configure(self, double[::1] lo, double[::1] hi, list pose_offsets, list grip_offsets,
+                      list grip_widths, double[:, ::1] ws_lo, double[:, ::1] ws_hi,
+                      double max_dp, double max_dr, int nsub, bint absolute,
+                      double[::1] clipped, double[::1] prev, double[::1] obs,
+                      double[:, ::1] tcp, double[::1] safety, double limit_margin,
+                      double vel_fraction):
+        """Store the buffers and settings of MPGymEnv.step (one kernel call per env step)."""
+        cdef int a
+        self.e_lo = lo; self.e_hi = hi; self.e_clipped = clipped; self.e_prev = prev
+        self.e_obs = obs; self.e_tcp = tcp; self.e_safety = safety
+        self.e_ws_lo = ws_lo; self.e_ws_hi = ws_hi
+        self.e_act6 = np.zeros((self.narm, 6)); self.e_pos = np.zeros((self.narm, 3))
+        self.e_quat = np.zeros((self.narm, 4))
+        for a in range(self.narm):
+            self.e_pose_off[a] = pose_offsets[a]
+            self.e_grip_off[a] = grip_offsets[a]
+            self.e_grip_width[a] = grip_widths[a]
+        self.e_max_dp = max_dp; self.e_max_dr = max_dr; self.e_nsub = nsub
+        self.e_absolute = absolute; self.e_margin = limit_margin; self.e_vfrac = vel_fraction
+
+    def env_step(self, double[::1] action):
+        """Check, clip and apply an action, step, observe the robots.
+
+        Returns -1 (non-finite action, nothing done), else bit 1 = diverged, bit 2 = clipped.
+        safety[2] receives the squared action change against the previous clipped action.
+        """
+        cdef int n = action.shape[0], i, a, k, flags = 0
+        cdef double v, d, rate = 0.0
+        for i in range(n):
+            if not isfinite(action[i]):
+                return -1
+        for i in range(n):
+            v = action[i]
+            if v < self.e_lo[i]:
+                v = self.e_lo[i]; flags |= 2
+            elif v > self.e_hi[i]:
+                v = self.e_hi[i]; flags |= 2
+            self.e_clipped[i] = v
+            d = v - self.e_prev[i]
+            rate += d * d
+            self.e_prev[i] = v
+        for a in range(self.narm):
+            for k in range(6):
+                self.e_act6[a, k] = self.e_clipped[self.e_pose_off[a] + k]
+            if self.e_grip_off[a] >= 0 and self.grip_act[a] >= 0:
+                self.ctrl[self.grip_act[a]] = (
+                    self.e_grip_width[a] * 0.5 * (self.e_clipped[self.e_grip_off[a]] + 1.0))
+        if self.step_action(self.e_act6, self.e_absolute, self.e_ws_lo, self.e_ws_hi,
+                            self.e_max_dp, self.e_max_dr, self.e_nsub, self.e_pos, self.e_quat):
+            flags |= 1
+        self.observe(self.e_obs, self.e_tcp, self.e_safety, self.e_margin, self.e_vfrac)
+        self.e_safety[2] = rate
+        return flags
+
+    def observe(self, double[::1] obs, double[:, ::1] tcp, double[::1] safety,
+                double limit_margin, double vel_fraction):
+        """Per arm obs (q, qd, tcp pos, tcp quat, [gripper opening]), tcp states, penalties."""
+        cdef int a, j, o = 0, n
+        cdef double dlo, dhi, v, jl = 0.0, vl = 0.0
+        self.tcp_state(tcp)
+        with nogil:
+            for a in range(self.narm):
+                n = self.nj[a]
+                for j in range(n):
+                    obs[o + j] = self.qpos[self.qpos_adr[a][j]]
+                    obs[o + n + j] = self.qvel[self.dof_adr[a][j]]
+                    dlo = limit_margin - (obs[o + j] - self.rlo[a][j])
+                    dhi = limit_margin - (self.rhi[a][j] - obs[o + j])
+                    if dlo > 0:
+                        jl += dlo * dlo
+                    if dhi > 0:
+                        jl += dhi * dhi
+                    v = fabs(obs[o + n + j]) / self.vmax[a][j] - vel_fraction
+                    if v > 0:
+                        vl += v * v
+                o += 2 * n
+                for j in range(7):
+                    obs[o + j] = tcp[a, j]
+                o += 7
+                if self.grip_act[a] >= 0:
+                    obs[o] = self.act_length[self.grip_act[a]]
+                    o += 1
+            safety[0] = jl
+            safety[1] = vl
+        return o
 
     def step_to(self, double[:, ::1] pos, double[:, ::1] quat, int nsub):
         """Interpolate every arm's target to (pos, quat) over nsub physics steps; 0 if ok."""

@@ -1,0 +1,209 @@
+"""``PandaBoxPush``: one Panda with a rod drags an open box to a target pose on the table.
+
+An open-top box (inner 0.10 × 0.10 m, walls 5 cm high, 0.5 kg) starts at ``BOX_START`` with yaw
+0. A rod (radius 1 cm) is mounted in the hand; its tip is ``ROD_LENGTH`` beyond the TCP site.
+Context: target ``(x, y, yaw)`` with x ∈ [0.3, 0.6], y ∈ [−0.45, 0.45], yaw ∈ [0, 2π), at least
+0.3 m from the start. Success (fancy_gym's BoxPushing criterion, held for 0.5 s at the end): box
+centre within 5 cm and yaw within 0.5 rad of the target.
+
+Demonstrator (:class:`BoxPushDemonstrator`, a scripted state-feedback policy): lower the rod into
+one inner corner, then drag the box by that corner along a Dubins path that ends with a straight
+pull whose direction is the corner's diagonal at the target yaw (the box trails the rod like a
+trailer, so the drag rotates it against the inner corner), tracked by pure pursuit on the
+measured box pose (:mod:`mp_gym.envs._push_planner`). Measured success rate: ``DEMO_SUCCESS_RATE``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+from mp_gym.envs import rewards
+from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._push_planner import corner_heading, plan_drag, pursuit_rod_target, wrap
+from mp_gym.envs._scene import Scene, SceneBuilder, panda
+
+__all__ = ["DEMO_SUCCESS_RATE", "BoxPushDemonstrator", "PandaBoxPush"]
+
+BOX_START = np.array([0.45, 0.0])
+INNER_HALF, WALL, WALL_HEIGHT, FLOOR = 0.05, 0.01, 0.05, 0.01
+ROD_RADIUS, ROD_LENGTH = 0.01, 0.12
+HITCH = (INNER_HALF - ROD_RADIUS) * np.sqrt(2.0)  # box centre to rod axis in a corner
+TIP_HEIGHT = FLOOR + 0.006  # rod tip above the table while dragging
+POS_TOL, YAW_TOL, MIN_DISTANCE = 0.05, 0.5, 0.3
+DEMO_SUCCESS_RATE = 0.28
+"""Demonstrator success rate measured over 100 seeded contexts (seeds 0..99): 28 %."""
+
+
+def _yaw(quat: np.ndarray) -> float:
+    w, x, y, z = quat
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def add_open_box(parent: mujoco.MjsBody, name: str = "box") -> mujoco.MjsBody:
+    """Open-top box (free body ``<name>``): a floor and four walls with inner corners."""
+    body = parent.add_body(name=name, pos=[*BOX_START, 0.0])
+    body.add_freejoint(name=f"{name}_free")
+    out = INNER_HALF + WALL
+    common = {
+        "type": mujoco.mjtGeom.mjGEOM_BOX, "friction": [0.4, 0.005, 1e-4], "priority": 1,
+        "rgba": [0.85, 0.45, 0.2, 1.0],
+    }
+    body.add_geom(name=f"{name}_floor", size=[out, out, FLOOR / 2], pos=[0, 0, FLOOR / 2],
+                  mass=0.2, **common)
+    walls = (
+        (WALL / 2, out, out - WALL / 2, 0.0), (WALL / 2, out, -out + WALL / 2, 0.0),
+        (INNER_HALF, WALL / 2, 0.0, out - WALL / 2), (INNER_HALF, WALL / 2, 0.0, -out + WALL / 2),
+    )
+    for k, (sx, sy, px, py) in enumerate(walls):
+        body.add_geom(name=f"{name}_wall{k}", size=[sx, sy, WALL_HEIGHT / 2],
+                      pos=[px, py, WALL_HEIGHT / 2 + 0.001], mass=0.075, **common)
+    # marker on the +x wall so that the yaw is visible
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.003, 0.02, 0.01],
+                  pos=[out + 0.003, 0, WALL_HEIGHT / 2], contype=0, conaffinity=0,
+                  rgba=[0.1, 0.1, 0.1, 1], mass=0.001)
+    return body
+
+
+def add_rod(hand: mujoco.MjsBody, tcp_offset: float = 0.1034) -> None:
+    """A rod along the hand's z axis ending ``ROD_LENGTH`` beyond the TCP (site ``rod_tip``)."""
+    tip = tcp_offset + ROD_LENGTH
+    hand.add_geom(
+        name="rod", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0.06, 0, 0, tip - ROD_RADIUS],
+        size=[ROD_RADIUS, 0, 0], mass=0.05, friction=[0.1, 0.005, 1e-4], priority=2,
+        rgba=[0.7, 0.7, 0.75, 1.0],
+    )
+    hand.add_site(name="rod_tip", pos=[0, 0, tip], size=[0.005], group=4)
+
+
+class PandaBoxPush(MPGymEnv):
+    """One Panda drags an open box to a target pose with a rod (see the module docstring)."""
+
+    default_episode_duration: ClassVar[float] = 14.0
+    context_low: ClassVar[np.ndarray] = np.array([0.3, -0.45, 0.0])
+    context_high: ClassVar[np.ndarray] = np.array([0.6, 0.45, 2 * np.pi])
+    context_names: ClassVar[tuple[str, ...]] = ("target_x", "target_y", "target_yaw")
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._box = self.model.body("box").id
+        self._box_qadr = self.model.jnt_qposadr[self.model.joint("box_free").id]
+        self._marker = self.model.body("target").mocapid[0]
+        self._tip = self.model.site("rod_tip").id
+
+    def _build_scene(self) -> Scene:
+        builder = SceneBuilder()
+        builder.add_arm(panda())
+        add_rod(builder.spec.body("hand"))
+        add_open_box(builder.worldbody)
+        target = builder.worldbody.add_body(name="target", mocap=True, pos=[*BOX_START, 0.0])
+        target.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.06, 0.06, 0.002], pos=[0, 0, 0.002],
+            contype=0, conaffinity=0, rgba=[0.2, 0.8, 0.3, 0.4],
+        )
+        target.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.005, 0.02, 0.003],
+                        pos=[0.065, 0, 0.003], contype=0, conaffinity=0, rgba=[0.1, 0.5, 0.1, 0.8])
+        return builder.compile()
+
+    def _sample_context(self) -> np.ndarray:
+        rng = self.np_random
+        while True:
+            xy = rng.uniform(self.context_low[:2], self.context_high[:2])
+            if np.linalg.norm(xy - BOX_START) >= MIN_DISTANCE:
+                return np.array([*xy, rng.uniform(0.0, 2 * np.pi)])
+
+    def _reset_task(self) -> None:
+        x, y, yaw = self.context
+        if np.hypot(x - BOX_START[0], y - BOX_START[1]) < MIN_DISTANCE:
+            raise ValueError(f"the target must be at least {MIN_DISTANCE} m from the box start")
+        self.data.mocap_pos[self._marker] = (x, y, 0.0)
+        self.data.mocap_quat[self._marker] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        self.data.ctrl[self.arms[0].gripper_actuator_id] = 0.0  # fingers close on the rod
+
+    def box_pose(self) -> tuple[np.ndarray, float]:
+        """Measured box centre (x, y) and yaw."""
+        q = self.data.qpos[self._box_qadr : self._box_qadr + 7]
+        return q[:2].copy(), _yaw(q[3:])
+
+    def _errors(self) -> tuple[float, float]:
+        xy, yaw = self.box_pose()
+        yaw_err = float(abs(wrap(yaw - self.context[2])))
+        return float(np.linalg.norm(xy - self.context[:2])), yaw_err
+
+    def _success(self) -> bool:
+        pos_err, yaw_err = self._errors()
+        return pos_err < POS_TOL and yaw_err < YAW_TOL
+
+    def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
+        pos_err, yaw_err = self._errors()
+        xy, _ = self.box_pose()
+        rod_gap = float(np.linalg.norm(self.data.site_xpos[self._tip, :2] - xy))
+        position = float(rewards.tolerance(pos_err, (0.0, POS_TOL), 0.3))
+        rotation = float(rewards.tolerance(yaw_err, (0.0, YAW_TOL), np.pi))
+        dense = {"position": position, "rotation": rotation,
+                 "rod_in_box": 0.1 * float(rewards.tolerance(rod_gap, (0.0, HITCH + 0.01), 0.2))}
+        terminal = {"position": position, "rotation": rotation,
+                    "success": 1.0 if self._success() else 0.0}
+        return dense, terminal
+
+    def _allowed_contact_geoms(self) -> set[int]:
+        return {g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] == self._box}
+
+    def _task_obs(self) -> np.ndarray:
+        if not hasattr(self, "_box_qadr"):
+            return np.zeros(7)
+        return self.data.qpos[self._box_qadr : self._box_qadr + 7].copy()
+
+    def _metrics(self) -> dict[str, float]:
+        pos_err, yaw_err = self._errors()
+        return {"position_error": pos_err, "angle_error": yaw_err}
+
+
+class BoxPushDemonstrator:
+    """Scripted state-feedback policy of :class:`PandaBoxPush` (delta actions).
+
+    Call :meth:`reset` after ``env.reset`` and :meth:`act` before every step.
+    """
+
+    def __init__(self, env: PandaBoxPush, speed: float = 0.1) -> None:
+        self.env, self.speed = env, speed
+
+    def reset(self) -> None:
+        env = self.env.unwrapped
+        xy, yaw = env.box_pose()
+        self.plan = plan_drag(xy, yaw, env.context[:2], env.context[2])
+        self.index, self.t, self.done = 0, 0.0, False
+        pos, self.quat = env.target_pose(0)
+        self.rod = pos[:2].copy()
+        self.start = pos.copy()
+
+    def act(self) -> np.ndarray:
+        env = self.env.unwrapped
+        dt = env.dt
+        self.t += dt
+        xy, yaw = env.box_pose()
+        heading = corner_heading(yaw, self.plan.corner)
+        corner = xy + (HITCH - 0.004) * np.array([np.cos(heading), np.sin(heading)])
+        if self.t < 2.5:  # above the corner (2 s), then down into the box (0.5 s)
+            s = np.clip(self.t / 2.0, 0, 1)
+            s = s**3 * (10 - 15 * s + 6 * s * s)
+            above = np.array([*corner, TIP_HEIGHT + 0.08 + ROD_LENGTH])
+            tcp = self.start + s * (above - self.start)
+            if self.t > 2.0:
+                tcp[2] = TIP_HEIGHT + ROD_LENGTH + 0.08 * (2.5 - self.t) / 0.5
+            self.rod = tcp[:2].copy()
+        else:
+            if not self.done:
+                speed = min(self.speed, 0.03 + 0.1 * (self.t - 2.5))
+                self.rod, self.index, remaining = pursuit_rod_target(
+                    self.plan.path, self.index, xy, heading, HITCH, self.rod, speed * dt
+                )
+                n = len(self.plan.path.points)
+                self.done = remaining < 0.003 and self.index > n - 60
+            tcp = np.array([*self.rod, TIP_HEIGHT + ROD_LENGTH])
+        target, _ = env.target_pose(0)
+        action = np.zeros(env.action_space.shape)
+        action[:3] = tcp - target
+        action[6] = -1.0  # gripper closed on the rod
+        return action

@@ -1,0 +1,114 @@
+"""PandaBoxPush: drag planner geometry, demonstrator, Gymnasium contract, bad input."""
+
+import pickle
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from mp_gym.envs._push_planner import dubins_path, plan_drag, wrap
+from mp_gym.envs.panda_box_push import BOX_START, BoxPushDemonstrator, PandaBoxPush
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_dubins_path_joins_the_poses_with_bounded_curvature(seed):
+    rng = np.random.default_rng(seed)
+    start, goal = rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.3, 0.3, 2)
+    th0, th1 = rng.uniform(-np.pi, np.pi, 2)
+    path = dubins_path(start, th0, goal, th1, radius=0.1)
+    # sampled at 2 mm: endpoint and heading exact up to round-off
+    np.testing.assert_allclose(path.points[-1], goal, atol=1e-9)
+    assert abs(wrap(path.headings[-1] - th1)) < 1e-9
+    seg = np.diff(path.points, axis=0)
+    assert np.all(np.linalg.norm(seg, axis=1) <= 0.002 + 1e-12)
+    turn = np.abs(np.diff(np.unwrap(path.headings)))
+    # curvature <= 1/radius; the chord of a 2 mm arc is shorter than the arc by 1e-4 relative
+    assert np.all(turn <= np.linalg.norm(seg, axis=1) / 0.1 * (1 + 1e-3))
+
+
+def test_drag_plan_ends_along_the_corner_diagonal_at_the_target_yaw():
+    plan = plan_drag(BOX_START, 0.0, np.array([0.5, 0.4]), 1.0)
+    final = plan.path.headings[-1]
+    assert abs(wrap(final - (1.0 + np.pi / 4 + plan.corner * np.pi / 2))) < 1e-9
+
+
+def _rollout(env, seed):
+    env.reset(seed=seed)
+    demo = BoxPushDemonstrator(env)
+    demo.reset()
+    obs, rew = [], []
+    while True:
+        o, r, _, truncated, info = env.step(demo.act())
+        obs.append(o)
+        rew.append(r)
+        if truncated:
+            return np.array(obs), np.array(rew), info
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = PandaBoxPush()
+    yield e
+    e.close()
+
+
+def test_demonstrator_on_seeded_contexts(env):
+    # seeds 0 and 1 succeed with the documented demonstrator (rate in DEMO_SUCCESS_RATE)
+    for seed in (0, 1):
+        _, _, info = _rollout(env, seed)
+        assert info["is_success"], info
+
+
+def test_same_seed_identical_and_reward_sum(env):
+    obs_a, rew_a, _ = _rollout(env, 1)
+    obs_b, rew_b, _ = _rollout(env, 1)
+    assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b)
+    for variant in ("dense", "temporal_sparse", "sparse"):
+        e = PandaBoxPush(reward_variant=variant, episode_duration=0.2)
+        e.reset(seed=0)
+        e.action_space.seed(0)
+        for _ in range(10):
+            _, reward, _, truncated, info = e.step(e.action_space.sample())
+            terms = [v for k, v in info.items() if k.startswith("reward_")]
+            assert terms and reward == sum(terms)
+            if truncated:
+                break
+
+
+def test_pickle_round_trip(env):
+    env.reset(seed=2)
+    demo = BoxPushDemonstrator(env)
+    demo.reset()
+    for _ in range(150):
+        env.step(demo.act())
+    clone = pickle.loads(pickle.dumps(env))
+    action = np.zeros(env.action_space.shape)
+    action[1] = 0.005
+    for _ in range(20):
+        o1, r1, *_ = env.step(action)
+        o2, r2, *_ = clone.step(action)
+        assert np.array_equal(o1, o2) and r1 == r2
+
+
+def test_context_sampling_respects_the_distance():
+    e = PandaBoxPush(episode_duration=0.2)
+    for seed in range(20):
+        e.reset(seed=seed)
+        assert np.linalg.norm(e.context[:2] - BOX_START) >= 0.3
+        assert np.all(e.context >= e.context_low) and np.all(e.context <= e.context_high)
+
+
+def test_check_env():
+    check_env(PandaBoxPush(episode_duration=0.2), skip_render_check=True)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="reward_variant"):
+        PandaBoxPush(reward_variant="shaped")
+    e = PandaBoxPush(episode_duration=0.2)
+    with pytest.raises(ValueError, match=r"0\.3 m"):
+        e.reset(seed=0, options={"context": [0.45, 0.1, 0.0]})
+    with pytest.raises(ValueError, match="context"):
+        e.reset(seed=0, options={"context": [0.45, 0.1]})
+    e.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        e.step(np.full(e.action_space.shape, np.inf))

@@ -7,7 +7,7 @@
 # (quaternion DMP), Pastor et al. 2009 (smooth scaling), Gams et al. 2013 (dual coupling).
 import numpy as np
 cimport numpy as cnp
-from libc.math cimport ceil, sqrt, isfinite, NAN
+from libc.math cimport ceil, fabs, sqrt, isfinite, NAN
 from libc.stdlib cimport malloc, free
 from libc.string cimport memcpy, memset
 
@@ -16,7 +16,7 @@ from _dmp_core cimport (
     workspace_size,
 )
 from _quaternion cimport (
-    q_conj, q_error, q_exp, q_integrate, q_log, q_mul, q_mul_conj, q_normalize_checked,
+    q_conj, q_error, q_exp, q_integrate, q_log, q_mul, q_mul_conj, q_norm, q_normalize_checked,
     q_rotate, q_rotate_inverse, q_slerp,
 )
 
@@ -30,6 +30,10 @@ COUPLING_PYTHON = 1
 COUPLING_DUAL_DISTANCE = 10
 COUPLING_DUAL_POSE = 11
 COUPLING_DUAL_TRAJECTORY = 12
+# status codes of step (0 ok, 1 callback error, 2 non-finite state as in the DMP core)
+STATUS_BAD_QUATERNION = 3
+STATUS_BAD_INPUT = 4
+cdef double UNIT_TOLERANCE = 1e-6
 
 ctypedef int (*pose_coupling_fn)(void* ctx, double t, const double* y, const double* yd,
                                  double* cd, double* cdd) noexcept nogil
@@ -670,16 +674,33 @@ cdef class PoseDMPKernel:
 
     def step(self, const double[::1] last_y, const double[::1] last_yd, int integrator,
              object coupling):
-        """Advance by ``dt`` from (last_y, last_yd); p-gain on (current - last_y)."""
+        """Advance by ``dt`` from (last_y, last_yd); p-gain on (current - last_y).
+
+        Returns 3 (a quaternion of last_y is not unit) or 4 (non-finite input) without
+        changing anything.
+        """
         cdef coupling_fn pos_fn
         cdef pose_coupling_fn fn
         cdef void* ctx
         cdef double t0 = self.t
         cdef int status
-        cdef Py_ssize_t a = self.it.p.n_arms
+        cdef Py_ssize_t i, a = self.it.p.n_arms
+        cdef double y_in[14]
+        for i in range(7 * a):
+            if not isfinite(last_y[i]):
+                return STATUS_BAD_INPUT
+            y_in[i] = last_y[i]
+        for i in range(6 * a):
+            if not isfinite(last_yd[i]):
+                return STATUS_BAD_INPUT
+        for i in range(a):
+            # checked, not renormalised (feeding back a returned state stays bit-exact);
+            # every sub-step renormalises its result anyway
+            if not (fabs(q_norm(&y_in[7 * i + 3]) - 1.0) <= UNIT_TOLERANCE):
+                return STATUS_BAD_QUATERNION
         adapter = self._resolve(coupling, &pos_fn, &fn, &ctx)
-        prepare_step(&self.it.p, &self._y[0], &last_y[0], &self.w)
-        memcpy(&self._y[0], &last_y[0], 7 * a * sizeof(double))
+        prepare_step(&self.it.p, &self._y[0], y_in, &self.w)
+        memcpy(&self._y[0], y_in, 7 * a * sizeof(double))
         memcpy(&self._yd[0], &last_yd[0], 6 * a * sizeof(double))
         self.t = t0 + self.dt
         status = pose_step(&self.it, integrator, t0, self.t, self.int_dt, &self._y[0],

@@ -35,6 +35,7 @@ _QUATERNION_STEP_FUNCTIONS = ("cython", "python")
 _GOAL_PHASE = 0.01
 _OVERLAP = 0.8
 _STATUS_BAD_QUATERNION = 3
+_STATUS_BAD_INPUT = 4
 
 
 def _resolve(name: Any, valid: dict[str, int]) -> int:
@@ -175,35 +176,32 @@ class PoseDMPBase(WeightsMixin, PointToPointMovement):
             raise ValueError(f"{type(coupling_term).__name__} couples {required} dimensions; "
                              f"{type(self).__name__} couplings act on {what}")
 
-    def _raise_status(self, status: int, where: str) -> None:
-        if status == _STATUS_BAD_QUATERNION:
-            raise ValueError(f"`last_y` must contain unit quaternions at "
-                             f"{[(s.start, s.stop) for s in self._quaternion_slices()]}")
+    def _raise_status(self, status: int, where: str, last_y: Any = None,
+                      last_yd: Any = None) -> None:
+        if status in (_STATUS_BAD_QUATERNION, _STATUS_BAD_INPUT):
+            self._check_state(last_y, last_yd)  # raises the detailed ValueError
         raise MPGymError(f"{type(self).__name__}.{where}: the state became non-finite (NaN or "
                          "inf); check the gains, dt/int_dt and the coupling term")
 
     def _check_state(self, last_y: Any, last_yd: Any) -> tuple[np.ndarray, np.ndarray]:
-        n, nv = self.n_dims, self.n_vel_dims
-        if not (type(last_y) is np.ndarray and last_y.shape == (n,)
-                and last_y.dtype == np.float64 and last_y.flags.c_contiguous
-                and np.isfinite(last_y).all()):
-            last_y = check_array(last_y, "last_y", (n,), hint="[pose_left, pose_right]"
-                                 if n == 14 else "(x, y, z, qw, qx, qy, qz)")
-        if not (type(last_yd) is np.ndarray and last_yd.shape == (nv,)
-                and last_yd.dtype == np.float64 and last_yd.flags.c_contiguous
-                and np.isfinite(last_yd).all()):
-            last_yd = check_array(last_yd, "last_yd", (nv,))
+        hint = "[pose_left, pose_right]" if self.n_dims == 14 else "(x, y, z, qw, qx, qy, qz)"
+        last_y = check_array(last_y, "last_y", (self.n_dims,), hint=hint)
+        last_yd = check_array(last_yd, "last_yd", (self.n_vel_dims,))
         for sl in self._quaternion_slices():
-            norm = float(np.sqrt(last_y[sl] @ last_y[sl]))
-            if abs(norm - 1.0) > 1e-6:
-                check_quaternions(last_y[sl], f"last_y[{sl.start}:{sl.stop}]")
+            check_quaternions(last_y[sl], f"last_y[{sl.start}:{sl.stop}]")
         return last_y, last_yd
 
     def _step(self, last_y: Any, last_yd: Any, coupling_term: Any,
               step_function: str | None) -> tuple[np.ndarray, np.ndarray]:
         integrator = _resolve(step_function or self._default_step_function,
                               self._step_functions)
-        last_y, last_yd = self._check_state(last_y, last_yd)
+        # fast path: the kernel checks finiteness and unit quaternions (status 3, 4)
+        if not (type(last_y) is np.ndarray and last_y.shape == (self.n_dims,)
+                and last_y.dtype == np.float64 and last_y.flags.c_contiguous):
+            last_y = check_array(last_y, "last_y", (self.n_dims,))
+        if not (type(last_yd) is np.ndarray and last_yd.shape == (self.n_vel_dims,)
+                and last_yd.dtype == np.float64 and last_yd.flags.c_contiguous):
+            last_yd = check_array(last_yd, "last_yd", (self.n_vel_dims,))
         if not self._weights_ready or self.forcing_term.weights_ is not self._bound_weights:
             self._prepare()
         if coupling_term is not None:
@@ -215,7 +213,7 @@ class PoseDMPBase(WeightsMixin, PointToPointMovement):
         status = self._kernel.step(last_y, last_yd, integrator, coupling_term)
         self.t = self._kernel.t
         if status:
-            self._raise_status(status, "step")
+            self._raise_status(status, "step", last_y, last_yd)
         _advance_clock(coupling_term, self.t)
         return self._kernel.current_y.copy(), self._kernel.current_yd.copy()
 

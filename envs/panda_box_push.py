@@ -70,7 +70,8 @@ def add_rod(hand: mujoco.MjsBody, tcp_offset: float = 0.1034) -> None:
     """A rod along the hand's z axis ending ``ROD_LENGTH`` beyond the TCP (site ``rod_tip``)."""
     tip = tcp_offset + ROD_LENGTH
     hand.add_geom(
-        name="rod", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0.06, 0, 0, tip - ROD_RADIUS],
+        name="rod", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=[0, 0, 0.06, 0, 0, tip - ROD_RADIUS],
         size=[ROD_RADIUS, 0, 0], mass=0.05, friction=[0.1, 0.005, 1e-4], priority=2,
         rgba=[0.7, 0.7, 0.75, 1.0],
     )

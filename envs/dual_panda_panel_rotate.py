@@ -42,7 +42,13 @@ from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
 
 from mp_gym._checks import check_choice
 
-__all__ = ["DEMO_SUCCESS_RATE", "DualPandaPanelRotate", "demonstration"]
+__all__ = [
+    "DEMO_SUCCESS_RATE",
+    "DualPandaPanelRotate",
+    "demo_actions",
+    "demo_set",
+    "demonstration",
+]
 
 TRAIN_WIDTHS = (0.30, 0.40, 0.50)
 TEST_WIDTHS = (0.35, 0.45)
@@ -214,7 +220,10 @@ class DualPandaPanelRotate(MPGymEnv):
         mujoco.mj_forward(self.model, self.data)
 
 
-def demonstration(context: np.ndarray, dt: float = 0.02, duration: float = 4.5) -> np.ndarray:
+def demonstration(
+    context: np.ndarray, dt: float = 0.02, duration: float = 4.5,
+    rotation_time: float = ROTATION_TIME,
+) -> np.ndarray:
     """Scripted demonstration for ``context = (width, angle, direction)``.
 
     Returns the TCP poses of both arms, shape (n, 2, 7) (position, quaternion wxyz), one per
@@ -223,7 +232,7 @@ def demonstration(context: np.ndarray, dt: float = 0.02, duration: float = 4.5) 
     width, angle, direction = np.asarray(context, dtype=float)
     times = dt * np.arange(1, round(duration / dt) + 1)
     poses, _, _ = panel_rotation_trajectory(
-        _panel_pose0(), panel_grasp_frames(width, GRASP_YAW), direction * angle, ROTATION_TIME,
+        _panel_pose0(), panel_grasp_frames(width, GRASP_YAW), direction * angle, rotation_time,
         times,
     )
     out = np.zeros((len(times), 2, 7))
@@ -250,3 +259,38 @@ def demo_actions(env: MPGymEnv, poses: np.ndarray) -> np.ndarray:
                 col += 1
             previous[k] = (poses[i, k, :3], poses[i, k, 3:])
     return actions
+
+
+def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
+    """Recorded demonstration set: every training width, both directions, 75° (deterministic).
+
+    Each demo rotates by the context angle plus N(0, 0.5°) noise over 3 s × (1 + N(0, 0.03)).
+    Returns arrays ``contexts`` (m, 3), ``times`` (n,), ``commanded`` and ``measured`` TCP poses
+    (m, n, 2, 7) and ``success`` (m,).
+    """
+    rng = np.random.default_rng(seed)
+    env = DualPandaPanelRotate()
+    contexts, commanded, measured, success = [], [], [], []
+    for width in TRAIN_WIDTHS:
+        for direction in (-1.0, 1.0):
+            context = np.array([width, np.deg2rad(75.0), direction])
+            for _ in range(demos_per_context):
+                env.reset(seed=0, options={"context": context})
+                noisy = context.copy()
+                noisy[1] += np.deg2rad(0.5) * rng.standard_normal()
+                scale = 1.0 + 0.03 * rng.standard_normal()
+                poses = demonstration(noisy, env.dt, 4.5, rotation_time=ROTATION_TIME * scale)
+                tcp = np.zeros_like(poses)
+                for i, action in enumerate(demo_actions(env, poses)):
+                    _, _, _, _, info = env.step(action)
+                    tcp[i, :, :7] = [env.tcp_state(k)[:7] for k in range(2)]
+                contexts.append(context)
+                commanded.append(poses)
+                measured.append(tcp)
+                success.append(info["is_success"])
+    env.close()
+    return {
+        "contexts": np.array(contexts), "times": env.dt * np.arange(1, env.episode_steps + 1),
+        "commanded": np.array(commanded), "measured": np.array(measured),
+        "success": np.array(success),
+    }

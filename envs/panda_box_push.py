@@ -24,7 +24,7 @@ from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._push_planner import corner_heading, plan_drag, pursuit_rod_target, wrap
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
-__all__ = ["DEMO_SUCCESS_RATE", "BoxPushDemonstrator", "PandaBoxPush"]
+__all__ = ["DEMO_SEEDS", "DEMO_SUCCESS_RATE", "BoxPushDemonstrator", "PandaBoxPush", "demo_set"]
 
 BOX_START = np.array([0.45, 0.0])
 INNER_HALF, WALL, WALL_HEIGHT, FLOOR = 0.05, 0.01, 0.05, 0.01
@@ -208,3 +208,39 @@ class BoxPushDemonstrator:
         action[:3] = tcp - target
         action[6] = -1.0  # gripper closed on the rod
         return action
+
+
+DEMO_SEEDS = (0, 1, 5, 9, 11)
+"""Reset seeds of the recorded demo set (contexts on which the demonstrator succeeds)."""
+
+
+def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
+    """Recorded demonstration set on the contexts of :data:`DEMO_SEEDS` (deterministic).
+
+    Each demo drags at 0.1 m/s × (1 + N(0, 0.05)). Returns ``contexts`` (m, 3), ``times`` (n,),
+    ``commanded`` and ``measured`` TCP poses (m, n, 7), box poses ``box`` (m, n, 7) and
+    ``success`` (m,).
+    """
+    rng = np.random.default_rng(seed)
+    env = PandaBoxPush()
+    out: dict[str, list] = {"contexts": [], "commanded": [], "measured": [], "box": [],
+                            "success": []}
+    for reset_seed in DEMO_SEEDS:
+        for _ in range(demos_per_context):
+            env.reset(seed=reset_seed)
+            demo = BoxPushDemonstrator(env, speed=0.1 * (1.0 + 0.05 * rng.standard_normal()))
+            demo.reset()
+            cmd, tcp, box = [], [], []
+            for _ in range(env.episode_steps):
+                _, _, _, _, info = env.step(demo.act())
+                cmd.append(np.concatenate(env.target_pose(0)))
+                tcp.append(env.tcp_state(0)[:7])
+                box.append(env.data.qpos[env._box_qadr : env._box_qadr + 7].copy())
+            out["contexts"].append(env.context.copy())
+            for key, value in (("commanded", cmd), ("measured", tcp), ("box", box)):
+                out[key].append(np.array(value))
+            out["success"].append(info["is_success"])
+    env.close()
+    result = {key: np.array(value) for key, value in out.items()}
+    result["times"] = env.dt * np.arange(1, env.episode_steps + 1)
+    return result

@@ -80,10 +80,11 @@ from ._persistence import (
 from ._promp import ProMP, blend_promps, via_points
 from ._gmm import GaussianMixture
 from ._contextual_promp import ContextualProMP
+from ._prodmp import ProDMP
 
 __all__ += [  # ProMP, contextual ProMP, ProDMP, persistence
     "Persistent", "ProMP", "blend_promps", "from_dict", "read_json", "read_pickle",
     "read_yaml", "register_persistent", "via_points", "write_json", "write_pickle",
     "write_yaml",
 ]
-__all__ += ["ContextualProMP", "GaussianMixture"]
+__all__ += ["ContextualProMP", "GaussianMixture", "ProDMP"]

@@ -519,15 +519,18 @@ cdef inline int orientation_euler(const PoseParams* p, double t0, double t1, dou
                                   double* y, double* yd, PoseWork* w) noexcept nogil:
     # orientation of a single-arm Cartesian DMP (no coupling: terms act on the position)
     cdef int s, n_sub = substeps(t1 - t0, int_dt)
-    cdef double h, t
+    cdef double h, t, z
     memset(w.cd, 0, 6 * sizeof(double))
     memset(w.cdd, 0, 6 * sizeof(double))
     memset(w.tdd, 0, 6 * sizeof(double))
     for s in range(n_sub):
         h = int_dt if s < n_sub - 1 else (t1 - t0) - (n_sub - 1) * int_dt
         t = t0 + s * int_dt + h
-        eval_forcing(p, t, 0, w)
-        orientation_substep(p, 0, phase_of(t, p.alpha_z, p.tau), w.f, h, y, yd, w)
+        z = phase_of(t, p.alpha_z, p.tau)
+        # forcing term of the three orientation rows only (the position core has its own)
+        forcing_term(z, 3, p.n_weights, p.weights + 3 * p.n_weights, p.centers, p.widths,
+                     w.activations, w.f + 3)
+        orientation_substep(p, 0, z, w.f, h, y, yd, w)
     return 0
 
 

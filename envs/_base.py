@@ -172,6 +172,7 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             round(check_positive(duration, "episode_duration") / self.dt), "episode steps", minimum=1
         )
         self.hold_steps = round(self.hold_time / self.dt)
+        self._step_time_check = (self.frame_skip - 0.5) * float(self.model.opt.timestep)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.dt)}
         self._setup_spaces()
         self._renderer: mujoco.Renderer | None = None
@@ -356,7 +357,7 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if flags < 0:
             raise ValueError("`action` must contain only finite values (no NaN or inf)")
         # MuJoCo resets the data itself on a bad acceleration: the clock then jumps back.
-        ok = not (flags & 1) and self.data.time > time_before
+        ok = not (flags & 1) and self.data.time > time_before + self._step_time_check
         self._step_count += 1
         truncated = self._step_count >= self.episode_steps
         info: dict[str, Any] = {"action_clipped": bool(flags & 2)}
@@ -499,11 +500,16 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if state["np_random"] is not None:
             self._np_random = np.random.Generator(np.random.PCG64())
             self._np_random.bit_generator.state = state["np_random"]
+        # Task attributes derived from the context are rebuilt by _reset_task; the physics
+        # state it writes is then overwritten by the saved one. Tasks with other per-episode
+        # Python state extend __getstate__/__setstate__.
+        self.context = state["context"]
+        if state["episode"] is not None:
+            self._reset_task()
         mujoco.mj_setState(
             self.model, self.data, state["mj_state"], mujoco.mjtState.mjSTATE_INTEGRATION
         )
         mujoco.mj_forward(self.model, self.data)
-        self.context = state["context"]
         self._tcp[:] = state["tcp"]
         self._obs[:] = state["obs"]
         episode = state["episode"]
@@ -521,3 +527,4 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
                 self.controller.set_target(a, pos, quat)
                 self.controller.set_reference(a, q)
             self._needs_reset = False
+            self._after_observe()

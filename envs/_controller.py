@@ -197,9 +197,11 @@ class CartesianController:
             chain["hi"] = chain["hi"] - self.limit_margin
             chains.append(chain)
         self.nj = max(arm.n_joints for arm in self.arms)
+        for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC"):  # kernel indices
+            assert int(getattr(mujoco.mjtWarning, name)) in (3, 4, 5)
         self._kernel = ControllerKernel(
             _mj_step_address(), model._address, data._address,
-            data.qpos, data.qvel, data.ctrl, data.actuator_length, chains,
+            data.qpos, data.qvel, data.ctrl, data.actuator_length, data.warning.number, chains,
             self.gain, self.damping, self.nullspace_gain, dt,
         )
         self._tcp = np.zeros((len(self.arms), 13))

@@ -10,6 +10,7 @@ class ControllerKernel:
     def __init__(
         self, step_address: int, model_address: int, data_address: int,
         qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, act_length: np.ndarray,
+        warnings: np.ndarray,
         arms: list[dict],
         gain: float, damping: float, ns_gain: float, dt: float,
     ) -> None: ...

@@ -166,6 +166,8 @@ cdef class ControllerKernel:
     cdef double[::1] qvel
     cdef double[::1] ctrl
     cdef double[::1] act_length
+    cdef int[:] warn  # data.warning.number (strided view): bad qpos/qvel/qacc counters
+    cdef int warn_sum
     cdef int grip_act[MAXARM]
     cdef double rlo[MAXARM][MAXJ]
     cdef double rhi[MAXARM][MAXJ]
@@ -196,7 +198,7 @@ cdef class ControllerKernel:
 
     def __init__(self, size_t step_address, size_t model_address, size_t data_address,
                  double[::1] qpos, double[::1] qvel, double[::1] ctrl,
-                 double[::1] act_length, list arms,
+                 double[::1] act_length, int[:] warnings, list arms,
                  double gain, double damping, double ns_gain, double dt):
         self.step_fn = <mj_step_fn> step_address
         self.m_ptr = <void*> model_address
@@ -205,6 +207,8 @@ cdef class ControllerKernel:
         self.qvel = qvel
         self.ctrl = ctrl
         self.act_length = act_length
+        self.warn = warnings
+        self.warn_sum = self._warn_total()
         self.nq = qpos.shape[0]
         self.nu = ctrl.shape[0]
         self.gain = gain
@@ -392,9 +396,17 @@ cdef class ControllerKernel:
         self.residual[a][0] = sqrt((pd[0] - p[0]) ** 2 + (pd[1] - p[1]) ** 2 + (pd[2] - p[2]) ** 2)
         self.residual[a][1] = sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
 
+    cdef inline int _warn_total(self) noexcept nogil:
+        # mjWARN_BADQPOS = 3, mjWARN_BADQVEL = 4, mjWARN_BADQACC = 5: MuJoCo resets the data
+        return self.warn[3] + self.warn[4] + self.warn[5]
+
     cdef int _physics_step(self) noexcept nogil:
-        cdef int i
+        cdef int i, total
         self.step_fn(self.m_ptr, self.d_ptr)
+        total = self._warn_total()
+        if total != self.warn_sum:
+            self.warn_sum = total
+            return 1
         for i in range(self.nq):
             if not isfinite(self.qpos[i]):
                 return 1

@@ -11,6 +11,7 @@ The package has three pillars:
 Importing :mod:`mp_gym` has no side effect beyond registering the Gymnasium environment ids.
 """
 
+from mp_gym import _registration  # noqa: F401  (registers the Gymnasium ids)
 from mp_gym._version import __version__
 from mp_gym.errors import MPGymError, NotImitatedError, PersistenceError
 

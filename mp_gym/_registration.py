@@ -1,0 +1,32 @@
+"""Gymnasium ids of the mp_gym environments.
+
+Registration uses entry-point strings, so importing :mod:`mp_gym` does not import mujoco.
+Add a task with one entry in :data:`ENVIRONMENTS`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gymnasium.envs.registration import register, registry
+
+__all__ = ["ENVIRONMENTS", "register_environments"]
+
+ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "mp_gym/PandaReach-v0": ("mp_gym.envs.panda_reach:PandaReach", {}),
+    "mp_gym/PandaBoxPush-v0": ("mp_gym.envs.panda_box_push:PandaBoxPush", {}),
+    "mp_gym/DualPandaPanelRotate-v0": (
+        "mp_gym.envs.dual_panda_panel_rotate:DualPandaPanelRotate", {}
+    ),
+}
+"""Environment id -> (entry point, default keyword arguments)."""
+
+
+def register_environments() -> None:
+    """Register every id of :data:`ENVIRONMENTS` that is not registered yet (idempotent)."""
+    for env_id, (entry_point, kwargs) in ENVIRONMENTS.items():
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, kwargs=dict(kwargs))
+
+
+register_environments()

@@ -81,10 +81,12 @@ from ._promp import ProMP, blend_promps, via_points
 from ._gmm import GaussianMixture
 from ._contextual_promp import ContextualProMP
 from ._prodmp import ProDMP
+from ._state_space import StateDistribution, propagate_weight_distribution
 
 __all__ += [  # ProMP, contextual ProMP, ProDMP, persistence
     "Persistent", "ProMP", "blend_promps", "from_dict", "read_json", "read_pickle",
     "read_yaml", "register_persistent", "via_points", "write_json", "write_pickle",
     "write_yaml",
 ]
-__all__ += ["ContextualProMP", "GaussianMixture", "ProDMP"]
+__all__ += ["ContextualProMP", "GaussianMixture", "ProDMP", "StateDistribution",
+            "propagate_weight_distribution"]

@@ -12,7 +12,8 @@ estimate the mean and covariance of the positions at every step with the unscent
     \\lambda = \\alpha^2 (n + \\kappa) - n,
 
     \\bar y_t = \\sum_j W^m_j\\, y_t(\\mathcal{X}_j),\\quad
-    P_t = \\sum_j W^c_j\\, (y_t(\\mathcal{X}_j) - \\bar y_t)(y_t(\\mathcal{X}_j) - \\bar y_t)^\\top.
+    P_t = \\sum_j W^c_j\\, (y_t(\\mathcal{X}_j) - \\bar y_t)
+          (y_t(\\mathcal{X}_j) - \\bar y_t)^\\top.
 
 The rollouts with fixed start and goal are affine in the weights for the DMPs of this library,
 so the result is then exact (2n + 1 rollouts instead of sampling).
@@ -79,7 +80,8 @@ def propagate_weight_distribution(
         Symmetric positive semi-definite.
     alpha, beta, kappa : float, optional (default: 1, 0, 0)
         Spread and weighting of the sigma points; the defaults give the symmetric set
-        :math:`\\mu \\pm \\sqrt{n \\Sigma}_i` with equal weights :math:`1/(2n)` (no negative weights).
+        :math:`\\mu \\pm \\sqrt{n \\Sigma}_i` with equal weights :math:`1/(2n)` (no negative
+        weights).
 
     Returns
     -------

@@ -18,9 +18,6 @@ import numpy as np
 from _timing import markdown_table, median_seconds, write_results
 
 from mp_gym.policies import (
-    CartesianDMP,
-    CouplingTermDualCartesianPose,
-    DualCartesianDMP,
     minimum_jerk_pose_trajectory,
     panel_rotation_demo,
     poses_to_transforms,

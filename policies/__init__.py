@@ -42,12 +42,20 @@ __all__ = [
 # --- Cartesian and dual Cartesian DMPs, pose toolkit (issue: Cartesian DMPs) ---
 from mp_gym.policies._cartesian_dmp import CartesianDMP
 from mp_gym.policies._dual_cartesian_dmp import DualCartesianDMP
+from mp_gym.policies._demo_preprocessing import (
+    align_demonstrations,
+    make_quaternions_continuous,
+    resample_poses,
+    smooth_poses,
+    trim_still_segments,
+)
 from mp_gym.policies._dual_coupling import (
     CouplingTermDualCartesianDistance,
     CouplingTermDualCartesianPose,
     CouplingTermDualCartesianTrajectory,
 )
 from mp_gym.policies._pose import (
+    angular_velocities,
     minimum_jerk_pose_trajectory,
     object_frame_grasp_trajectories,
     panel_grasp_poses,
@@ -63,6 +71,8 @@ __all__ += [  # Cartesian and dual Cartesian DMPs, pose toolkit
     "CouplingTermDualCartesianPose", "CouplingTermDualCartesianTrajectory", "DualCartesianDMP",
     "minimum_jerk_pose_trajectory", "object_frame_grasp_trajectories", "panel_grasp_poses",
     "panel_rotation_demo", "poses_to_transforms", "relative_pose", "transforms_to_poses",
+    "align_demonstrations", "angular_velocities", "make_quaternions_continuous",
+    "resample_poses", "smooth_poses", "trim_still_segments",
 ]
 
 # --- ProMP, contextual ProMP, ProDMP, persistence (issue: ProMP) ---

@@ -8,11 +8,13 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_choice
+from mp_gym.policies._persistence import register_persistent
 from mp_gym.policies._pose_dmp import _QUATERNION_STEP_FUNCTIONS, PoseDMPBase
 
 __all__ = ["CartesianDMP"]
 
 
+@register_persistent
 class CartesianDMP(PoseDMPBase):
     r"""Cartesian dynamical movement primitive: a position DMP and a quaternion DMP.
 

@@ -7,11 +7,13 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
+from mp_gym.policies._persistence import register_persistent
 from mp_gym.policies._pose_dmp import PoseDMPBase
 
 __all__ = ["DualCartesianDMP"]
 
 
+@register_persistent
 class DualCartesianDMP(PoseDMPBase):
     r"""Dual Cartesian dynamical movement primitive (two arms, optionally coupled).
 

@@ -15,6 +15,7 @@ from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_p
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
+from mp_gym.policies._persistence import Persistent
 from mp_gym.policies._pose import (
     angular_velocities,
     check_quaternions,
@@ -57,7 +58,7 @@ def _gain_vector(value: Any, n: int, name: str) -> np.ndarray:
     return array
 
 
-class PoseDMPBase(WeightsMixin, PointToPointMovement):
+class PoseDMPBase(WeightsMixin, PointToPointMovement, Persistent):
     """Shared implementation of :class:`CartesianDMP` (one arm) and DualCartesianDMP (two).
 
     Per arm the state is ``(x, y, z, qw, qx, qy, qz)`` and the velocity
@@ -368,6 +369,9 @@ class PoseDMPBase(WeightsMixin, PointToPointMovement):
         self.forcing_term.weights_[...] = check_array(state["weights"], "weights",
                                                       self.forcing_term.shape)
         self._weights_ready = bool(state["weights_ready"])
+
+    def _rollout(self) -> np.ndarray:
+        return self.open_loop()[1]
 
 
 def _advance_clock(coupling_term: Any, t: float) -> None:

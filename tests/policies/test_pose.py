@@ -134,3 +134,13 @@ def test_check_poses_renormalises_tiny_deviations_without_touching_the_input():
     pose = np.array([0.0, 0.0, 0.0, 1.0 + 1e-9, 0.0, 0.0, 0.0])
     checked = check_poses(pose, "pose")
     assert checked[3] == 1.0 and pose[3] == 1.0 + 1e-9
+
+
+@pytest.mark.parametrize(
+    "module", ["_pose", "_cartesian_dmp", "_dual_cartesian_dmp", "_demo_preprocessing"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"mp_gym.policies.{module}"))
+    assert result.failed == 0

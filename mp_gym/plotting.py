@@ -164,7 +164,8 @@ def plot_pose_trajectories_3d(
     ax = fig.axes[0] if fig.axes else fig.add_subplot(projection="3d")
     for k, P in enumerate(Ps):
         label = labels[k] if labels is not None else None
-        plot_trajectory(ax=ax, P=P, n_frames=n_frames, s=s, label=label, show_direction=False)
+        plot_trajectory(ax=ax, P=P, n_frames=n_frames, s=s, label=label, show_direction=False,
+                        c=f"C{k % 10}")
     lo, hi = Ps[..., :3].min(axis=(0, 1)), Ps[..., :3].max(axis=(0, 1))
     centre, half = 0.5 * (lo + hi), 0.5 * max(float((hi - lo).max()), 2 * s) + s
     ax.set_xlim(centre[0] - half, centre[0] + half)

@@ -39,9 +39,9 @@ def _extensions() -> list[Extension]:
                 Extension(
                     name,
                     [str(pyx.relative_to(HERE))],
-                    include_dirs=[numpy.get_include()],
+                    include_dirs=[numpy.get_include(), str(HERE / folder)],
                     define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
-                    extra_compile_args=["-O3"],
+                    extra_compile_args=["-O3", "-fopenmp-simd"],
                 )
             )
     return extensions

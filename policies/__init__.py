@@ -8,6 +8,7 @@ only numpy, scipy and pytransform3d (never mujoco, gymnasium, torch or cma).
 # --- canonical system, forcing term, DMP family (issue: DMP core) ---
 from mp_gym.policies._base import DMP_STEP_FUNCTIONS
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
+from mp_gym.policies._data import generate_1d_trajectory_distribution
 from mp_gym.policies._coupling import (
     CouplingTermObstacleAvoidance2D,
     CouplingTermObstacleAvoidance3D,
@@ -19,6 +20,7 @@ from mp_gym.policies._coupling import (
 from mp_gym.policies._dmp import DMP, DMPWithFinalVelocity, quintic_goal_coefficients
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import ridge_regression
+from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
 from mp_gym.policies._time_grid import time_grid
 
 __all__ = [
@@ -30,7 +32,10 @@ __all__ = [
     "CouplingTermPos3DToPos3D",
     "DMPWithFinalVelocity",
     "ForcingTerm",
+    "MinimumJerkTrajectory",
     "canonical_system_alpha",
+    "generate_1d_trajectory_distribution",
+    "generate_minimum_jerk",
     "obstacle_avoidance_acceleration_2d",
     "obstacle_avoidance_acceleration_3d",
     "phase",

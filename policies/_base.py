@@ -198,7 +198,11 @@ class WeightsMixin:
         array = self._weights_array()
         array[...] = check_array(weights, "weights", (array.size,)).reshape(array.shape)
         self._weights_ready = True
+        self._weights_changed()
         return self
+
+    def _weights_changed(self) -> None:
+        """Hook called after the weights changed (e.g. to drop cached forcing terms)."""
 
 
 def check_dt_pair(dt: Any, int_dt: Any) -> tuple[float, float]:

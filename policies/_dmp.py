@@ -13,6 +13,7 @@ from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.errors import MPGymError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import (
+    DMP_STEP_FUNCTIONS,
     PointToPointMovement,
     WeightsMixin,
     check_dt_pair,
@@ -94,10 +95,11 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
         beta_y: Any,
     ) -> None:
         n_dims = check_int(n_dims, "n_dims", minimum=1)
+        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
+        self._kernel = _kernels.DMPKernel(n_dims, self.n_weights_per_dim)
         super().__init__(n_dims, n_dims)
         self._execution_time = check_positive(execution_time, "execution_time")
         self._dt, self.int_dt = check_dt_pair(dt, int_dt)
-        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
         self.p_gain = check_positive(p_gain, "p_gain", allow_zero=True)
         self.smooth_scaling = bool(smooth_scaling)
         self.alpha_y = _gain_vector(alpha_y, n_dims, "alpha_y")
@@ -107,7 +109,7 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
             n_dims, self.n_weights_per_dim, self._execution_time, 0.0, _OVERLAP, alpha_z
         )
         self._goal_poly = np.zeros((6, n_dims))
-        self._kernel = _kernels.DMPKernel(n_dims, self.n_weights_per_dim)
+        self._shape = (n_dims,)
         self._bound_weights: np.ndarray | None = None
         self._bind()
         self._kernel.dt = self._dt
@@ -154,6 +156,9 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
             self._goal_mode,
         )
 
+    def _weights_changed(self) -> None:
+        self._kernel.invalidate()
+
     def _prepare(self) -> None:
         """Checks before integrating: weights exist, kernel sees the current arrays."""
         self._require_weights()
@@ -161,6 +166,25 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
             self._bind()
 
     # -- time ----------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Current time of the stepwise execution."""
+        return self._kernel.t
+
+    @t.setter
+    def t(self, value: float) -> None:
+        self._kernel.t = value
+
+    @property
+    def last_t(self) -> float | None:
+        """Time of the previous step (None before the first step)."""
+        value = self._kernel.last_t
+        return None if value != value else value
+
+    @last_t.setter
+    def last_t(self, value: float | None) -> None:
+        self._kernel.last_t = float("nan") if value is None else value
+
     @property
     def execution_time_(self) -> float:
         """Duration :math:`\\tau`; setting it rescales the movement in time, keeping weights."""
@@ -225,6 +249,11 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance the primitive by ``dt_``.
 
+        RK4 starts each step from the forcing term it evaluated at the end of the previous
+        one; every change through the API (``set_weights``, ``imitate``, ``configure``,
+        ``execution_time_``, ``reset``) drops that cache, so write weights with
+        :meth:`set_weights` rather than into ``forcing_term.weights_`` in place.
+
         The primitive integrates its own state: ``last_y`` is used only for the p-gain
         tracking term :math:`k_p (y - y_{measured}) / \\Delta t` and ``last_yd`` is only
         validated (the behaviour of ``movement_primitives.dmp.DMP``). The first call after
@@ -245,26 +274,24 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
         y, yd : array, shape (n_dims,)
             New position and velocity (copies).
         """
-        integrator = resolve_step_function(step_function or self._default_step_function)
-        n = self.n_dims
-        if not (type(last_y) is np.ndarray and last_y.shape == (n,) and last_y.dtype == np.float64
-                and last_y.flags.c_contiguous):
-            last_y = check_array(last_y, "last_y", (n,))
-        if not (type(last_yd) is np.ndarray and last_yd.shape == (n,)):
-            check_array(last_yd, "last_yd", (n,))
+        integrator = DMP_STEP_FUNCTIONS.get(step_function or self._default_step_function)
+        if integrator is None:
+            integrator = resolve_step_function(step_function)  # raises, listing the names
+        if not (last_y.__class__ is np.ndarray and last_y.shape == self._shape
+                and last_y.dtype == np.float64 and last_y.flags.c_contiguous):
+            last_y = check_array(last_y, "last_y", self._shape)
+        if not (last_yd.__class__ is np.ndarray and last_yd.shape == self._shape):
+            check_array(last_yd, "last_yd", self._shape)
         if not self._weights_ready or self.forcing_term.weights_ is not self._bound_weights:
             self._prepare()
         if coupling_term is not None:
             self._check_coupling(coupling_term)
         if not self.initialized:
             self.reset()
-        self.last_t = self.t
-        self._kernel.t = self.t
-        status = self._kernel.step(last_y, integrator, coupling_term)
-        self.t = self._kernel.t
+        status, y, yd = self._kernel.step(last_y, integrator, coupling_term)
         if status:
             self._raise_status(status, "step")
-        return self._kernel.current_y.copy(), self._kernel.current_yd.copy()
+        return y, yd
 
     def _raise_status(self, status: int, where: str) -> None:
         if status == 2:
@@ -422,6 +449,7 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
         X = self.forcing_term.design_matrix(T)
         self.forcing_term.weights_[...] = ridge_regression(X, F, regularization_coefficient)
         self._weights_ready = True
+        self._weights_changed()
         self._meta_changed()
 
     def _configure_from_demo(self, Y: np.ndarray, Yd: np.ndarray, Ydd: np.ndarray) -> None:
@@ -453,6 +481,7 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
         self.forcing_term.weights_[...] = check_array(
             state["weights"], "weights", self.forcing_term.shape)
         self._weights_ready = bool(state["weights_ready"])
+        self._weights_changed()
 
 
 class DMP(_DMPFamily):

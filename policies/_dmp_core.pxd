@@ -2,7 +2,7 @@
 # The equations are documented once, on the Python side (policies/_forcing_term.py,
 # policies/_dmp.py). Integrator status codes: 0 ok, 1 coupling callback raised, 2 non-finite.
 from libc.math cimport exp, ceil, isfinite
-from libc.string cimport memset
+from libc.string cimport memcpy, memset
 
 
 cdef inline double phase_of(double t, double alpha_z, double execution_time) noexcept nogil:
@@ -10,25 +10,37 @@ cdef inline double phase_of(double t, double alpha_z, double execution_time) noe
     return exp(-alpha_z * t / execution_time)
 
 
+cdef extern from "_simd.h" nogil:
+    double mpg_exp_neg(double* e, Py_ssize_t n, double cutoff)
+    double mpg_dot(const double* a, const double* b, Py_ssize_t n)
+
+
 cdef inline void forcing_term(
         double z, Py_ssize_t n_dims, Py_ssize_t n_weights,
         const double* weights, const double* centers, const double* widths,
         double* activations, double* f) noexcept nogil:
-    # f_d(z) = z * sum_i w_di psi_i(z) / sum_i psi_i(z), psi_i = exp(-h_i (z - c_i)^2)
-    cdef Py_ssize_t i, d
-    cdef double diff, acc, scale
-    cdef double total = 0.0
+    # f_d(z) = z * sum_i w_di psi_i(z) / sum_i psi_i(z), psi_i = exp(-h_i (z - c_i)^2).
+    # Basis functions more than e^-36 (2.3e-16) below the largest one are skipped: each
+    # changes the normalised sum by less than double round-off.
+    cdef Py_ssize_t i, d, lo = 0, hi
+    cdef double diff, scale, total
+    cdef double cutoff = 1e300
     for i in range(n_weights):
         diff = z - centers[i]
-        activations[i] = exp(-widths[i] * diff * diff)
-        total += activations[i]
-    # all activations underflow only far beyond the last centre, where z ~ 0 anyway
+        activations[i] = widths[i] * diff * diff
+        if activations[i] < cutoff:
+            cutoff = activations[i]
+    cutoff += 36.0
+    hi = n_weights - 1
+    while activations[lo] >= cutoff:
+        lo += 1
+    while activations[hi] >= cutoff:
+        hi -= 1
+    total = mpg_exp_neg(activations + lo, hi - lo + 1, cutoff)
+    # all activations vanish only far beyond the last centre, where z ~ 0 anyway
     scale = z / total if total > 1e-300 else 0.0
     for d in range(n_dims):
-        acc = 0.0
-        for i in range(n_weights):
-            acc = acc + weights[d * n_weights + i] * activations[i]
-        f[d] = acc * scale
+        f[d] = mpg_dot(weights + d * n_weights + lo, activations + lo, hi - lo + 1) * scale
 
 
 ctypedef int (*coupling_fn)(void* ctx, Py_ssize_t n, const double* y, const double* yd,
@@ -66,10 +78,16 @@ cdef struct Workspace:
     double* ys                 # (n_dims,) stage position
     double* yds                # (n_dims,) stage velocity
     double* tdd                # (n_dims,) tracking term
+    double* zeros              # (n_dims,) always zero (no coupling, no tracking)
+    # RK4 may reuse the forcing term at the end of the previous step as the start of this
+    # one: only within one open-loop call, where nothing can change in between (opt-in)
+    bint reuse_end
+    bint end_valid
+    double end_t
 
 
 cdef inline Py_ssize_t workspace_size(Py_ssize_t n_dims, Py_ssize_t n_weights) noexcept nogil:
-    return n_weights + 12 * n_dims + 3 + 2 * n_dims + 4 * n_dims + 3 * n_dims
+    return n_weights + 12 * n_dims + 3 + 2 * n_dims + 4 * n_dims + 4 * n_dims
 
 
 cdef inline void workspace_bind(Workspace* w, double* mem, Py_ssize_t n, Py_ssize_t m) noexcept nogil:
@@ -96,19 +114,26 @@ cdef inline void workspace_bind(Workspace* w, double* mem, Py_ssize_t n, Py_ssiz
     w.yds = mem
     mem += n
     w.tdd = mem
+    mem += n
+    w.zeros = mem
+    memset(w.zeros, 0, n * sizeof(double))
+    w.reuse_end = 0
+    w.end_valid = 0
+    w.end_t = 0.0
 
 
 # --- moving goal --------------------------------------------------------------------------
 
 cdef inline void eval_goal(const DMPParams* p, double t, double* g, double* gd,
                            double* gdd) noexcept nogil:
+    # moving (quintic) goal; after tau (with a margin for accumulated time) it rests
     cdef Py_ssize_t d, n = p.n_dims
     cdef const double* c = p.goal_poly
+    cdef const double* goal = p.goal_y
     cdef double t2, t3, t4, t5
-    if p.goal_mode == 0 or t > p.tau * (1.0 + 1e-9):
-        # fixed goal; after tau (with a margin for accumulated time) the quintic goal rests
+    if t > p.tau * (1.0 + 1e-9):
         for d in range(n):
-            g[d] = p.goal_y[d]
+            g[d] = goal[d]
             gd[d] = 0.0
             gdd[d] = 0.0
         return
@@ -132,135 +157,182 @@ cdef inline void eval_time(const DMPParams* p, double t, Py_ssize_t slot,
     w.z[slot] = z
     forcing_term(z, n, p.n_weights, p.weights, p.centers, p.widths, w.activations,
                  w.f + slot * n)
-    eval_goal(p, t, w.g + slot * n, w.gd + slot * n, w.gdd + slot * n)
+    if p.goal_mode == 1:
+        eval_goal(p, t, w.g + slot * n, w.gd + slot * n, w.gdd + slot * n)
 
 
 cdef inline void acceleration(const DMPParams* p, Py_ssize_t slot, const double* y,
                               const double* yd, const double* cdd, const double* tdd,
                               double* ydd, Workspace* w) noexcept nogil:
-    # tau^2 ydd = alpha (beta (g - y) + tau (gd - yd) - [beta (g - y0) z]) + f + C + T
-    #             (+ tau^2 gdd for the moving goal)
+    # tau^2 ydd = alpha (beta (g - y) - tau yd - [beta (g - y0) z]) + f + C + T   (fixed goal)
+    # tau^2 ydd = alpha (beta (g_m - y) + tau (gd_m - yd)) + f + C + T + tau^2 gdd_m
+    # (struct fields are copied to locals so the loops need no reloads)
     cdef Py_ssize_t d, n = p.n_dims
     cdef double tau = p.tau
     cdef double inv_tau2 = 1.0 / (tau * tau)
     cdef double z = w.z[slot]
     cdef const double* f = w.f + slot * n
-    cdef const double* g = w.g + slot * n
-    cdef const double* gd = w.gd + slot * n
-    cdef const double* gdd = w.gdd + slot * n
-    cdef double inner
-    for d in range(n):
-        inner = p.beta_y[d] * (g[d] - y[d]) + tau * (gd[d] - yd[d])
-        if p.smooth_scaling:
-            inner = inner - p.beta_y[d] * (p.goal_y[d] - p.start_y[d]) * z
-        ydd[d] = (p.alpha_y[d] * inner + f[d] + cdd[d] + tdd[d]) * inv_tau2 + gdd[d]
+    cdef const double* ay = p.alpha_y
+    cdef const double* by = p.beta_y
+    cdef const double* goal = p.goal_y
+    cdef const double* y0 = p.start_y
+    cdef const double* g
+    cdef const double* gd
+    cdef const double* gdd
+    if p.goal_mode == 0 and not p.smooth_scaling:
+        for d in range(n):
+            ydd[d] = (ay[d] * (by[d] * (goal[d] - y[d]) - tau * yd[d])
+                      + f[d] + cdd[d] + tdd[d]) * inv_tau2
+    elif p.goal_mode == 0:
+        for d in range(n):
+            ydd[d] = (ay[d] * (by[d] * (goal[d] - y[d]) - tau * yd[d]
+                               - by[d] * (goal[d] - y0[d]) * z)
+                      + f[d] + cdd[d] + tdd[d]) * inv_tau2
+    else:
+        g = w.g + slot * n
+        gd = w.gd + slot * n
+        gdd = w.gdd + slot * n
+        for d in range(n):
+            ydd[d] = (ay[d] * (by[d] * (g[d] - y[d]) + tau * (gd[d] - yd[d]))
+                      + f[d] + cdd[d] + tdd[d]) * inv_tau2 + gdd[d]
 
 
 cdef inline int call_coupling(coupling_fn fn, void* ctx, Py_ssize_t n, const double* y,
                               const double* yd, Workspace* w) noexcept nogil:
+    # only called with a coupling term; without one the integrators read w.zeros
     memset(w.cd, 0, n * sizeof(double))
     memset(w.cdd, 0, n * sizeof(double))
-    if fn == NULL:
-        return 0
     return fn(ctx, n, y, yd, w.cd, w.cdd)
 
 
-cdef inline void tracking_term(const DMPParams* p, const double* tracking_error, double h,
-                               Workspace* w) noexcept nogil:
+cdef inline const double* tracking_term(const DMPParams* p, const double* tracking_error,
+                                        double h, Workspace* w) noexcept nogil:
     # p-gain on the tracking error of the last step, as an acceleration (pydmps convention)
     cdef Py_ssize_t d
+    cdef double gain = p.p_gain / h
+    cdef double* tdd = w.tdd
+    if tracking_error == NULL or p.p_gain == 0.0:
+        return w.zeros
     for d in range(p.n_dims):
-        w.tdd[d] = p.p_gain * tracking_error[d] / h if tracking_error != NULL else 0.0
+        tdd[d] = gain * tracking_error[d]
+    return tdd
 
 
 cdef inline int euler_step(const DMPParams* p, double t0, double t1, double int_dt, double* y,
-                    double* yd, const double* tracking_error, coupling_fn fn, void* ctx,
-                    Workspace* w) noexcept nogil:
+                           double* yd, const double* tracking_error, coupling_fn fn,
+                           void* ctx, Workspace* w) noexcept nogil:
     # semi-implicit Euler in sub-steps of int_dt (the last one shorter); the phase and the
     # forcing term are evaluated at the end of each sub-step, the velocity is updated first
     cdef Py_ssize_t d, s, n = p.n_dims
     cdef double span = t1 - t0
     cdef Py_ssize_t n_sub = <Py_ssize_t>ceil(span / int_dt - 1e-9)
     cdef double h, t
+    cdef double inv_tau = 1.0 / p.tau
+    cdef double* ydd = w.k
+    cdef const double* cd = w.cd
+    cdef const double* cdd = w.zeros if fn == NULL else w.cdd
+    cdef const double* tdd
     cdef int status
     if n_sub < 1:
         n_sub = 1
     for s in range(n_sub):
         h = int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
         t = t0 + s * int_dt + h
-        status = call_coupling(fn, ctx, n, y, yd, w)
-        if status:
-            return status
-        tracking_term(p, tracking_error, h, w)
+        if fn != NULL:
+            status = call_coupling(fn, ctx, n, y, yd, w)
+            if status:
+                return status
+        tdd = tracking_term(p, tracking_error, h, w)
         eval_time(p, t, 0, w)
-        acceleration(p, 0, y, yd, w.cdd, w.tdd, w.k, w)
+        acceleration(p, 0, y, yd, cdd, tdd, ydd, w)
         for d in range(n):
-            yd[d] += h * w.k[d]
+            yd[d] += h * ydd[d]
             y[d] += h * yd[d]
         if fn != NULL:
             status = call_coupling(fn, ctx, n, y, yd, w)
             if status:
                 return status
             for d in range(n):
-                yd[d] += w.cd[d] / p.tau
+                yd[d] += cd[d] * inv_tau
+    return 0
+
+
+cdef inline int rk4_stage(coupling_fn fn, void* ctx, const DMPParams* p, Py_ssize_t slot,
+                          const double* ys, const double* yds, const double* tdd, double* k,
+                          Workspace* w) noexcept nogil:
+    cdef int status
+    if fn == NULL:
+        acceleration(p, slot, ys, yds, w.zeros, tdd, k, w)
+        return 0
+    status = call_coupling(fn, ctx, p.n_dims, ys, yds, w)
+    if status:
+        return status
+    acceleration(p, slot, ys, yds, w.cdd, tdd, k, w)
     return 0
 
 
 cdef inline int rk4_step(const DMPParams* p, double t0, double t1, double* y, double* yd,
-                  const double* tracking_error, coupling_fn fn, void* ctx,
-                  Workspace* w) noexcept nogil:
+                         const double* tracking_error, coupling_fn fn, void* ctx,
+                         Workspace* w) noexcept nogil:
     # classical RK4 on the first-order system (y, yd), stage times t0, t0 + h/2, t0 + h/2, t1
     cdef Py_ssize_t d, n = p.n_dims
     cdef double h = t1 - t0
     cdef double h2 = 0.5 * h
+    cdef double h6 = h / 6.0
     cdef double* k0 = w.k
     cdef double* k1 = w.k + n
     cdef double* k2 = w.k + 2 * n
     cdef double* k3 = w.k + 3 * n
+    cdef double* ys = w.ys
+    cdef double* yds = w.yds
+    cdef const double* cd = w.cd
+    cdef const double* tdd
     cdef int status
-    eval_time(p, t0, 0, w)
+    if w.reuse_end and w.end_valid and w.end_t == t0:
+        w.z[0] = w.z[2]
+        memcpy(w.f, w.f + 2 * n, n * sizeof(double))
+        if p.goal_mode == 1:
+            memcpy(w.g, w.g + 2 * n, n * sizeof(double))
+            memcpy(w.gd, w.gd + 2 * n, n * sizeof(double))
+            memcpy(w.gdd, w.gdd + 2 * n, n * sizeof(double))
+    else:
+        eval_time(p, t0, 0, w)
     eval_time(p, t0 + h2, 1, w)
     eval_time(p, t1, 2, w)
-    tracking_term(p, tracking_error, h, w)
+    w.end_t = t1
+    w.end_valid = 1
+    tdd = tracking_term(p, tracking_error, h, w)
 
-    status = call_coupling(fn, ctx, n, y, yd, w)
+    status = rk4_stage(fn, ctx, p, 0, y, yd, tdd, k0, w)
     if status:
         return status
-    acceleration(p, 0, y, yd, w.cdd, w.tdd, k0, w)
-
     for d in range(n):
-        w.ys[d] = y[d] + h2 * yd[d]
-        w.yds[d] = yd[d] + h2 * k0[d]
-    status = call_coupling(fn, ctx, n, w.ys, w.yds, w)
+        ys[d] = y[d] + h2 * yd[d]
+        yds[d] = yd[d] + h2 * k0[d]
+    status = rk4_stage(fn, ctx, p, 1, ys, yds, tdd, k1, w)
     if status:
         return status
-    acceleration(p, 1, w.ys, w.yds, w.cdd, w.tdd, k1, w)
-
     for d in range(n):
-        w.ys[d] = y[d] + h2 * (yd[d] + h2 * k0[d])
-        w.yds[d] = yd[d] + h2 * k1[d]
-    status = call_coupling(fn, ctx, n, w.ys, w.yds, w)
+        ys[d] = y[d] + h2 * (yd[d] + h2 * k0[d])
+        yds[d] = yd[d] + h2 * k1[d]
+    status = rk4_stage(fn, ctx, p, 1, ys, yds, tdd, k2, w)
     if status:
         return status
-    acceleration(p, 1, w.ys, w.yds, w.cdd, w.tdd, k2, w)
-
     for d in range(n):
-        w.ys[d] = y[d] + h * (yd[d] + h2 * k1[d])
-        w.yds[d] = yd[d] + h * k2[d]
-    status = call_coupling(fn, ctx, n, w.ys, w.yds, w)
+        ys[d] = y[d] + h * (yd[d] + h2 * k1[d])
+        yds[d] = yd[d] + h * k2[d]
+    status = rk4_stage(fn, ctx, p, 2, ys, yds, tdd, k3, w)
     if status:
         return status
-    acceleration(p, 2, w.ys, w.yds, w.cdd, w.tdd, k3, w)
-
     for d in range(n):
-        y[d] += h * (yd[d] + h / 6.0 * (k0[d] + k1[d] + k2[d]))
-        yd[d] += h / 6.0 * (k0[d] + 2.0 * k1[d] + 2.0 * k2[d] + k3[d])
+        y[d] += h * (yd[d] + h6 * (k0[d] + k1[d] + k2[d]))
+        yd[d] += h6 * (k0[d] + 2.0 * k1[d] + 2.0 * k2[d] + k3[d])
     if fn != NULL:
         status = call_coupling(fn, ctx, n, y, yd, w)
         if status:
             return status
         for d in range(n):
-            yd[d] += w.cd[d] / p.tau
+            yd[d] += cd[d] / p.tau
     return 0
 
 

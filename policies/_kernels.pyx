@@ -247,6 +247,7 @@ cdef class DMPKernel:
     cdef object _tracking
     cdef double[::1] _tracking_view
     cdef public double t
+    cdef public double last_t
     cdef public double dt
     cdef public double int_dt
 
@@ -256,6 +257,9 @@ cdef class DMPKernel:
         self._workspace = np.zeros(workspace_size(n_dims, n_weights))
         cdef double[::1] mem = self._workspace
         workspace_bind(&self.w, &mem[0], n_dims, n_weights)
+        # steps may start from the forcing term cached at the end of the previous step:
+        # every parameter change through the Python API invalidates it (invalidate())
+        self.w.reuse_end = 1
         self.current_y = np.zeros(n_dims)
         self.current_yd = np.zeros(n_dims)
         self._y = self.current_y
@@ -264,6 +268,7 @@ cdef class DMPKernel:
         self._tracking_view = self._tracking
         self._refs = {}
         self.t = 0.0
+        self.last_t = float("nan")
 
     def bind(self, *, alpha_y, beta_y, centers, widths, weights, start_y, goal_y,
              goal_poly=None):
@@ -290,6 +295,7 @@ cdef class DMPKernel:
         self.p.start_y = _ptr(refs["start_y"])
         self.p.goal_y = _ptr(refs["goal_y"])
         self.p.goal_poly = _ptr(refs["goal_poly"])
+        self.w.end_valid = 0
 
     def set_scalars(self, double execution_time, double alpha_z, double p_gain,
                     bint smooth_scaling, int goal_mode):
@@ -298,6 +304,11 @@ cdef class DMPKernel:
         self.p.p_gain = p_gain
         self.p.smooth_scaling = smooth_scaling
         self.p.goal_mode = goal_mode
+        self.w.end_valid = 0
+
+    def invalidate(self):
+        """Forget the forcing term cached at the end of the last step (weights changed)."""
+        self.w.end_valid = 0
 
     def set_coupling(self, int kind, params):
         """Select a built-in coupling term (kind >= 2) for open_loop_batch."""
@@ -309,6 +320,7 @@ cdef class DMPKernel:
         memcpy(&self._y[0], self.p.start_y, self.p.n_dims * sizeof(double))
         memcpy(&self._yd[0], &v[0], self.p.n_dims * sizeof(double))
         self.t = 0.0
+        self.w.end_valid = 0
 
     cdef object _resolve(self, object coupling, coupling_fn* fn, void** ctx):
         # returns the Python adapter (kept alive by the caller) or None
@@ -328,7 +340,7 @@ cdef class DMPKernel:
         return adapter
 
     def step(self, const double[::1] last_y, int integrator, object coupling):
-        """Advance by ``dt``; p-gain on (current - last_y). Returns a status code."""
+        """Advance by ``dt`` (p-gain on current - last_y); returns (status, y, yd copies)."""
         cdef coupling_fn fn
         cdef void* ctx
         cdef Py_ssize_t d
@@ -337,12 +349,14 @@ cdef class DMPKernel:
         adapter = self._resolve(coupling, &fn, &ctx)
         for d in range(self.p.n_dims):
             self._tracking_view[d] = self._y[d] - last_y[d]
+        self.last_t = t0
         self.t = t0 + self.dt
         status = integrate(integrator, &self.p, t0, self.t, self.int_dt, &self._y[0],
                            &self._yd[0], &self._tracking_view[0], fn, ctx, &self.w)
         if status == 1:
             raise (<_PythonCoupling>adapter).error
-        return status
+        return (status, cnp.PyArray_NewCopy(<cnp.ndarray>self.current_y, cnp.NPY_CORDER),
+                cnp.PyArray_NewCopy(<cnp.ndarray>self.current_yd, cnp.NPY_CORDER))
 
     def open_loop(self, double[::1] T, double[:, ::1] Y, double[:, ::1] Yd, int integrator,
                   object coupling):
@@ -355,6 +369,7 @@ cdef class DMPKernel:
         cdef Py_ssize_t i, n = self.p.n_dims
         cdef int status = 0
         adapter = self._resolve(coupling, &fn, &ctx)
+        self.w.end_valid = 0
         for i in range(1, T.shape[0]):
             memcpy(&Y[i, 0], &Y[i - 1, 0], n * sizeof(double))
             memcpy(&Yd[i, 0], &Yd[i - 1, 0], n * sizeof(double))
@@ -362,6 +377,7 @@ cdef class DMPKernel:
                                &Yd[i, 0], NULL, fn, ctx, &self.w)
             if status:
                 break
+        self.w.end_valid = 0  # the stepwise execution must not see the open-loop cache
         if status == 1:
             raise (<_PythonCoupling>adapter).error
         return status
@@ -392,6 +408,7 @@ cdef class DMPKernel:
             raise MemoryError()
         cdef Workspace w
         workspace_bind(&w, mem, n, m)
+        w.reuse_end = 1
         cdef double* y = mem + workspace_size(n, m)
         cdef double* yd = y + n
         cdef double alpha_z = self.p.alpha_z
@@ -405,6 +422,7 @@ cdef class DMPKernel:
                     q.tau = execution_times[member]
                     if quintic:
                         q.goal_poly = &goal_polys[member, 0, 0]
+                    w.end_valid = 0
                     memcpy(y, q.start_y, n * sizeof(double))
                     memcpy(yd, &start_yd[0], n * sizeof(double))
                     memcpy(&Y[member, 0, 0], y, n * sizeof(double))

@@ -217,3 +217,28 @@ def test_use_before_imitation_is_a_clear_error():
         with pytest.raises(NotImitatedError, match="imitate"):
             call()
     assert issubclass(NotImitatedError, ValueError)
+
+
+def test_set_weights_mid_rollout_is_seen_by_the_next_step():
+    # the RK4 start-of-step cache must be dropped by set_weights
+    rng = np.random.default_rng(5)
+    a = DMP(2, dt=0.01).set_weights(rng.normal(size=20) * 50)
+    b = DMP(2, dt=0.01).set_weights(a.get_weights())
+    for d in (a, b):
+        d.configure(start_y=[0.0, 0.0], goal_y=[1.0, 1.0])
+    y = np.zeros(2)
+    for _ in range(10):
+        ya, _ = a.step(y, y)
+        yb, _ = b.step(y, y)
+    new_weights = rng.normal(size=20) * 50
+    a.set_weights(new_weights)
+    ya, _ = a.step(y, y)
+    # b evaluates every stage afresh: a fresh primitive at the same state and time
+    fresh = DMP(2, dt=0.01).set_weights(new_weights)
+    fresh.configure(start_y=[0.0, 0.0], goal_y=[1.0, 1.0])
+    fresh.reset()
+    fresh._kernel.current_y[...] = b._kernel.current_y
+    fresh._kernel.current_yd[...] = b._kernel.current_yd
+    fresh.t = b.t
+    yf, _ = fresh.step(y, y)
+    np.testing.assert_array_equal(ya, yf)

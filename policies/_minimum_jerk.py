@@ -1,0 +1,112 @@
+"""Minimum-jerk trajectories between two states at rest."""
+
+from __future__ import annotations
+
+import math
+from typing import Self
+
+import numpy as np
+import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.policies._base import PointToPointMovement
+
+__all__ = ["MinimumJerkTrajectory", "generate_minimum_jerk"]
+
+
+def generate_minimum_jerk(
+    start: npt.ArrayLike, goal: npt.ArrayLike, execution_time: float = 1.0, dt: float = 0.01
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Minimum-jerk trajectory from ``start`` to ``goal``, at rest at both ends.
+
+    The minimiser of :math:`\int_0^\tau \dddot{x}^2 dt` (Flash and Hogan 1985) in closed form,
+    :math:`x(t) = x_0 + (g - x_0)(10 s^3 - 15 s^4 + 6 s^5)` with :math:`s = t / \tau`,
+    sampled at :math:`t_i = i \Delta t` for :math:`i = 0 \ldots \lfloor \tau / \Delta t \rfloor`.
+
+    Parameters
+    ----------
+    start, goal : array-like, shape (n_dims,)
+    execution_time : float, optional
+        :math:`\tau` > 0.
+    dt : float, optional
+        Sampling step > 0.
+
+    Returns
+    -------
+    X, Xd, Xdd : array, shape (n_steps, n_dims)
+        Positions, velocities and accelerations.
+    """
+    x0 = check_array(start, "start", (None,))
+    g = check_array(goal, "goal", x0.shape)
+    tau = check_positive(execution_time, "execution_time")
+    dt = check_positive(dt, "dt")
+    n_steps = math.floor(tau / dt + 1e-9) + 1
+    s = (np.arange(n_steps) * dt / tau)[:, np.newaxis]
+    d = g - x0
+    X = x0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    Xd = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / tau
+    Xdd = d * (60 * s - 180 * s**2 + 120 * s**3) / tau**2
+    return X, Xd, Xdd
+
+
+class MinimumJerkTrajectory(PointToPointMovement):
+    """Minimum-jerk movement with the step/open-loop interface of the primitives.
+
+    Parameters
+    ----------
+    n_dims : int
+        State dimensions.
+    execution_time : float
+        Duration > 0.
+    dt : float, optional
+        Step size > 0.
+    """
+
+    def __init__(self, n_dims: int, execution_time: float, dt: float = 0.01) -> None:
+        super().__init__(check_int(n_dims, "n_dims", minimum=1), n_dims)
+        self.execution_time = check_positive(execution_time, "execution_time")
+        self.dt = check_positive(dt, "dt")
+        self.step_idx = 0
+        self._trajectory: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _meta_changed(self) -> None:
+        self._trajectory = None
+
+    def reset(self) -> Self:
+        """Restart from the first sample."""
+        self.step_idx = 0
+        self.t = 0.0
+        return self
+
+    def step(self, last_y: npt.ArrayLike, last_yd: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Next sample (the measured state is ignored; after the end the goal is held).
+
+        Returns
+        -------
+        y, yd : array, shape (n_dims,)
+        """
+        check_array(last_y, "last_y", (self.n_dims,))
+        check_array(last_yd, "last_yd", (self.n_dims,))
+        if self._trajectory is None:
+            X, Xd, _ = generate_minimum_jerk(self.start_y, self.goal_y, self.execution_time,
+                                             self.dt)
+            self._trajectory = (X, Xd)
+        X, Xd = self._trajectory
+        i = min(self.step_idx, len(X) - 1)
+        self.step_idx += 1
+        self.t = i * self.dt
+        return X[i].copy(), Xd[i].copy()
+
+    def open_loop(self, run_t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Times and positions over ``execution_time`` (or ``run_t``, holding the goal).
+
+        Returns
+        -------
+        T : array, shape (n_steps,)
+        Y : array, shape (n_steps, n_dims)
+        """
+        X, _, _ = generate_minimum_jerk(self.start_y, self.goal_y, self.execution_time, self.dt)
+        run_t = self.execution_time if run_t is None else check_positive(run_t, "run_t")
+        n_steps = math.floor(run_t / self.dt + 1e-9) + 1
+        idx = np.minimum(np.arange(n_steps), len(X) - 1)
+        return np.arange(n_steps) * self.dt, X[idx]

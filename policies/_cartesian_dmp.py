@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_choice
+from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._persistence import register_persistent
 from mp_gym.policies._pose_dmp import _QUATERNION_STEP_FUNCTIONS, PoseDMPBase
 
@@ -213,6 +214,23 @@ class CartesianDMP(PoseDMPBase):
         self
         """
         return self._imitate(T, Y, regularization_coefficient, allow_final_velocity)
+
+    @property
+    def forcing_term_pos(self) -> ForcingTerm:
+        """Forcing term of the position (3 rows; its weights are a view), for compatibility."""
+        return self._forcing_rows(slice(0, 3))
+
+    @property
+    def forcing_term_rot(self) -> ForcingTerm:
+        """Forcing term of the orientation (3 rows; weights are a view), for compatibility."""
+        return self._forcing_rows(slice(3, 6))
+
+    def _forcing_rows(self, rows: slice) -> ForcingTerm:
+        ft = self.forcing_term
+        part = ForcingTerm(3, ft.n_weights_per_dim, ft.goal_t, ft.start_t, ft.overlap,
+                           ft.alpha_z)
+        part.weights_ = ft.weights_[rows]
+        return part
 
     @classmethod
     def _example(cls, rng: np.random.Generator) -> CartesianDMP:

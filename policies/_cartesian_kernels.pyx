@@ -756,6 +756,7 @@ cdef class PoseDMPKernel:
             raise MemoryError()
         cdef PoseWork w
         cdef Workspace cw
+        memset(&cw, 0, sizeof(Workspace))  # flags of the DMP core start cleared
         pose_work_bind(&w, mem, a, m)
         workspace_bind(&cw, mem + pose_work_size(a, m), 3, m)
         cdef double* y = mem + size

@@ -141,3 +141,20 @@ def test_trajectory_clock_deviation_when_int_dt_is_smaller():
                                                     verbose=0).imitate(T, Y)
     n.open_loop(coupling_term=c_new)
     assert c_new.t == pytest.approx(1.0)  # the old clock would read 10.0 (1000 calls)
+
+
+def test_dual_smooth_scaling_agrees_only_for_scalar_gains():
+    T, Y = _dual_demo()
+    goal = Y[-1].copy()
+    goal[[0, 7]] += 0.1
+    results = []
+    for beta in (6.25, np.linspace(4.0, 8.0, 12)):
+        o = old.DualCartesianDMP(execution_time=1.0, dt=0.01, smooth_scaling=True, beta_y=beta)
+        o.imitate(T, Y)
+        o.configure(goal_y=goal)
+        n = new.DualCartesianDMP(execution_time=1.0, dt=0.01, smooth_scaling=True,
+                                 beta_y=beta).imitate(T, Y)
+        n.configure(goal_y=goal)
+        results.append(np.abs(n.open_loop()[1] - o.open_loop(step_function="python")[1]).max())
+    assert results[0] < 1e-7  # same equations (see test_dual_dmp_matches)
+    assert results[1] > 1e-4  # the old library's beta_y[position indices] on the velocity

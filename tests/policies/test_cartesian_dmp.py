@@ -166,6 +166,10 @@ def test_weights_api():
         dmp.open_loop()
     dmp.set_weights(np.arange(42.0))
     np.testing.assert_array_equal(dmp.get_weights(), np.arange(42.0))
+    # compatibility views of the old library's two forcing terms
+    np.testing.assert_array_equal(dmp.forcing_term_rot.weights_.ravel(), np.arange(21.0, 42.0))
+    dmp.forcing_term_pos.weights_[0, 0] = -1.0
+    assert dmp.get_weights()[0] == -1.0
 
 
 @pytest.mark.parametrize(

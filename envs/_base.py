@@ -417,19 +417,21 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         return sum(terms.values()), terms
 
     def _safety_terms(self, action: np.ndarray) -> dict[str, float]:
+        """Common per-step safety terms (penalties computed by the kernel, contacts here)."""
         w = SAFETY_WEIGHTS
-        contact = self.data.contact
+        joint_limit, joint_velocity, action_rate = self._safety.tolist()
         n_bad = 0
         if self.data.ncon:
+            contact = self.data.contact
             g1, g2 = contact.geom1, contact.geom2
             arm1, arm2 = self._arm_geoms[g1], self._arm_geoms[g2]
             involved = (arm1 & ~self._allowed[g2]) | (arm2 & ~self._allowed[g1])
             n_bad = int(np.count_nonzero(involved))
         return {
-            "joint_limit": -w["joint_limit"] * float(self._safety[0]),
-            "joint_velocity": -w["joint_velocity"] * float(self._safety[1]),
+            "joint_limit": -w["joint_limit"] * joint_limit,
+            "joint_velocity": -w["joint_velocity"] * joint_velocity,
             "collision": -w["collision"] * n_bad,
-            "action_rate": -w["action_rate"] * float(self._safety[2]),
+            "action_rate": -w["action_rate"] * action_rate,
         }
 
     # ------------------------------------------------------------------ state access

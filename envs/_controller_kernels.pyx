@@ -138,6 +138,9 @@ cdef class ControllerKernel:
     cdef double link_pos[MAXARM][MAXL][3]
     cdef double link_rot[MAXARM][MAXL][9]
     cdef int link_jnt[MAXARM][MAXL]
+    cdef int link_perm[MAXARM][MAXL][3]  # signed permutation: column j = sign * column perm
+    cdef double link_sign[MAXARM][MAXL][3]
+    cdef bint link_is_perm[MAXARM][MAXL]
     cdef double jnt_anchor[MAXARM][MAXJ][3]
     cdef double jnt_axis[MAXARM][MAXJ][3]
     cdef double jnt_ref[MAXARM][MAXJ]
@@ -234,6 +237,7 @@ cdef class ControllerKernel:
                     self.link_pos[a][i][k] = arm["link_pos"][i][k]
                 for k in range(9):
                     self.link_rot[a][i][k] = arm["link_rot"][i][k]
+                self._classify_rotation(a, i)
             for i in range(nj):
                 self.jnt_ref[a][i] = arm["jnt_ref"][i]
                 self.qrest[a][i] = arm["rest"][i]
@@ -262,6 +266,29 @@ cdef class ControllerKernel:
                 self.base_rot[a][k] = arm["base_rot"][k]
                 self.site_rot[a][k] = arm["site_rot"][k]
 
+    cdef void _classify_rotation(self, int a, int i):
+        """Detect fixed link rotations that are signed permutations (e.g. RotX(±π/2), I)."""
+        cdef int row, col, hits
+        cdef double v
+        self.link_is_perm[a][i] = True
+        for col in range(3):
+            hits = 0
+            for row in range(3):
+                v = self.link_rot[a][i][3 * row + col]
+                if fabs(fabs(v) - 1.0) < 1e-15:
+                    hits += 1
+                    self.link_perm[a][i][col] = row
+                    self.link_sign[a][i][col] = 1.0 if v > 0 else -1.0
+                elif fabs(v) > 1e-15:
+                    hits = 99
+            if hits != 1:
+                self.link_is_perm[a][i] = False
+        if self.link_is_perm[a][i]:  # snap to the exact permutation
+            for col in range(3):
+                for row in range(3):
+                    self.link_rot[a][i][3 * row + col] = (
+                        self.link_sign[a][i][col] if self.link_perm[a][i][col] == row else 0.0)
+
     # ----------------------------------------------------------------- kinematics
     cdef void _fk(self, int a, const double* qv, double* p, double* R,
                   double* axes, double* anchors) noexcept nogil:
@@ -277,7 +304,13 @@ cdef class ControllerKernel:
         for i in range(self.nlink[a]):
             mat_vec3(R, &self.link_pos[a][i][0], v)
             p[0] += v[0]; p[1] += v[1]; p[2] += v[2]
-            mat_mul3(R, &self.link_rot[a][i][0], Rtmp)
+            if self.link_is_perm[a][i]:
+                for k in range(3):
+                    Rtmp[3 * k] = self.link_sign[a][i][0] * R[3 * k + self.link_perm[a][i][0]]
+                    Rtmp[3 * k + 1] = self.link_sign[a][i][1] * R[3 * k + self.link_perm[a][i][1]]
+                    Rtmp[3 * k + 2] = self.link_sign[a][i][2] * R[3 * k + self.link_perm[a][i][2]]
+            else:
+                mat_mul3(R, &self.link_rot[a][i][0], Rtmp)
             for k in range(9):
                 R[k] = Rtmp[k]
             j = self.link_jnt[a][i]
@@ -633,7 +666,9 @@ cdef class ControllerKernel:
                 quat_log(&quat[a, 0], &q0[a][0], &rv[a][0])
                 for k in range(3):
                     vd[a][3 + k] = rv[a][k] / T
-            for i in range(1, nsub + 1):
+            for i in range(nsub):
+                # the error is taken at the desired pose of the substep's start; the update
+                # then integrates the reference to the pose at its end
                 s = i / <double> nsub
                 for a in range(self.narm):
                     for k in range(3):
@@ -662,7 +697,12 @@ cdef class ControllerKernel:
         with nogil:
             for i in range(n):
                 for a in range(self.narm):
-                    self._update(a, &pos[i, a, 0], &quat[i, a, 0], &vel[i, a, 0])
+                    # error at the previous sample (the last target for i = 0), feed-forward
+                    # to this one: in steady state FK(q_ref) lands on sample i exactly
+                    if i == 0:
+                        self._update(a, &self.tgt_pos[a][0], &self.tgt_quat[a][0], &vel[i, a, 0])
+                    else:
+                        self._update(a, &pos[i - 1, a, 0], &quat[i - 1, a, 0], &vel[i, a, 0])
                     self._residual(a, &pos[i, a, 0], &quat[i, a, 0])
                     for j in range(self.nj[a]):
                         q_out[i, a, j] = self.q[a][j]

@@ -126,7 +126,8 @@ def ur5e_like() -> RobotConfig:
         joint_names=[f"ur_joint{i}" for i in range(1, 7)],
         tcp_site="flange",
         velocity_limits=[math.pi] * 6,
-        home_qpos=[0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0],
+        # base joint at pi: the UR DH frame points the arm along -x, the scenes work along +x
+        home_qpos=[math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0],
         name="ur5e_like",
     )
 

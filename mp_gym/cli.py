@@ -17,6 +17,7 @@ from mp_gym._version import __version__
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
 COMMAND_MODULES = [
+    "mp_gym.commands.check_trajectory",
     "mp_gym.commands.demo",
 ]
 

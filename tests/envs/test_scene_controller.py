@@ -114,7 +114,8 @@ def _tracking_errors(scene, data, moves):
 def test_tracking_minimum_jerk_move_with_60_degree_yaw() -> None:
     scene, data = _scene([panda()], [0.0])
     pos_rms, ori_rms = _tracking_errors(scene, data, [(np.array([0.1, 0.15, -0.1]), np.pi / 3)])
-    # Measured 0.29 mm and 0.072 deg (TASKS.md bound: 1 mm, 0.2 deg).
+    # Measured 0.20 mm and 0.027 deg (TASKS.md bound: 1 mm, 0.2 deg);
+    # dual arm 0.15 mm and 0.013 deg.
     assert pos_rms <= 1e-3
     assert ori_rms <= 0.2
 

@@ -1,0 +1,99 @@
+"""PandaReach: context, demonstrator, reward variants, absolute actions, other robots."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import mp_gym  # noqa: F401
+from mp_gym.envs._scene import ur5e_like
+from mp_gym.envs.panda_reach import (
+    PandaReach,
+    demonstrate,
+    execute,
+    poses_to_actions,
+    run_demonstrator,
+)
+
+
+@pytest.fixture(scope="module")
+def env() -> PandaReach:
+    return PandaReach()
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_demonstrator_succeeds_on_seeded_contexts(env: PandaReach, seed: int) -> None:
+    # Documented rate: 100/100 (python -m mp_gym.envs.demonstrator_success).
+    info = run_demonstrator(env, seed)
+    assert info["is_success"] and info["success_any"]
+    assert info["position_error"] < 1e-3
+
+
+def test_context_and_goal(env: PandaReach) -> None:
+    for seed in range(20):
+        obs, info = env.reset(seed=seed)
+        c = info["context"]
+        assert np.all(c >= env.context_low) and np.all(c <= env.context_high)
+        np.testing.assert_array_equal(obs[env.observation_layout["context"]], c)
+        goal = obs[env.observation_layout["task"]]
+        np.testing.assert_array_equal(goal[:3], c[:3])
+        np.testing.assert_allclose(env.data.mocap_pos[0], c[:3])
+    np.testing.assert_allclose(np.ptp(np.array([env.context_high, env.context_low])[:, :3], 0),
+                               [0.30, 0.40, 0.30])
+
+
+def test_start_is_home_and_idle_is_not_success(env: PandaReach) -> None:
+    obs, _ = env.reset(seed=0)
+    layout = env.observation_layout
+    np.testing.assert_allclose(obs[layout["q"]], env.arms[0].home_qpos)
+    np.testing.assert_allclose(obs[layout["tcp_pos"]], env.home_tcp_pos, atol=1e-12)
+    hold = np.zeros(7)
+    hold[6] = 1.0
+    for _ in range(env.episode_steps):
+        _, reward, terminated, truncated, info = env.step(hold)
+    assert truncated and not terminated and not info["is_success"]
+
+
+def test_temporal_sparse_pays_terminal_terms_only_at_the_end() -> None:
+    env = PandaReach(reward_variant="temporal_sparse")
+    env.reset(seed=2)
+    _, poses = demonstrate(env)
+    rewards = []
+    for action in poses_to_actions(env, poses):
+        _, reward, _, truncated, info = env.step(action)
+        rewards.append(info["reward_final_reach"])
+    assert all(r == 0.0 for r in rewards[:-1]) and rewards[-1] == pytest.approx(10.0)
+    assert truncated and info["is_success"]
+
+
+def test_success_needs_the_hold_time() -> None:
+    env = PandaReach(episode_duration=1.9)  # the move takes 1.8 s: no 0.5 s hold left
+    env.reset(seed=1)
+    _, poses = demonstrate(env)
+    info, _ = execute(env, poses)
+    assert not info["is_success"]
+
+
+def test_absolute_actions_reach_the_goal() -> None:
+    env = gym.make("mp_gym/PandaReach-v0", action_mode="absolute").unwrapped
+    env.reset(seed=4)
+    _, poses = demonstrate(env)
+    info, _ = execute(env, poses)
+    assert info["is_success"]
+
+
+def test_bring_your_own_robot_runs_the_task() -> None:
+    env = PandaReach(robot=ur5e_like())
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.shape == (6,)  # no gripper entry
+    assert obs.shape == env.observation_space.shape
+    info = run_demonstrator(env, 0)
+    assert info["is_success"]  # measured 20/20 seeds
+
+
+def test_invalid_constructor_arguments() -> None:
+    with pytest.raises(ValueError, match="position_tolerance"):
+        PandaReach(position_tolerance=-0.01)
+    with pytest.raises(ValueError, match="episode_duration"):
+        PandaReach(episode_duration=0.0)
+    with pytest.raises(ValueError, match="camera"):
+        PandaReach(camera="nowhere")

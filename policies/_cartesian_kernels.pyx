@@ -7,17 +7,18 @@
 # (quaternion DMP), Pastor et al. 2009 (smooth scaling), Gams et al. 2013 (dual coupling).
 import numpy as np
 cimport numpy as cnp
-from libc.math cimport ceil, fabs, sqrt, isfinite, NAN
+from libc.math cimport fabs, isfinite, NAN
 from libc.stdlib cimport malloc, free
 from libc.string cimport memcpy, memset
 
-from _dmp_core cimport (
-    DMPParams, Workspace, coupling_fn, forcing_term, integrate, phase_of, workspace_bind,
-    workspace_size,
+from _dmp_core cimport Workspace, coupling_fn, workspace_bind, workspace_size
+from _dual_coupling_kernels cimport builtin_pose_coupling
+from _pose_integrators cimport (
+    Integrator, PoseWork, pose_coupling_fn, pose_step, pose_work_bind, pose_work_size,
+    prepare_step, sync_position,
 )
 from _quaternion cimport (
-    q_conj, q_error, q_exp, q_integrate, q_log, q_mul, q_mul_conj, q_norm, q_normalize_checked,
-    q_rotate, q_rotate_inverse, q_slerp,
+    q_conj, q_error, q_exp, q_log, q_mul, q_norm, q_normalize_checked, q_rotate, q_slerp,
 )
 
 cnp.import_array()
@@ -34,9 +35,6 @@ COUPLING_DUAL_TRAJECTORY = 12
 STATUS_BAD_QUATERNION = 3
 STATUS_BAD_INPUT = 4
 cdef double UNIT_TOLERANCE = 1e-6
-
-ctypedef int (*pose_coupling_fn)(void* ctx, double t, const double* y, const double* yd,
-                                 double* cd, double* cdd) noexcept nogil
 
 
 # --- quaternion helpers exposed for the parity tests -------------------------------------------
@@ -96,129 +94,6 @@ def quaternion_normalize_checked(const double[::1] q, double tolerance):
     cdef double[::1] o = out
     return q_normalize_checked(&o[0], tolerance), out
 
-
-# --- built-in dual couplings (Gams et al. 2013) ------------------------------------------------
-
-cdef int coupling_dual_distance(void* ctx, double t, const double* y, const double* yd,
-                                double* cd, double* cdd) noexcept nogil:
-    # params: desired distance, lf0, lf1, k, c1, c2. Spring on the distance of the positions
-    cdef const double* q = <const double*>ctx
-    cdef double actual[3]
-    cdef double norm, f12
-    cdef Py_ssize_t i
-    for i in range(3):
-        actual[i] = y[i] - y[7 + i]
-    norm = sqrt(actual[0] * actual[0] + actual[1] * actual[1] + actual[2] * actual[2])
-    if norm == 0.0:
-        return 0  # coincident positions: no direction to push along
-    for i in range(3):
-        f12 = q[3] * (q[0] * actual[i] / norm - actual[i])
-        cd[i] = q[4] * f12 * q[1]
-        cd[6 + i] = -q[4] * f12 * q[2]
-        cdd[i] = q[5] * f12 * q[1]
-        cdd[6 + i] = -q[5] * f12 * q[2]
-    return 0
-
-
-cdef inline void _relative_quaternion(const double* q_left, const double* q_right,
-                                      double* out) noexcept nogil:
-    # conj(q_left) (x) q_right: orientation of the right frame in the left frame
-    cdef double c[4]
-    q_conj(q_left, c)
-    q_mul(c, q_right, out)
-
-
-cdef inline void pose_spring(const double* q, const double* desired, const double* y,
-                             const double* yd, double* cd, double* cdd) noexcept nogil:
-    # q: lf0, lf1, couple_position, couple_orientation, k, c1, c2; desired: right-in-left
-    # pose (7). Errors are expressed in the left frame and rotated into the base frame.
-    cdef double rel_p[3]
-    cdef double diff[3]
-    cdef double rel_q[4]
-    cdef double e[3]
-    cdef double f[3]
-    cdef double k = q[4], c1 = q[5], c2 = q[6]
-    cdef double damping = 2.0 * sqrt(k * c2)
-    cdef Py_ssize_t i
-    for i in range(3):
-        diff[i] = y[7 + i] - y[i]
-    q_rotate_inverse(y + 3, diff, rel_p)
-    if q[2] != 0.0:
-        for i in range(3):
-            e[i] = -k * (desired[i] - rel_p[i])  # F12 in the left frame; F21 = -F12
-        q_rotate(y + 3, e, f)
-        for i in range(3):
-            cd[i] = q[0] * c1 * f[i]
-            cd[6 + i] = -q[1] * c1 * f[i]
-            cdd[i] = q[0] * (c2 * f[i] - damping * yd[i])
-            cdd[6 + i] = q[1] * (-c2 * f[i] - damping * yd[6 + i])
-    if q[3] != 0.0:
-        _relative_quaternion(y + 3, y + 10, rel_q)
-        q_error(desired + 3, rel_q, e)
-        for i in range(3):
-            e[i] = -k * e[i]
-        q_rotate(y + 3, e, f)
-        for i in range(3):
-            cd[3 + i] = q[0] * c1 * f[i]
-            cd[9 + i] = -q[1] * c1 * f[i]
-            cdd[3 + i] = q[0] * (c2 * f[i] - damping * yd[3 + i])
-            cdd[9 + i] = q[1] * (-c2 * f[i] - damping * yd[9 + i])
-
-
-cdef int coupling_dual_pose(void* ctx, double t, const double* y, const double* yd,
-                            double* cd, double* cdd) noexcept nogil:
-    # params: gains (7, see pose_spring), desired right-in-left pose (7)
-    cdef const double* q = <const double*>ctx
-    pose_spring(q, q + 7, y, yd, cd, cdd)
-    return 0
-
-
-cdef int coupling_dual_trajectory(void* ctx, double t, const double* y, const double* yd,
-                                  double* cd, double* cdd) noexcept nogil:
-    # params: gains (7), offset position (3), offset quaternion (4), n, T (n), poses (n, 7).
-    # The desired relative pose is interpolated at the primitive's time t (position linear,
-    # orientation slerp), held constant outside [T0, T_{n-1}].
-    cdef const double* q = <const double*>ctx
-    cdef Py_ssize_t n = <Py_ssize_t>q[14]
-    cdef const double* T = q + 15
-    cdef const double* P = T + n
-    cdef double desired[7]
-    cdef double rotated[4]
-    cdef Py_ssize_t lo = 0, hi = n - 1, mid, i
-    cdef double u
-    if t <= T[0]:
-        memcpy(desired, P, 7 * sizeof(double))
-    elif t >= T[n - 1]:
-        memcpy(desired, P + 7 * (n - 1), 7 * sizeof(double))
-    else:
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if T[mid] <= t:
-                lo = mid
-            else:
-                hi = mid
-        u = (t - T[lo]) / (T[hi] - T[lo])
-        for i in range(3):
-            desired[i] = (1.0 - u) * P[7 * lo + i] + u * P[7 * hi + i]
-        q_slerp(P + 7 * lo + 3, P + 7 * hi + 3, u, desired + 3)
-    for i in range(3):
-        desired[i] += q[7 + i]
-    q_mul(desired + 3, q + 10, rotated)
-    memcpy(desired + 3, rotated, 4 * sizeof(double))
-    pose_spring(q, desired, y, yd, cd, cdd)
-    return 0
-
-
-cdef pose_coupling_fn builtin_pose_coupling(int kind) noexcept nogil:
-    if kind == 10:
-        return coupling_dual_distance
-    if kind == 11:
-        return coupling_dual_pose
-    if kind == 12:
-        return coupling_dual_trajectory
-    return NULL
-
-
 def evaluate_dual_coupling(int kind, const double[::1] params, const double[::1] y,
                            const double[::1] yd, double t=0.0):
     """Evaluate a built-in dual coupling once (used by the classes' ``coupling``)."""
@@ -231,7 +106,6 @@ def evaluate_dual_coupling(int kind, const double[::1] params, const double[::1]
     cdef double[::1] b = cdd
     fn(<void*>&params[0], t, &y[0], &yd[0], &a[0], &b[0])
     return cd, cdd
-
 
 # --- Python coupling callbacks (the slow path) ---------------------------------------------
 
@@ -285,291 +159,6 @@ cdef int python_pose_coupling(void* ctx, double t, const double* y, const double
                               double* cd, double* cdd) noexcept nogil:
     with gil:
         return _call_python(<_PythonCoupling>ctx, y, yd, cd, cdd)
-
-
-# --- integrators ----------------------------------------------------------------------------
-
-cdef struct PoseParams:
-    Py_ssize_t n_arms
-    Py_ssize_t n_weights
-    double tau
-    double alpha_z
-    double p_gain
-    bint smooth_scaling
-    const double* alpha_y      # (6 n_arms,) velocity layout
-    const double* beta_y
-    const double* centers
-    const double* widths
-    const double* weights      # (6 n_arms, n_weights) row-major
-    const double* start_y      # (7 n_arms,)
-    const double* goal_y
-
-
-cdef struct PoseWork:
-    double* activations        # (n_weights,)
-    double* f                  # (3, 6 n_arms) forcing term at up to three stage times
-    double* cd                 # (6 n_arms,)
-    double* cdd                # (6 n_arms,)
-    double* tdd                # (6 n_arms,) p-gain tracking term of the current sub-step
-    double* terr               # (6 n_arms,) p-gain times the tracking error of the step
-    double* smoothing          # (6 n_arms,) beta (g - y0) per velocity dimension
-    double* k                  # (4, 6 n_arms) RK4 accelerations
-    double* ys                 # (6 n_arms,) stage positions
-    double* yds                # (6 n_arms,) stage velocities
-
-
-cdef inline Py_ssize_t pose_work_size(Py_ssize_t n_arms, Py_ssize_t m) noexcept nogil:
-    return m + 3 * 6 * n_arms + 5 * 6 * n_arms + 4 * 6 * n_arms + 2 * 6 * n_arms
-
-
-cdef inline void pose_work_bind(PoseWork* w, double* mem, Py_ssize_t n_arms,
-                                Py_ssize_t m) noexcept nogil:
-    cdef Py_ssize_t n = 6 * n_arms
-    w.activations = mem
-    mem += m
-    w.f = mem
-    mem += 3 * n
-    w.cd = mem
-    mem += n
-    w.cdd = mem
-    mem += n
-    w.tdd = mem
-    mem += n
-    w.terr = mem
-    mem += n
-    w.smoothing = mem
-    mem += n
-    w.k = mem
-    mem += 4 * n
-    w.ys = mem
-    mem += n
-    w.yds = mem
-
-
-cdef inline void prepare_step(const PoseParams* p, const double* y, const double* last_y,
-                              PoseWork* w) noexcept nogil:
-    # smooth-scaling offsets (Pastor 2009) and p-gain tracking accelerations of one step
-    cdef Py_ssize_t a, i, pv, po, vv
-    cdef double e[3]
-    cdef double d[4]
-    for a in range(p.n_arms):
-        pv = 7 * a
-        vv = 6 * a
-        for i in range(3):
-            w.smoothing[vv + i] = p.beta_y[vv + i] * (p.goal_y[pv + i] - p.start_y[pv + i])
-        q_error(p.goal_y + pv + 3, p.start_y + pv + 3, e)
-        for i in range(3):
-            w.smoothing[vv + 3 + i] = p.beta_y[vv + 3 + i] * e[i]
-        if last_y != NULL and p.p_gain != 0.0:
-            for i in range(3):
-                w.terr[vv + i] = p.p_gain * (y[pv + i] - last_y[pv + i])
-            q_mul_conj(y + pv + 3, last_y + pv + 3, d)
-            q_log(d, e)
-            for i in range(3):
-                w.terr[vv + 3 + i] = p.p_gain * e[i]
-        else:
-            for i in range(6):
-                w.terr[vv + i] = 0.0
-
-
-cdef inline void tracking(const PoseParams* p, double h, PoseWork* w) noexcept nogil:
-    # p-gain term as an acceleration over the current (sub-)step h
-    cdef Py_ssize_t v
-    for v in range(6 * p.n_arms):
-        w.tdd[v] = w.terr[v] / h
-
-
-cdef inline void eval_forcing(const PoseParams* p, double t, Py_ssize_t slot,
-                              PoseWork* w) noexcept nogil:
-    forcing_term(phase_of(t, p.alpha_z, p.tau), 6 * p.n_arms, p.n_weights, p.weights,
-                 p.centers, p.widths, w.activations, w.f + slot * 6 * p.n_arms)
-
-
-cdef inline double transformation(const PoseParams* p, Py_ssize_t v, double error, double vel,
-                                  double z, const double* f, const PoseWork* w) noexcept nogil:
-    # acceleration of velocity dimension v: (alpha (beta e - tau v - [s z]) + f + C + T) / tau^2
-    cdef double inner = p.beta_y[v] * error - p.tau * vel
-    if p.smooth_scaling:
-        inner = inner - w.smoothing[v] * z
-    return (p.alpha_y[v] * inner + f[v] + w.cdd[v] + w.tdd[v]) / (p.tau * p.tau)
-
-
-cdef inline void orientation_substep(const PoseParams* p, Py_ssize_t arm, double z,
-                                     const double* f, double h, double* y, double* yd,
-                                     const PoseWork* w) noexcept nogil:
-    # semi-implicit Euler on the sphere: omega += h omega_dot + cd / tau; q <- Exp(h omega) q
-    cdef Py_ssize_t i, v = 6 * arm + 3
-    cdef double e[3]
-    q_error(p.goal_y + 7 * arm + 3, y + 7 * arm + 3, e)
-    for i in range(3):
-        yd[v + i] += h * transformation(p, v + i, e[i], yd[v + i], z, f, w) + w.cd[v + i] / p.tau
-    q_integrate(y + 7 * arm + 3, yd + v, h)
-
-
-cdef inline int substeps(double span, double int_dt) noexcept nogil:
-    cdef int n = <int>ceil(span / int_dt - 1e-9)
-    return n if n >= 1 else 1
-
-
-cdef inline int pose_euler_step(const PoseParams* p, double t0, double t1, double int_dt,
-                                double* y, double* yd, pose_coupling_fn fn, void* ctx,
-                                PoseWork* w) noexcept nogil:
-    # all arms, positions and orientations, in sub-steps of int_dt; the coupling is evaluated
-    # once per sub-step on the full state at its start, the phase at its end
-    cdef Py_ssize_t a, i, v
-    cdef int s, n_sub = substeps(t1 - t0, int_dt)
-    cdef Py_ssize_t n = 6 * p.n_arms
-    cdef double h, t, z
-    for s in range(n_sub):
-        h = int_dt if s < n_sub - 1 else (t1 - t0) - (n_sub - 1) * int_dt
-        t = t0 + s * int_dt
-        memset(w.cd, 0, n * sizeof(double))
-        memset(w.cdd, 0, n * sizeof(double))
-        if fn != NULL and fn(ctx, t, y, yd, w.cd, w.cdd):
-            return 1
-        tracking(p, h, w)
-        z = phase_of(t + h, p.alpha_z, p.tau)
-        eval_forcing(p, t + h, 0, w)
-        for a in range(p.n_arms):
-            for i in range(3):
-                v = 6 * a + i
-                yd[v] += (h * transformation(p, v, p.goal_y[7 * a + i] - y[7 * a + i], yd[v],
-                                             z, w.f, w) + w.cd[v] / p.tau)
-                y[7 * a + i] += h * yd[v]
-            orientation_substep(p, a, z, w.f, h, y, yd, w)
-    return 0
-
-
-cdef inline void position_accelerations(const PoseParams* p, Py_ssize_t slot, double z,
-                                        const double* ys, const double* yds, double* k,
-                                        const PoseWork* w) noexcept nogil:
-    # ys, yds, k in velocity layout (position entries only)
-    cdef Py_ssize_t a, i, v
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            k[v] = transformation(p, v, p.goal_y[7 * a + i] - ys[v], yds[v], z,
-                                  w.f + slot * 6 * p.n_arms, w)
-
-
-cdef inline int pose_rk4_step(const PoseParams* p, double t0, double t1, double int_dt,
-                              double* y, double* yd, pose_coupling_fn fn, void* ctx,
-                              PoseWork* w) noexcept nogil:
-    # positions: one classical RK4 step over [t0, t1]; orientations: Euler sub-steps of
-    # int_dt; the coupling is evaluated once at t0 and held over the step
-    cdef Py_ssize_t a, i, v, n = 6 * p.n_arms
-    cdef double h = t1 - t0, h2 = 0.5 * (t1 - t0), hs, t, z
-    cdef double z0 = phase_of(t0, p.alpha_z, p.tau)
-    cdef double zm = phase_of(t0 + h2, p.alpha_z, p.tau)
-    cdef double z1 = phase_of(t1, p.alpha_z, p.tau)
-    cdef double* k0 = w.k
-    cdef double* k1 = w.k + n
-    cdef double* k2 = w.k + 2 * n
-    cdef double* k3 = w.k + 3 * n
-    cdef int s, n_sub
-    memset(w.cd, 0, n * sizeof(double))
-    memset(w.cdd, 0, n * sizeof(double))
-    if fn != NULL and fn(ctx, t0, y, yd, w.cd, w.cdd):
-        return 1
-    tracking(p, h, w)
-    eval_forcing(p, t0, 0, w)
-    eval_forcing(p, t0 + h2, 1, w)
-    eval_forcing(p, t1, 2, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            w.ys[6 * a + i] = y[7 * a + i]
-            w.yds[6 * a + i] = yd[6 * a + i]
-    position_accelerations(p, 0, z0, w.ys, w.yds, k0, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            w.ys[v] = y[7 * a + i] + h2 * yd[v]
-            w.yds[v] = yd[v] + h2 * k0[v]
-    position_accelerations(p, 1, zm, w.ys, w.yds, k1, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            w.ys[v] = y[7 * a + i] + h2 * (yd[v] + h2 * k0[v])
-            w.yds[v] = yd[v] + h2 * k1[v]
-    position_accelerations(p, 1, zm, w.ys, w.yds, k2, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            w.ys[v] = y[7 * a + i] + h * (yd[v] + h2 * k1[v])
-            w.yds[v] = yd[v] + h * k2[v]
-    position_accelerations(p, 2, z1, w.ys, w.yds, k3, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            y[7 * a + i] += h * (yd[v] + h / 6.0 * (k0[v] + k1[v] + k2[v]))
-            yd[v] += h / 6.0 * (k0[v] + 2.0 * k1[v] + 2.0 * k2[v] + k3[v]) + w.cd[v] / p.tau
-    n_sub = substeps(h, int_dt)
-    for s in range(n_sub):
-        hs = int_dt if s < n_sub - 1 else h - (n_sub - 1) * int_dt
-        t = t0 + s * int_dt + hs
-        tracking(p, hs, w)
-        z = phase_of(t, p.alpha_z, p.tau)
-        eval_forcing(p, t, 0, w)
-        for a in range(p.n_arms):
-            orientation_substep(p, a, z, w.f, hs, y, yd, w)
-    return 0
-
-
-cdef inline int orientation_euler(const PoseParams* p, double t0, double t1, double int_dt,
-                                  double* y, double* yd, PoseWork* w) noexcept nogil:
-    # orientation of a single-arm Cartesian DMP (no coupling: terms act on the position)
-    cdef int s, n_sub = substeps(t1 - t0, int_dt)
-    cdef double h, t, z
-    memset(w.cd, 0, 6 * sizeof(double))
-    memset(w.cdd, 0, 6 * sizeof(double))
-    memset(w.tdd, 0, 6 * sizeof(double))
-    for s in range(n_sub):
-        h = int_dt if s < n_sub - 1 else (t1 - t0) - (n_sub - 1) * int_dt
-        t = t0 + s * int_dt + h
-        z = phase_of(t, p.alpha_z, p.tau)
-        # forcing term of the three orientation rows only (the position core has its own)
-        forcing_term(z, 3, p.n_weights, p.weights + 3 * p.n_weights, p.centers, p.widths,
-                     w.activations, w.f + 3)
-        orientation_substep(p, 0, z, w.f, h, y, yd, w)
-    return 0
-
-
-cdef inline int finite_state(const PoseParams* p, const double* y,
-                             const double* yd) noexcept nogil:
-    cdef Py_ssize_t i
-    for i in range(7 * p.n_arms):
-        if not isfinite(y[i]):
-            return 0
-    for i in range(6 * p.n_arms):
-        if not isfinite(yd[i]):
-            return 0
-    return 1
-
-
-cdef struct Integrator:
-    # everything one rollout needs; copied per member by the batch rollout
-    PoseParams p
-    DMPParams pos              # position part of a single-arm DMP (the shared DMP core)
-
-
-cdef inline int pose_step(Integrator* it, int integrator, double t0, double t1, double int_dt,
-                          double* y, double* yd, coupling_fn pos_fn, pose_coupling_fn fn,
-                          void* ctx, PoseWork* w, Workspace* cw) noexcept nogil:
-    # one step of either primitive; status 0 ok, 1 callback error, 2 non-finite
-    cdef int status
-    if it.p.n_arms == 1:
-        status = integrate(integrator, &it.pos, t0, t1, int_dt, y, yd, NULL, pos_fn, ctx, cw)
-        if status == 1:
-            return 1
-        orientation_euler(&it.p, t0, t1, int_dt, y, yd, w)
-    elif integrator == 1:
-        status = pose_rk4_step(&it.p, t0, t1, int_dt, y, yd, fn, ctx, w)
-    else:
-        status = pose_euler_step(&it.p, t0, t1, int_dt, y, yd, fn, ctx, w)
-    if status == 1:
-        return 1
-    return 0 if finite_state(&it.p, y, yd) else 2
-
 
 cdef class PoseDMPKernel:
     """State and integrators of CartesianDMP (n_arms=1) and DualCartesianDMP (n_arms=2)."""
@@ -631,7 +220,7 @@ cdef class PoseDMPKernel:
         self.it.p.weights = _ptr(refs["weights"])
         self.it.p.start_y = _ptr(refs["start_y"])
         self.it.p.goal_y = _ptr(refs["goal_y"])
-        _sync_position(&self.it)
+        sync_position(&self.it)
 
     def set_scalars(self, double execution_time, double alpha_z, double p_gain,
                     bint smooth_scaling):
@@ -639,7 +228,7 @@ cdef class PoseDMPKernel:
         self.it.p.alpha_z = alpha_z
         self.it.p.p_gain = p_gain
         self.it.p.smooth_scaling = smooth_scaling
-        _sync_position(&self.it)
+        sync_position(&self.it)
 
     def set_coupling(self, int kind, params):
         """Select a built-in coupling (kind >= 10) for open_loop_batch."""
@@ -768,7 +357,7 @@ cdef class PoseDMPKernel:
                     it.p.weights = &weights[member, 0]
                     it.p.goal_y = &goals[member, 0]
                     it.p.tau = execution_times[member]
-                    _sync_position(&it)
+                    sync_position(&it)
                     memcpy(y, it.p.start_y, 7 * a * sizeof(double))
                     memcpy(yd, &start_yd[0], 6 * a * sizeof(double))
                     memcpy(&Y[member, 0, 0], y, 7 * a * sizeof(double))
@@ -785,22 +374,6 @@ cdef class PoseDMPKernel:
         finally:
             free(mem)
         return failures
-
-
-cdef inline void _sync_position(Integrator* it) noexcept nogil:
-    # the position core of a single-arm DMP views the first rows of the pose arrays
-    it.pos.tau = it.p.tau
-    it.pos.alpha_z = it.p.alpha_z
-    it.pos.p_gain = 0.0
-    it.pos.smooth_scaling = it.p.smooth_scaling
-    it.pos.alpha_y = it.p.alpha_y
-    it.pos.beta_y = it.p.beta_y
-    it.pos.centers = it.p.centers
-    it.pos.widths = it.p.widths
-    it.pos.weights = it.p.weights
-    it.pos.start_y = it.p.start_y
-    it.pos.goal_y = it.p.goal_y
-
 
 cdef object _contiguous(object array, tuple shape):
     if not isinstance(array, np.ndarray) or array.dtype != np.float64 \

@@ -136,7 +136,7 @@ def test_trajectory_coupling_matches_when_int_dt_equals_dt():
 
 
 def test_trajectory_clock_deviation_when_int_dt_is_smaller():
-    o, n, T, Y = _dual_pair(int_dt=0.001)
+    _, n, T, Y = _dual_pair(int_dt=0.001)
     c_new = new.CouplingTermDualCartesianTrajectory(np.zeros(7), (1.0, 1.0), 0.01,
                                                     verbose=0).imitate(T, Y)
     n.open_loop(coupling_term=c_new)

@@ -14,7 +14,7 @@ __all__ = ["ForcingTerm", "rbf_centers_and_widths"]
 
 
 def rbf_centers_and_widths(
-    n_weights_per_dim: int, alpha_z: float, overlap: float = 0.8
+    n_weights_per_dim: int, alpha_z: float, overlap: float = 0.8, last_at_end: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     r"""Centres and widths of the basis functions in phase space.
 
@@ -22,14 +22,16 @@ def rbf_centers_and_widths(
     :math:`[0, \tau]`, :math:`c_i = \exp(-\alpha_z i / (M - 1))`, independent of
     :math:`\tau`. Widths are chosen so that the basis function centred at :math:`c_i` has
     the value ``overlap`` at :math:`c_{i+1}`: :math:`h_i = -\ln(o) / (c_{i+1} - c_i)^2`; the
-    last width repeats the previous one.
+    last width repeats the previous one. With ``last_at_end=False`` the times are
+    :math:`i \tau / M` (the via-points of :class:`StateFollowingDMP`).
 
     Returns
     -------
     centers : array, shape (n_weights_per_dim,)
     widths : array, shape (n_weights_per_dim,)
     """
-    steps = np.arange(n_weights_per_dim, dtype=np.float64) / (n_weights_per_dim - 1)
+    divisor = n_weights_per_dim - 1 if last_at_end else n_weights_per_dim
+    steps = np.arange(n_weights_per_dim, dtype=np.float64) / divisor
     centers = np.exp(-alpha_z * steps)
     widths = np.empty(n_weights_per_dim)
     widths[:-1] = -math.log(overlap) / np.diff(centers) ** 2

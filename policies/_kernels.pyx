@@ -6,13 +6,15 @@
 # scaling), Muelling et al. 2013 (moving quintic goal of the final-velocity DMP).
 import numpy as np
 cimport numpy as cnp
-from libc.math cimport ceil, sqrt, acos, exp, isfinite, NAN
+from libc.math cimport NAN, acos, ceil, exp, isfinite, sqrt
 from libc.stdlib cimport malloc, free
 from libc.string cimport memcpy, memset
 
 from _dmp_core cimport (
-    DMPParams, Workspace, coupling_fn, integrate, workspace_bind, workspace_size,
+    DMPParams, Workspace, coupling_fn, forcing_term, integrate, phase_of, workspace_bind,
+    workspace_size,
 )
+from _quaternion cimport q_error, q_integrate
 
 cnp.import_array()
 
@@ -450,3 +452,96 @@ cdef object _contiguous(object array, tuple shape):
 cdef const double* _ptr(object array):
     cdef cnp.ndarray a = array
     return <const double*>cnp.PyArray_DATA(a)
+
+
+# --- state-following DMP (Vidakovic et al. 2019) --------------------------------------------
+
+cdef int state_following_euler(const DMPParams* p, double t0, double t1, double int_dt,
+                               double* y, double* yd, coupling_fn fn, void* ctx,
+                               Workspace* w) noexcept nogil:
+    # tau' = tau / 2; attractor g(t) = sum_i psi~_i(z) v_i (normalised RBFs over the phase,
+    # the via-points v stored like forcing weights, (n_dims, n_viapoints)):
+    # ydd = (alpha (beta (g - y) - tau' yd) + C) / tau'^2; yd += h ydd + cd / tau'; y += h yd
+    cdef Py_ssize_t d, s, n = p.n_dims
+    cdef double span = t1 - t0
+    cdef Py_ssize_t n_sub = <Py_ssize_t>ceil(span / int_dt - 1e-9)
+    cdef double h, t, z
+    cdef double tau2 = 0.5 * p.tau
+    cdef double inv = 1.0 / (tau2 * tau2)
+    cdef double* g = w.f
+    cdef const double* cd = w.zeros
+    cdef const double* cdd = w.zeros
+    cdef int status
+    if n_sub < 1:
+        n_sub = 1
+    for s in range(n_sub):
+        h = int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
+        t = t0 + s * int_dt + h
+        if fn != NULL:
+            memset(w.cd, 0, n * sizeof(double))
+            memset(w.cdd, 0, n * sizeof(double))
+            status = fn(ctx, n, y, yd, w.cd, w.cdd)
+            if status:
+                return status
+            cd = w.cd
+            cdd = w.cdd
+        z = phase_of(t, p.alpha_z, p.tau)
+        # forcing_term returns z * attractor; phase_of never returns 0 for finite t/tau
+        forcing_term(z, n, p.n_weights, p.weights, p.centers, p.widths, w.activations, g)
+        for d in range(n):
+            yd[d] += (h * (p.alpha_y[d] * (p.beta_y[d] * (g[d] / z - y[d]) - tau2 * yd[d])
+                           + cdd[d]) * inv + cd[d] / tau2)
+            y[d] += h * yd[d]
+    for d in range(n):
+        if not (isfinite(y[d]) and isfinite(yd[d])):
+            return 2
+    return 0
+
+
+def state_following_rollout(DMPKernel kernel, double[::1] T, double[:, ::1] Y,
+                            double[:, ::1] Yd, object coupling):
+    """Integrate a state-following DMP from Y[0], Yd[0] along T (rows filled in place)."""
+    cdef coupling_fn fn
+    cdef void* ctx
+    cdef Py_ssize_t i, n = kernel.p.n_dims
+    cdef int status = 0
+    adapter = kernel._resolve(coupling, &fn, &ctx)
+    for i in range(1, T.shape[0]):
+        memcpy(&Y[i, 0], &Y[i - 1, 0], n * sizeof(double))
+        memcpy(&Yd[i, 0], &Yd[i - 1, 0], n * sizeof(double))
+        status = state_following_euler(&kernel.p, T[i - 1], T[i], kernel.int_dt, &Y[i, 0],
+                                       &Yd[i, 0], fn, ctx, &kernel.w)
+        if status:
+            break
+    if status == 1:
+        raise (<_PythonCoupling>adapter).error
+    return status
+
+
+# --- orientation spring-damper (quaternion attractor without forcing term) -------------------
+
+def orientation_spring_damper_rollout(double[::1] T, double[:, ::1] Q, double[:, ::1] W,
+                                      const double[::1] goal, double k, double c,
+                                      double int_dt):
+    """Rows i >= 1 of Q (quaternions) and W (angular velocities) from row 0 along T.
+
+    omega_dot = k Log(g (x) conj(q)) - c omega; omega += h omega_dot; q <- Exp(h omega) (x) q
+    """
+    cdef Py_ssize_t i, s, n_sub, d
+    cdef double h, span
+    cdef double err[3]
+    with nogil:
+        for i in range(1, T.shape[0]):
+            memcpy(&Q[i, 0], &Q[i - 1, 0], 4 * sizeof(double))
+            memcpy(&W[i, 0], &W[i - 1, 0], 3 * sizeof(double))
+            span = T[i] - T[i - 1]
+            n_sub = <Py_ssize_t>ceil(span / int_dt - 1e-9)
+            if n_sub < 1:
+                n_sub = 1
+            for s in range(n_sub):
+                h = int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
+                q_error(&goal[0], &Q[i, 0], err)
+                for d in range(3):
+                    W[i, d] += h * (k * err[d] - c * W[i, d])
+                q_integrate(&Q[i, 0], &W[i, 0], h)
+    return 0

@@ -80,8 +80,9 @@ def test_minimum_jerk_boundary_conditions_and_derivatives():
     np.testing.assert_allclose(X[-1], [1.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(Xd[[0, -1]], 0.0, atol=1e-12)
     np.testing.assert_allclose(Xdd[[0, -1]], 0.0, atol=1e-12)
-    # velocities are the derivative of the positions: central differences, O(dt^2)
-    np.testing.assert_allclose(np.gradient(X, 0.01, axis=0)[1:-1], Xd[1:-1], atol=1e-4)
+    # velocities are the derivative of the positions: central differences err by at most
+    # dt^2 / 6 * max jerk = 1e-4 / 6 * (60 * 2 / 2 ** 3) = 2.5e-4
+    np.testing.assert_allclose(np.gradient(X, 0.01, axis=0)[1:-1], Xd[1:-1], atol=3e-4)
 
 
 def test_minimum_jerk_trajectory_steps_through_samples_and_holds_goal():

@@ -114,7 +114,7 @@ def main() -> None:
     except ImportError:
         old_module = None
         print("movement-primitives is not installed: mp_gym figures only")
-    repeats = args.repeats or (3 if args.quick else 9)
+    repeats = args.repeats or (3 if args.quick else 15)
     old_steps = 100 if args.quick else 300
     rows = bench(repeats, old_module, old_steps)
     batch = bench_batch(repeats)

@@ -60,7 +60,7 @@ class DualCartesianDMP(PoseDMPBase):
     Notes
     -----
     Differences from ``movement_primitives.dmp.DualCartesianDMP`` (0.9.1): built-in coupling
-    terms run inside the compiled step (about 50× faster), per-dimension smooth scaling
+    terms run inside the compiled step (50–500× faster per step), per-dimension smooth scaling
     is correct, quaternions are validated, ``open_loop`` samples :func:`time_grid`, and
     ``imitate`` returns ``self``.
 

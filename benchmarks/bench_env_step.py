@@ -22,11 +22,11 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import gymnasium as gym
+import mujoco
+import numpy as np
 
-import mp_gym  # noqa: E402, F401  (registers the ids)
+import mp_gym  # noqa: F401  (registers the ids)
 
 RESULTS = Path(__file__).resolve().parent / "results" / "bench_env_step.json"
 PEERS = ("Pusher-v5", "Reacher-v5")
@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="tiny budget (CI smoke run)")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
-    n_steps, repeats = (30, 1) if args.quick else (150, 7)
+    n_steps, repeats = (30, 1) if args.quick else (150, 21)
     ids = sorted(
         i for i in gym.registry
         if i.startswith("mp_gym/") and "-v" in i and i.count("-") == 1
@@ -108,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = [measure(i, n_steps, repeats) for i in ids]
     rows.append(measure("mp_gym/PandaReach-v0", n_steps, repeats, unwrapped=False))
     rows += [measure(i, n_steps, repeats) for i in PEERS]
-    header = f"{'env':55s} {'fskip':>5s} {'step µs':>9s} {'raw µs':>9s} {'ratio':>6s} {'steps/s':>8s}"
+    header = (
+        f"{'env':55s} {'fskip':>5s} {'step µs':>9s} {'raw µs':>9s} {'ratio':>6s} {'steps/s':>8s}"
+    )
     print(header)
     for row in rows:
         print(

@@ -65,10 +65,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
-
-from mp_gym._checks import check_choice, check_int, check_positive, check_vector
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._scene import Scene
+
+from mp_gym._checks import check_choice, check_int, check_positive, check_vector
 
 __all__ = ["REWARD_VARIANTS", "MPGymEnv"]
 
@@ -168,9 +168,8 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             raise ValueError(f"`camera` {camera!r} is not a camera of the scene")
         self.controller = CartesianController(self.model, self.data, self.arms)
         self.dt = float(self.model.opt.timestep) * self.frame_skip
-        self.episode_steps = check_int(
-            round(check_positive(duration, "episode_duration") / self.dt), "episode steps", minimum=1
-        )
+        duration = check_positive(duration, "episode_duration")
+        self.episode_steps = check_int(round(duration / self.dt), "episode steps", minimum=1)
         self.hold_steps = round(self.hold_time / self.dt)
         self._step_time_check = (self.frame_skip - 0.5) * float(self.model.opt.timestep)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.dt)}
@@ -316,7 +315,8 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             context = check_vector(options["context"], "context", len(self.context_low))
             if np.any(context < self.context_low) or np.any(context > self.context_high):
                 raise ValueError(
-                    f"`context` must lie in [{self.context_low}, {self.context_high}]; got {context}"
+                    f"`context` must lie in [{self.context_low}, {self.context_high}]; "
+                    f"got {context}"
                 )
             self.context = context
         else:
@@ -346,7 +346,9 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             try:
                 a = np.ascontiguousarray(action, dtype=np.float64)
             except (TypeError, ValueError) as exc:
-                raise ValueError(f"`action` must be an array of real numbers; got {action!r}") from exc
+                raise ValueError(
+                    f"`action` must be an array of real numbers; got {action!r}"
+                ) from exc
         if a.shape != self._act_low.shape:
             raise ValueError(
                 f"`action` must have shape {self._act_low.shape}; got {a.shape} "

@@ -21,10 +21,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 import numpy.typing as npt
-
-from mp_gym._checks import check_array, check_positive
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._scene import DUAL_ARM_Y, RobotConfig, SceneBuilder, panda
+
+from mp_gym._checks import check_array, check_positive
 
 __all__ = ["FeasibilityReport", "check_trajectory", "resample_poses"]
 
@@ -83,7 +83,9 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
-def resample_poses(times: np.ndarray, poses: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def resample_poses(
+    times: np.ndarray, poses: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Resample poses (n, narm, 7) given at ``times`` to a uniform grid of step ``dt``."""
     grid = np.arange(0.0, times[-1] - times[0] + 0.5 * dt, dt) + times[0]
     idx = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, len(times) - 2)

@@ -33,9 +33,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from mp_gym.assets import asset_path
 
 from mp_gym._checks import check_positive, check_real, check_vector
-from mp_gym.assets import asset_path
 
 __all__ = [
     "DUAL_ARM_Y",
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 DUAL_ARM_Y = 0.37
-"""Lateral base offset (m) of the left (+y) and right (−y) arm in dual-arm scenes."""
+"""Lateral base offset (m) of the left (+y) and right (-y) arm in dual-arm scenes."""
 
 PANDA_HOME = (0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 4)
 
@@ -184,7 +184,9 @@ def robot_from_mjcf(
     available_acts = [model.actuator(i).name for i in range(model.nu)]
     for act in (*acts, *([gripper_actuator] if gripper_actuator else [])):
         if act not in available_acts:
-            raise ValueError(f"actuator {act!r} not found in {path.name}; actuators: {available_acts}")
+            raise ValueError(
+                f"actuator {act!r} not found in {path.name}; actuators: {available_acts}"
+            )
     return RobotConfig(
         xml_path=str(path),
         joint_names=names,
@@ -425,7 +427,9 @@ def _quiet_compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
         return spec.compile()
 
 
-def _open_gripper_joints(model: mujoco.MjModel, arm: ArmInfo, qpos: np.ndarray, width: float) -> None:
+def _open_gripper_joints(
+    model: mujoco.MjModel, arm: ArmInfo, qpos: np.ndarray, width: float
+) -> None:
     """Put the finger joints driven (through a tendon) by the gripper actuator at ``width``."""
     act = arm.gripper_actuator_id
     if model.actuator_trntype[act] == mujoco.mjtTrn.mjTRN_TENDON:
@@ -476,7 +480,9 @@ def _resolve_arm(model: mujoco.MjModel, pending: _PendingArm) -> ArmInfo:
         prefix=p,
         robot=robot,
         site_id=find("site", robot.tcp_site),
-        gripper_actuator_id=find("actuator", robot.gripper_actuator) if robot.gripper_actuator else -1,
+        gripper_actuator_id=(
+            find("actuator", robot.gripper_actuator) if robot.gripper_actuator else -1
+        ),
         base_yaw=pending.yaw,
         root_body_id=find("body", root),
         **arrays,

@@ -31,11 +31,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
-
-from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
+
+from mp_gym._checks import check_positive
 
 __all__ = [
     "PandaReach",
@@ -177,7 +177,8 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
     theta = math.acos(dot)
     if theta < 1e-9:
         return np.tile(q0, (len(s), 1))
-    out = (np.sin((1 - s) * theta)[:, None] * q0 + np.sin(s * theta)[:, None] * q1) / math.sin(theta)
+    w0, w1 = np.sin((1 - s) * theta), np.sin(s * theta)
+    out = (w0[:, None] * q0 + w1[:, None] * q1) / math.sin(theta)
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
@@ -278,7 +279,8 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3) -> dict[str,
     each context is noise-free, the others have noise 0.1 (duration ±10 %, bump ~5 mm).
     """
     env = PandaReach()
-    arrays: dict[str, list] = {k: [] for k in ("Y", "Y_measured", "contexts", "context_index", "success")}
+    keys = ("Y", "Y_measured", "contexts", "context_index", "success")
+    arrays: dict[str, list] = {k: [] for k in keys}
     times = None
     for c in range(n_contexts):
         for k in range(demos_per_context):

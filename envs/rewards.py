@@ -14,6 +14,7 @@ with their weights). Every function accepts scalars or arrays and never mutates 
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import numpy.typing as npt
 

@@ -71,7 +71,8 @@ def _plot(report, path: Path) -> None:
     for a in range(report.position_residual.shape[1]):
         label = f"arm {a}"
         axes[0].plot(t, 1e3 * report.position_residual[:, a], label=f"{label} position (mm)")
-        axes[0].plot(t, np.degrees(report.angle_residual[:, a]), "--", label=f"{label} angle (deg)")
+        angle = np.degrees(report.angle_residual[:, a])
+        axes[0].plot(t, angle, "--", label=f"{label} angle (deg)")
         axes[1].plot(t, report.limit_margin[:, a], label=label)
         axes[2].plot(t, 100 * report.velocity_use[:, a], label=label)
         axes[3].plot(t, report.manipulability[:, a], label=label)

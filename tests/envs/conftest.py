@@ -4,8 +4,8 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-import pytest  # noqa: E402
+import mujoco
+import pytest
 
 
 @pytest.fixture(scope="session")

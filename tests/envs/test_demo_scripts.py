@@ -1,7 +1,6 @@
 """The demonstration-set generator and the demonstrator success-rate script."""
 
 import numpy as np
-
 from mp_gym.assets import asset_path
 from mp_gym.envs import demonstrator_success, make_demos
 

@@ -11,9 +11,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from mp_gym.envs._base import REWARD_VARIANTS, MPGymEnv
 
 import mp_gym  # noqa: F401  (registers the ids)
-from mp_gym.envs._base import REWARD_VARIANTS, MPGymEnv
 
 
 def _entry_class(env_id: str) -> type:
@@ -156,9 +156,9 @@ def test_bad_inputs_raise_clear_errors(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_diverged_simulation_truncates_with_error(env_id: str) -> None:
     env = gym.make(env_id).unwrapped
-    last, _ = env.reset(seed=0)
+    env.reset(seed=0)
     env.data.qvel[:] = 1e12  # MuJoCo rejects this state (bad qacc/qvel) and resets the data
-    obs, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    obs, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
     assert truncated and not terminated and "error" in info
     assert np.all(np.isfinite(obs))
     with pytest.raises(gym.error.ResetNeeded):

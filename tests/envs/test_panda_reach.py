@@ -3,8 +3,6 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import mp_gym  # noqa: F401
 from mp_gym.envs._scene import ur5e_like
 from mp_gym.envs.panda_reach import (
     PandaReach,
@@ -13,6 +11,8 @@ from mp_gym.envs.panda_reach import (
     poses_to_actions,
     run_demonstrator,
 )
+
+import mp_gym  # noqa: F401
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_start_is_home_and_idle_is_not_success(env: PandaReach) -> None:
     hold = np.zeros(7)
     hold[6] = 1.0
     for _ in range(env.episode_steps):
-        _, reward, terminated, truncated, info = env.step(hold)
+        _, _, terminated, truncated, info = env.step(hold)
     assert truncated and not terminated and not info["is_success"]
 
 
@@ -59,7 +59,7 @@ def test_temporal_sparse_pays_terminal_terms_only_at_the_end() -> None:
     _, poses = demonstrate(env)
     rewards = []
     for action in poses_to_actions(env, poses):
-        _, reward, _, truncated, info = env.step(action)
+        _, _, _, truncated, info = env.step(action)
         rewards.append(info["reward_final_reach"])
     assert all(r == 0.0 for r in rewards[:-1]) and rewards[-1] == pytest.approx(10.0)
     assert truncated and info["is_success"]

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from mp_gym.envs import rewards
 
 
@@ -20,9 +19,8 @@ def test_tolerance_shape(sigmoid: str, value_at_margin: float) -> None:
     np.testing.assert_allclose(r[5], value_at_margin, atol=1e-12)
     assert r[4] >= r[5] >= r[6]  # monotone outside
     for xi, ri in zip(x, r, strict=True):  # scalar fast path gives the same values
-        assert rewards.tolerance(float(xi), bounds, margin, sigmoid, value_at_margin) == pytest.approx(
-            ri, abs=1e-15
-        )
+        scalar = rewards.tolerance(float(xi), bounds, margin, sigmoid, value_at_margin)
+        assert scalar == pytest.approx(ri, abs=1e-15)
 
 
 def test_tolerance_indicator_and_errors() -> None:

@@ -3,7 +3,6 @@
 import mujoco
 import numpy as np
 import pytest
-
 from mp_gym.assets import asset_path
 
 # Franka Emika Panda, modified (Craig) DH: rows (a_{i-1}, d_i, alpha_{i-1}).
@@ -99,7 +98,8 @@ def test_forward_kinematics_matches_dh(robot: str, seed: int) -> None:
 def test_panda_model_facts(panda_model: mujoco.MjModel) -> None:
     m = panda_model
     arm = [m.joint(f"joint{i}").id for i in range(1, 8)]
-    np.testing.assert_array_equal(m.actuator_gainprm[:7, 0], [4500, 4500, 3500, 3500, 2000, 2000, 2000])
+    kp = [4500, 4500, 3500, 3500, 2000, 2000, 2000]
+    np.testing.assert_array_equal(m.actuator_gainprm[:7, 0], kp)
     np.testing.assert_array_equal(-m.actuator_biasprm[:7, 2], m.actuator_gainprm[:7, 0] / 10)
     np.testing.assert_array_equal(m.actuator_forcerange[:7, 1], [87] * 4 + [12] * 3)
     assert np.all(m.body_gravcomp[m.jnt_bodyid[arm]] == 1.0)

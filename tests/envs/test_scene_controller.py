@@ -3,11 +3,10 @@
 import mujoco
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
-
 from mp_gym.assets import asset_path
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._scene import DUAL_ARM_Y, SceneBuilder, panda, robot_from_mjcf, ur5e_like
+from scipy.spatial.transform import Rotation
 
 
 def _scene(robots, ys):
@@ -138,6 +137,6 @@ def test_kinematic_plan_leaves_data_untouched_and_replays() -> None:
     np.testing.assert_array_equal(data.qpos, before[0])
     np.testing.assert_array_equal(data.ctrl, before[1])
     assert plan.n_done == len(pos) and plan.residual.max() < 1e-3
-    qpos, done = ctrl.play(plan.ctrl)
+    _, done = ctrl.play(plan.ctrl)
     assert done == len(pos)
     np.testing.assert_allclose(ctrl.tcp_state()[0, :3], pos[-1], atol=2e-3)

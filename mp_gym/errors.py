@@ -7,6 +7,7 @@ This module is a leaf: it imports nothing, so every sub-package may use it.
 
 __all__ = [
     "MPGymError",
+    "NonFiniteStateError",
     "NotImitatedError",
     "PersistenceError",
     "SimulationDivergedError",
@@ -19,6 +20,10 @@ class MPGymError(Exception):
 
 class NotImitatedError(MPGymError, ValueError, AttributeError):
     """Learned state (``weights_``, ...) was used before ``imitate`` or ``set_weights``."""
+
+
+class NonFiniteStateError(MPGymError, ValueError):
+    """A primitive's integrated state became NaN or infinite (gains, weights or steps too large)."""
 
 
 class PersistenceError(MPGymError, ValueError):

@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import MPGymError
+from mp_gym.errors import MPGymError, NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import (
     DMP_STEP_FUNCTIONS,
@@ -294,8 +294,10 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
         return y, yd
 
     def _raise_status(self, status: int, where: str) -> None:
+        if status == 3:
+            raise ValueError("`last_y` must contain only finite values (no NaN or inf)")
         if status == 2:
-            raise MPGymError(
+            raise NonFiniteStateError(
                 f"{type(self).__name__}.{where}: the state became non-finite (NaN or inf); "
                 "check the gains, dt/int_dt and the coupling term"
             )
@@ -425,7 +427,7 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
                 failures = sum(pool.map(run, chunks))
         if failures:
             bad = np.flatnonzero(~np.isfinite(Y).all(axis=(1, 2)))
-            raise MPGymError(
+            raise NonFiniteStateError(
                 f"open_loop_batch: {failures} member(s) diverged (non-finite state): "
                 f"indices {bad.tolist()[:10]}"
             )

@@ -36,6 +36,7 @@ COUPLING_POS3D = 5
 STATUS_OK = 0
 STATUS_CALLBACK_ERROR = 1
 STATUS_NON_FINITE = 2
+STATUS_BAD_INPUT = 3
 
 cdef double EPSILON = 1e-10
 cdef double HALF_PI = 1.5707963267948966
@@ -348,9 +349,11 @@ cdef class DMPKernel:
         cdef Py_ssize_t d
         cdef double t0 = self.t
         cdef int status
-        adapter = self._resolve(coupling, &fn, &ctx)
         for d in range(self.p.n_dims):
+            if not isfinite(last_y[d]):
+                return (3, None, None)
             self._tracking_view[d] = self._y[d] - last_y[d]
+        adapter = self._resolve(coupling, &fn, &ctx)
         self.last_t = t0
         self.t = t0 + self.dt
         status = integrate(integrator, &self.p, t0, self.t, self.int_dt, &self._y[0],

@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import MPGymError
+from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, check_dt_pair
 from mp_gym.policies._time_grid import time_grid
@@ -162,7 +162,7 @@ class SpringDamperOrientation(PointToPointMovement):
         _kernels.orientation_spring_damper_rollout(T, Q, W, self._goal_y, self.k, self.c,
                                                    self.int_dt)
         if not np.isfinite(Q).all():
-            raise MPGymError("SpringDamperOrientation: the state became non-finite")
+            raise NonFiniteStateError("SpringDamperOrientation: the state became non-finite")
         return Q, W
 
     def step(self, last_y: npt.ArrayLike, last_yd: npt.ArrayLike, coupling_term: Any = None

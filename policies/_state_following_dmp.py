@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_int, check_positive
-from mp_gym.errors import MPGymError
+from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
@@ -107,7 +107,7 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement):
         Y[0], Yd[0] = y, yd
         status = _kernels.state_following_rollout(self._kernel, T, Y, Yd, coupling_term)
         if status:
-            raise MPGymError("StateFollowingDMP: the state became non-finite (NaN or inf)")
+            raise NonFiniteStateError("StateFollowingDMP: the state became non-finite (NaN or inf)")
         return Y, Yd
 
     def step(self, last_y: npt.ArrayLike, last_yd: npt.ArrayLike, coupling_term: Any = None

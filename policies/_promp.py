@@ -109,6 +109,23 @@ class ProMP(Persistent):
     ``max(T) == 1``). Using the distribution before :meth:`imitate` or
     :meth:`from_weight_distribution` raises :class:`~mp_gym.errors.NotImitatedError`.
 
+    Differences from movement_primitives 0.9.1 (deliberate):
+
+    - velocities are :math:`d/dt`, not :math:`d/ds` (equal when ``max(T) == 1``);
+    - the distribution must be learned or set before use (``NotImitatedError``), instead of
+      defaulting to zero mean and identity covariance; :meth:`imitate` returns ``self`` and
+      always starts EM from that default;
+    - time arrays are never modified (the old library normalised them in place) and integer
+      times work; :meth:`from_weight_distribution` stores copies;
+    - a scalar ``y_cov`` in :meth:`condition_position` means ``y_cov * I`` (the old library
+      added it to every entry), and (n_points, D) in :func:`via_points` means diagonal
+      variances (the old library broadcast each row over the matrix);
+    - Cholesky factorisations replace ``inv``/``pinv`` (same results to round-off); a
+      singular innovation covariance (conditioning twice at one phase) falls back to least
+      squares instead of failing, and EM keeps the noise variance above the smallest
+      positive float so degenerate demonstrations give finite results;
+    - ``random_state`` may also be a ``numpy.random.Generator`` or an int seed.
+
     Examples
     --------
     >>> import numpy as np
@@ -144,11 +161,21 @@ class ProMP(Persistent):
         self._require()
         return self.weight_mean_
 
+    @weight_mean.setter
+    def weight_mean(self, mean: npt.ArrayLike) -> None:
+        cov = self.weight_cov_ if hasattr(self, "weight_cov_") else np.eye(self.n_weights)
+        self.from_weight_distribution(mean, cov)
+
     @property
     def weight_cov(self) -> np.ndarray:
         """Covariance of the weight distribution, shape (D * M, D * M)."""
         self._require()
         return self.weight_cov_
+
+    @weight_cov.setter
+    def weight_cov(self, cov: npt.ArrayLike) -> None:
+        mean = self.weight_mean_ if hasattr(self, "weight_mean_") else np.zeros(self.n_weights)
+        self.from_weight_distribution(mean, cov)
 
     def from_weight_distribution(self, mean: npt.ArrayLike, cov: npt.ArrayLike) -> Self:
         """Set the weight distribution :math:`\\mathcal{N}(\\mu_w, \\Sigma_w)`.

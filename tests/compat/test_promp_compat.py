@@ -98,3 +98,23 @@ def test_via_points_matches_in_one_dimension():
     b = mp_promp.via_points(old, ts, ys, vs)
     assert_allclose(a.weight_mean, b.weight_mean, atol=1e-10)  # round-off of two updates
     assert_allclose(a.weight_cov, b.weight_cov, atol=1e-10)
+
+
+def test_imitate_with_demos_of_different_lengths_matches():
+    rng = np.random.default_rng(9)
+    Ts = [np.linspace(0.0, 1.0, n) for n in (31, 41, 31, 51)]
+    Ys = [np.sin(np.pi * T)[:, None] * rng.uniform(0.5, 1.5, (1, 2))
+          + 0.01 * rng.standard_normal((len(T), 2)) for T in Ts]
+    ours = ProMP(2, 6).imitate(Ts, Ys)
+    old = mp_promp.ProMP(2, 6)
+    old.imitate([T.copy() for T in Ts], Ys)
+    # grouped E-step (one posterior per grid) vs one per demo: round-off only
+    assert_allclose(ours.weight_mean, old.weight_mean, atol=1e-9)
+    assert_allclose(ours.weight_cov, old.weight_cov, atol=1e-9 * np.abs(old.weight_cov).max())
+
+
+def test_weight_attributes_are_assignable():
+    ours = ProMP(1, 3)
+    ours.weight_mean = np.ones(3)
+    ours.weight_cov = 2.0 * np.eye(3)
+    assert_allclose(ours.mean_trajectory(np.linspace(0, 1, 4)), 1.0, atol=1e-15)

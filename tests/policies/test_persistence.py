@@ -259,3 +259,28 @@ def test_fuzz_mutated_valid_object(path, replacement):
             continue
         # accepted: the object is valid and usable
         obj._rollout() if hasattr(obj, "weight_mean_") else None
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(st.binary(max_size=200) | _json_values.map(lambda t: json.dumps(t).encode()))
+def test_fuzz_file_readers(tmp_path, data):
+    path = tmp_path / "fuzz.bin"
+    path.write_bytes(data)
+    for read in (read_json, read_yaml, read_pickle):
+        with pytest.raises(PersistenceError):
+            read(path)
+
+
+@_FUZZ
+@given(st.integers(min_value=0, max_value=200), st.binary(min_size=1, max_size=4))
+def test_fuzz_truncated_and_corrupted_saves(cut, junk):
+    promp = ProMP._example(np.random.default_rng(5))
+    for dump, load in (FORMATS["json"], FORMATS["yaml"], FORMATS["pickle"]):
+        data = dump(promp)
+        for broken in (data[: len(data) * cut // 201], data[:cut] + junk + data[cut + 1:]):
+            try:
+                obj = load(broken)
+            except PersistenceError:
+                continue
+            assert isinstance(obj, ProMP)  # a harmless change (e.g. whitespace) still loads

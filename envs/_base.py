@@ -66,6 +66,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 from mp_gym.envs._controller import CartesianController
+from mp_gym.envs._env_state import env_state, restore_env_state
 from mp_gym.envs._scene import Scene
 
 from mp_gym._checks import check_choice, check_int, check_positive, check_vector
@@ -453,7 +454,7 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             return None
         if self._renderer is None:
             if self.render_quality == "fast":
-                self.model.vis.quality.offsamples = 0
+                self.model.vis.quality.offsamples = 0  # no antialiasing
             self._renderer = mujoco.Renderer(self.model, self.height, self.width)
             if self.render_mode == "depth_array":
                 self._renderer.enable_depth_rendering()
@@ -472,63 +473,7 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
 
     # ------------------------------------------------------------------ pickling
     def __getstate__(self) -> dict[str, Any]:
-        size = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
-        state = np.zeros(size)
-        mujoco.mj_getState(self.model, self.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-        episode = None
-        if not getattr(self, "_needs_reset", True):
-            episode = {
-                "step_count": self._step_count,
-                "hold": self._hold,
-                "success_any": self._success_any,
-                "prev_action": self._prev_action.copy(),
-                "allowed": self._allowed.copy(),
-                "last_obs": self._last_obs.copy(),
-                "safety": self._safety.copy(),
-                "targets": [self.controller.target(a) for a in range(self.n_arms)],
-                "references": [self.controller.reference(a)[0] for a in range(self.n_arms)],
-            }
-        return {
-            "kwargs": self._init_kwargs,
-            "np_random": self._np_random.bit_generator.state if self._np_random else None,
-            "mj_state": state,
-            "context": self.context.copy(),
-            "episode": episode,
-            "tcp": self._tcp.copy(),
-            "obs": self._obs.copy(),
-        }
+        return env_state(self)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self._init_kwargs = dict(state["kwargs"])
-        self.__init__(**state["kwargs"])
-        if state["np_random"] is not None:
-            self._np_random = np.random.Generator(np.random.PCG64())
-            self._np_random.bit_generator.state = state["np_random"]
-        # Task attributes derived from the context are rebuilt by _reset_task; the physics
-        # state it writes is then overwritten by the saved one. Tasks with other per-episode
-        # Python state extend __getstate__/__setstate__.
-        self.context = state["context"]
-        if state["episode"] is not None:
-            self._reset_task()
-        mujoco.mj_setState(
-            self.model, self.data, state["mj_state"], mujoco.mjtState.mjSTATE_INTEGRATION
-        )
-        mujoco.mj_forward(self.model, self.data)
-        self._tcp[:] = state["tcp"]
-        self._obs[:] = state["obs"]
-        episode = state["episode"]
-        if episode is not None:
-            self._step_count = episode["step_count"]
-            self._hold = episode["hold"]
-            self._success_any = episode["success_any"]
-            self._prev_action[:] = episode["prev_action"]
-            self._allowed = episode["allowed"]
-            self._last_obs = episode["last_obs"].copy()
-            self._safety[:] = episode["safety"]
-            for a, ((pos, quat), q) in enumerate(
-                zip(episode["targets"], episode["references"], strict=True)
-            ):
-                self.controller.set_target(a, pos, quat)
-                self.controller.set_reference(a, q)
-            self._needs_reset = False
-            self._after_observe()
+        restore_env_state(self, state)

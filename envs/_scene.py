@@ -29,16 +29,16 @@ import math
 import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import mujoco
 import numpy as np
-from mp_gym.assets import asset_path
+from mp_gym.envs._robots import PANDA_HOME, RobotConfig, panda, robot_from_mjcf, ur5e_like
 
 from mp_gym._checks import check_positive, check_real, check_vector
 
 __all__ = [
     "DUAL_ARM_Y",
+    "PANDA_HOME",
     "ArmInfo",
     "RobotConfig",
     "Scene",
@@ -50,167 +50,6 @@ __all__ = [
 
 DUAL_ARM_Y = 0.37
 """Lateral base offset (m) of the left (+y) and right (-y) arm in dual-arm scenes."""
-
-PANDA_HOME = (0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 4)
-
-
-@dataclass(frozen=True)
-class RobotConfig:
-    """Description of one arm for :class:`SceneBuilder` and the controller.
-
-    Parameters
-    ----------
-    xml_path : str
-        Absolute path of the arm's MJCF file (the arm's root is the first body of its worldbody
-        unless ``root_body`` is given).
-    joint_names : tuple of str
-        Hinge joints of the arm, base to tip (names inside the MJCF, without prefix).
-    tcp_site : str
-        Site at the tool centre point.
-    velocity_limits : tuple of float
-        Joint velocity limits (rad/s), one per joint.
-    home_qpos : tuple of float
-        Home configuration of the arm joints; also the nullspace rest posture unless
-        ``rest_qpos`` is given.
-    actuator_names : tuple of str or None
-        Position actuators of the arm joints in joint order; ``None`` finds the actuator whose
-        transmission is each joint.
-    gripper_actuator : str or None
-        The single gripper actuator (ctrl = opening width), if the arm has a gripper.
-    gripper_open : float
-        Gripper ctrl value that opens the gripper.
-    rest_qpos : tuple of float or None
-        Nullspace rest posture.
-    name : str
-        Human-readable name.
-    """
-
-    xml_path: str
-    joint_names: tuple[str, ...]
-    tcp_site: str
-    velocity_limits: tuple[float, ...]
-    home_qpos: tuple[float, ...]
-    actuator_names: tuple[str, ...] | None = None
-    gripper_actuator: str | None = None
-    gripper_open: float = 0.0
-    rest_qpos: tuple[float, ...] | None = None
-    root_body: str | None = None
-    name: str = "robot"
-
-    @property
-    def n_joints(self) -> int:
-        """Number of arm joints."""
-        return len(self.joint_names)
-
-
-def panda() -> RobotConfig:
-    """The shipped Franka Emika Panda with its hand (``assets/panda/panda.xml``)."""
-    return RobotConfig(
-        xml_path=str(asset_path("panda", "panda.xml")),
-        joint_names=tuple(f"joint{i}" for i in range(1, 8)),
-        tcp_site="tcp",
-        velocity_limits=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
-        home_qpos=PANDA_HOME,
-        actuator_names=tuple(f"actuator{i}" for i in range(1, 8)),
-        gripper_actuator="gripper",
-        gripper_open=0.08,
-        root_body="link0",
-        name="panda",
-    )
-
-
-def ur5e_like() -> RobotConfig:
-    """The shipped UR5e-like 6-DoF arm without gripper (``assets/ur5e_like/ur5e_like.xml``)."""
-    return robot_from_mjcf(
-        asset_path("ur5e_like", "ur5e_like.xml"),
-        joint_names=[f"ur_joint{i}" for i in range(1, 7)],
-        tcp_site="flange",
-        velocity_limits=[math.pi] * 6,
-        # base joint at pi: the UR DH frame points the arm along -x, the scenes work along +x
-        home_qpos=[math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0],
-        name="ur5e_like",
-    )
-
-
-def robot_from_mjcf(
-    xml_path: str | Path,
-    joint_names: Sequence[str],
-    tcp_site: str,
-    *,
-    velocity_limits: Sequence[float] | None = None,
-    home_qpos: Sequence[float] | None = None,
-    actuator_names: Sequence[str] | None = None,
-    gripper_actuator: str | None = None,
-    gripper_open: float = 0.0,
-    rest_qpos: Sequence[float] | None = None,
-    name: str = "robot",
-) -> RobotConfig:
-    """Describe any MJCF arm with named hinge joints, a TCP site and position actuators.
-
-    The file is compiled once to check that every named element exists; a missing one raises
-    ``ValueError`` listing what the file contains. ``velocity_limits`` defaults to 2 rad/s per
-    joint, ``home_qpos`` to the middle of each joint range.
-    """
-    path = Path(xml_path).resolve()
-    if not path.is_file():
-        raise FileNotFoundError(f"`xml_path` {str(path)!r} does not exist")
-    model = mujoco.MjModel.from_xml_path(str(path))
-    names = tuple(str(j) for j in joint_names)
-    if not names:
-        raise ValueError("`joint_names` must name at least one joint")
-    available = [model.joint(i).name for i in range(model.njnt)]
-    for joint in names:
-        if joint not in available:
-            raise ValueError(f"joint {joint!r} not found in {path.name}; joints: {available}")
-        if model.jnt_type[model.joint(joint).id] != mujoco.mjtJoint.mjJNT_HINGE:
-            raise ValueError(f"joint {joint!r} must be a hinge joint")
-    sites = [model.site(i).name for i in range(model.nsite)]
-    if tcp_site not in sites:
-        raise ValueError(f"TCP site {tcp_site!r} not found in {path.name}; sites: {sites}")
-    n = len(names)
-    ids = [model.joint(j).id for j in names]
-    if velocity_limits is None:
-        velocity_limits = [2.0] * n
-    vmax = check_vector(velocity_limits, "velocity_limits", n)
-    if np.any(vmax <= 0):
-        raise ValueError("`velocity_limits` must be > 0")
-    if home_qpos is None:
-        home_qpos = model.jnt_range[ids].mean(axis=1)
-    home = check_vector(home_qpos, "home_qpos", n)
-    rest = None if rest_qpos is None else tuple(check_vector(rest_qpos, "rest_qpos", n))
-    if actuator_names is None:
-        actuator_names = [_actuator_of_joint(model, j, path.name) for j in names]
-    acts = tuple(str(a) for a in actuator_names)
-    available_acts = [model.actuator(i).name for i in range(model.nu)]
-    for act in (*acts, *([gripper_actuator] if gripper_actuator else [])):
-        if act not in available_acts:
-            raise ValueError(
-                f"actuator {act!r} not found in {path.name}; actuators: {available_acts}"
-            )
-    return RobotConfig(
-        xml_path=str(path),
-        joint_names=names,
-        tcp_site=tcp_site,
-        velocity_limits=tuple(float(v) for v in vmax),
-        home_qpos=tuple(float(v) for v in home),
-        actuator_names=acts,
-        gripper_actuator=gripper_actuator,
-        gripper_open=check_real(gripper_open, "gripper_open"),
-        rest_qpos=rest,
-        name=name,
-    )
-
-
-def _actuator_of_joint(model: mujoco.MjModel, joint: str, file: str) -> str:
-    jid = model.joint(joint).id
-    for i in range(model.nu):
-        if (
-            model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT
-            and model.actuator_trnid[i, 0] == jid
-        ):
-            return model.actuator(i).name
-    raise ValueError(f"no actuator drives joint {joint!r} in {file}; the controller needs one")
-
 
 @dataclass(frozen=True, eq=False)
 class ArmInfo:

@@ -97,7 +97,8 @@ from ._persistence import (
     write_pickle,
     write_yaml,
 )
-from ._promp import ProMP, blend_promps, via_points
+from ._promp import ProMP
+from ._promp_tools import blend_promps, via_points
 from ._gmm import GaussianMixture
 from ._contextual_promp import ContextualProMP
 from ._prodmp import ProDMP

@@ -1,0 +1,122 @@
+"""``mp-gym demo``: the main job on a built-in default.
+
+Until the fit-then-optimize pipeline lands, the demo shows the primitive library end to end:
+it builds a demonstration (a minimum-jerk reach with a lift over an obstacle), imitates it
+with a DMP, generalises to new goals and to a new obstacle with the compiled coupling term,
+and writes a plot and a results JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+NAME = "demo"
+HELP = "run the built-in demo (imitation and generalisation with a DMP); writes a plot + JSON"
+
+__all__ = ["HELP", "NAME", "add_arguments", "demonstration", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``mp-gym demo``."""
+    parser.add_argument("--output", type=Path, default=Path("mp_gym_demo"),
+                        help="folder for the plot and the results (default: %(default)s)")
+    parser.add_argument("--n-weights", type=int, default=20,
+                        help="basis functions per dimension (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the new goals")
+
+
+def demonstration(n_steps: int = 201) -> tuple[np.ndarray, np.ndarray]:
+    """A 3-D reach of 0.5 m along x that lifts 0.15 m over an obstacle at mid-way.
+
+    Returns
+    -------
+    T : array, shape (n_steps,)
+    Y : array, shape (n_steps, 3)
+    """
+    from mp_gym.policies import generate_minimum_jerk
+
+    X, _, _ = generate_minimum_jerk([0.3, -0.2, 0.2], [0.6, 0.2, 0.15], 1.0, 1.0 / (n_steps - 1))
+    s = np.linspace(0.0, 1.0, n_steps)
+    X[:, 2] += 0.15 * np.sin(np.pi * s) ** 2
+    return s, X
+
+
+def _write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w") as handle:
+        json.dump(payload, handle, indent=2)
+    os.replace(tmp, path)
+
+
+def _plot(path: Path, T: np.ndarray, Y: np.ndarray, rollouts: list[tuple[str, np.ndarray]],
+          obstacle: np.ndarray) -> None:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    ax3d = fig.add_subplot(1, 2, 1, projection="3d")
+    ax3d.plot(*Y.T, "k--", lw=2, label="demonstration")
+    for label, R in rollouts:
+        ax3d.plot(*R.T, lw=1.4, label=label)
+    ax3d.scatter(*obstacle, color="red", s=60, label="obstacle")
+    ax3d.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="Cartesian paths")
+    ax3d.legend(fontsize=7, loc="upper left")
+    ax = fig.add_subplot(1, 2, 2)
+    for d, name in enumerate("xyz"):
+        ax.plot(T, Y[:, d], "k--", lw=1.5)
+        ax.plot(T, rollouts[0][1][:, d], lw=1.2, label=f"{name} imitation")
+    ax.set(xlabel="time (s)", ylabel="position (m)", title="demonstration vs. imitation")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo; returns the exit code."""
+    from mp_gym._checks import check_int
+    from mp_gym.policies import DMP, CouplingTermObstacleAvoidance3D
+
+    n_weights = check_int(args.n_weights, "--n-weights", minimum=2)
+    output: Path = args.output
+    output.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    T, Y = demonstration()
+    dmp = DMP(3, execution_time=1.0, dt=0.005, n_weights_per_dim=n_weights).imitate(T, Y)
+    _, imitated = dmp.open_loop()
+    rollouts = [("imitation", imitated)]
+    rng = np.random.default_rng(args.seed)
+    goals = Y[-1] + rng.uniform([-0.1, -0.15, -0.05], [0.1, 0.15, 0.1], size=(4, 3))
+    _, batch = dmp.open_loop_batch(np.tile(dmp.get_weights(), (4, 1)), goals=goals)
+    rollouts += [(f"new goal {i + 1}", R) for i, R in enumerate(batch)]
+    obstacle = np.array([0.45, 0.0, 0.32])
+    _, avoided = dmp.open_loop(run_t=1.3, coupling_term=CouplingTermObstacleAvoidance3D(
+        obstacle, gamma=30.0, beta=3.0))
+    rollouts.append(("imitation + obstacle avoidance", avoided))
+    elapsed = time.perf_counter() - start
+    results = {
+        "demo": "DMP imitation and generalisation (mp_gym.policies)",
+        "n_weights_per_dim": n_weights,
+        "imitation_max_error_m": float(np.abs(imitated - Y).max()),
+        "goal_errors_m": [float(np.linalg.norm(R[-1] - g)) for R, g in zip(batch, goals,
+                                                                           strict=True)],
+        "min_obstacle_distance_m": {
+            "without_coupling": float(np.linalg.norm(imitated - obstacle, axis=1).min()),
+            "with_coupling": float(np.linalg.norm(avoided - obstacle, axis=1).min()),
+        },
+        "seconds": elapsed,
+    }
+    plot_path = output / "demo_dmp.png"
+    _plot(plot_path, T, Y, rollouts, obstacle)
+    _write_json_atomic(output / "demo_results.json", results)
+    print(f"imitation error {results['imitation_max_error_m'] * 1000:.2f} mm, "
+          f"goal errors up to {max(results['goal_errors_m']) * 1000:.2f} mm, "
+          f"obstacle clearance {results['min_obstacle_distance_m']['without_coupling']:.3f} m "
+          f"-> {results['min_obstacle_distance_m']['with_coupling']:.3f} m")
+    print(f"wrote {plot_path} and {output / 'demo_results.json'} in {elapsed:.2f} s")
+    return 0

@@ -1,0 +1,40 @@
+"""The ``mp-gym`` command line."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from mp_gym.cli import build_parser, main
+
+
+def test_help_lists_every_command(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for action in build_parser()._subparsers._group_actions[0].choices:
+        assert action in out
+
+
+def test_demo_writes_plot_and_results(tmp_path):
+    assert main(["demo", "--output", str(tmp_path)]) == 0
+    results = json.loads((tmp_path / "demo_results.json").read_text())
+    assert (tmp_path / "demo_dmp.png").stat().st_size > 10_000
+    assert results["imitation_max_error_m"] < 2e-3  # 20 RBFs on a smooth 1 s reach
+    assert max(results["goal_errors_m"]) < 2e-3
+    distances = results["min_obstacle_distance_m"]
+    assert distances["with_coupling"] > distances["without_coupling"]
+    assert not list(tmp_path.glob("*.tmp"))  # atomic write leaves no temporary file
+
+
+def test_bad_option_is_a_clear_error(tmp_path, capsys):
+    assert main(["demo", "--output", str(tmp_path), "--n-weights", "1"]) == 2
+    assert "--n-weights" in capsys.readouterr().err
+
+
+def test_console_script_is_installed():
+    out = subprocess.run([sys.executable, "-m", "mp_gym.cli", "--version"], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.startswith("mp_gym ")

@@ -26,7 +26,8 @@ from mp_gym.errors import NotImitatedError
 
 from ._gmm import GaussianMixture
 from ._persistence import Persistent, register_persistent
-from ._promp import ProMP, _split_demos
+from ._promp import ProMP
+from ._promp_basis import split_demos
 
 __all__ = ["ContextualProMP"]
 
@@ -95,7 +96,7 @@ class ContextualProMP(Persistent):
         -------
         self : ContextualProMP
         """
-        phases, demos = _split_demos(Ts, Ys, self.n_dims)
+        phases, demos = split_demos(Ts, Ys, self.n_dims)
         C = check_array(contexts, "contexts", (len(demos), self.n_context_dims),
                         hint="(n_demos, n_context_dims)")
         promp = self._promp()

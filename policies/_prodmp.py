@@ -42,7 +42,7 @@ from mp_gym.errors import NotImitatedError
 
 from ._forcing_term import rbf_centers_and_widths
 from ._persistence import Persistent, register_persistent
-from ._promp import _as_random_state, _split_demos
+from ._promp_basis import as_random_state, split_demos
 
 __all__ = ["ProDMP"]
 
@@ -203,7 +203,7 @@ class ProDMP(Persistent):
             times = [check_array(Ts, "Ts", (None,))]
         else:
             times = [check_array(T, f"Ts[{k}]", (None,)) for k, T in enumerate(Ts)]
-        _, demos = _split_demos(Ts, Ys, self.n_dims)  # validates shapes
+        _, demos = split_demos(Ts, Ys, self.n_dims)  # validates shapes
         if len(times) == 1:
             times = times * len(demos)
         thetas, starts, start_vels = [], [], []
@@ -275,7 +275,7 @@ class ProDMP(Persistent):
         n_samples = check_int(n_samples, "n_samples", minimum=0)
         A, _, B, _ = self._design(T, start_t)
         y_b, yd_b = self._start(start_y, start_yd)
-        rng = _as_random_state(random_state)
+        rng = as_random_state(random_state)
         thetas = self._theta(rng.multivariate_normal(self.weight_mean_, self.weight_cov_,
                                                      n_samples))
         return np.einsum("ti,sdi->std", A, thetas) + (B @ np.vstack([y_b, yd_b]))[None]

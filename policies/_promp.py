@@ -30,55 +30,10 @@ from mp_gym._checks import check_array, check_int, check_real, check_vector
 from mp_gym.errors import NotImitatedError
 
 from ._persistence import Persistent, register_persistent
+from ._promp_basis import as_random_state, minus_gram, phase_of, rbf_basis, rbf_point, split_demos
 from ._promp_em import em_weight_distribution
 
-__all__ = ["ProMP", "blend_promps", "via_points"]
-
-#: Overlap of neighbouring basis functions (value of a neighbour at a centre, see the width).
-_OVERLAP = 0.7
-
-
-def _phase(T: npt.ArrayLike, name: str = "T") -> np.ndarray:
-    """Return ``T / max(T)`` as a new float array (the caller's array is never touched)."""
-    T = check_array(T, name, (None,))
-    if T.shape[0] == 0:
-        raise ValueError(f"`{name}` must contain at least one time; got shape {T.shape}")
-    t_max = T.max()
-    if t_max <= 0.0:
-        raise ValueError(f"`{name}` must have a positive maximum (it is normalised); got {t_max}")
-    return T / t_max
-
-
-def _rbf_basis(s: np.ndarray, n_weights_per_dim: int) -> tuple[np.ndarray, np.ndarray]:
-    """Normalised Gaussian basis and its derivative with respect to the phase.
-
-    .. math::
-
-        \\psi_i(s) = \\exp\\left(-\\frac{(s - c_i)^2}{2 h}\\right), \\quad
-        \\tilde\\phi_i = \\frac{\\psi_i}{\\sum_j \\psi_j}, \\quad
-        h = -\\frac{1}{8 M^2 \\ln 0.7}
-
-    Returns ``Phi`` and ``dPhi`` of shape (n_steps, M).
-    """
-    centers = np.linspace(0.0, 1.0, n_weights_per_dim)
-    h = -1.0 / (8.0 * n_weights_per_dim**2 * np.log(_OVERLAP))
-    diff = centers[np.newaxis, :] - s[:, np.newaxis]
-    psi = np.exp(-(diff**2) / (2.0 * h))
-    total = psi.sum(axis=1, keepdims=True)
-    dpsi = psi * diff / h
-    dtotal = dpsi.sum(axis=1, keepdims=True)
-    phi = psi / total
-    dphi = (dpsi * total - psi * dtotal) / total**2
-    return phi, dphi
-
-
-def _rbf_point(s: float, n_weights_per_dim: int) -> np.ndarray:
-    """Normalised basis at one phase, shape (M,) (the fast path of :func:`_rbf_basis`)."""
-    centers = np.linspace(0.0, 1.0, n_weights_per_dim)
-    psi = np.exp((centers - s) ** 2 * (4.0 * n_weights_per_dim**2 * np.log(_OVERLAP)))
-    return psi / psi.sum()
-
-
+__all__ = ["ProMP"]
 @register_persistent
 class ProMP(Persistent):
     """Probabilistic movement primitive (Paraschos et al. 2013).
@@ -199,8 +154,8 @@ class ProMP(Persistent):
     # --- basis ---------------------------------------------------------------------------
     def _basis(self, T: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, float]:
         T = check_array(T, "T", (None,))
-        s = _phase(T)
-        phi, dphi = _rbf_basis(s, self.n_weights_per_dim)
+        s = phase_of(T)
+        phi, dphi = rbf_basis(s, self.n_weights_per_dim)
         return phi, dphi, float(T.max())
 
     def _weights_matrix(self, w: np.ndarray) -> np.ndarray:
@@ -305,7 +260,7 @@ class ProMP(Persistent):
         self._require()
         n_samples = check_int(n_samples, "n_samples", minimum=0)
         phi, _, _ = self._basis(T)
-        rng = _as_random_state(random_state)
+        rng = as_random_state(random_state)
         w = rng.multivariate_normal(self.weight_mean_, self.weight_cov_, n_samples)
         return phi @ self._weights_matrix(w)
 
@@ -350,12 +305,12 @@ class ProMP(Persistent):
         """
         n_iter = check_int(n_iter, "n_iter", minimum=1)
         min_delta = check_real(min_delta, "min_delta")
-        phases, demos = _split_demos(Ts, Ys, self.n_dims)
+        phases, demos = split_demos(Ts, Ys, self.n_dims)
         grids: dict[bytes, tuple[np.ndarray, list[np.ndarray]]] = {}
         for s, Y in zip(phases, demos, strict=True):
             grids.setdefault(s.tobytes(), (s, []))[1].append(Y)
         groups = [
-            (_rbf_basis(s, self.n_weights_per_dim)[0], np.stack(Ys_g))
+            (rbf_basis(s, self.n_weights_per_dim)[0], np.stack(Ys_g))
             for s, Ys_g in grids.values()
         ]
         result = em_weight_distribution(groups, n_iter, min_delta, verbose)
@@ -406,7 +361,7 @@ class ProMP(Persistent):
                 raise ValueError(f"`y_cov` must be a scalar or have shape ({D}, {D}); "
                                  f"got {cov_y.shape}")
         s = check_real(t, "t") / check_real(t_max, "t_max")
-        phi = _rbf_point(s, M)
+        phi = rbf_point(s, M)
         mean, cov = self.weight_mean_, self.weight_cov_
         # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D). Thin products use
         # einsum or single-threaded blocks: OpenBLAS's threaded trsm/gemm for these shapes cost
@@ -423,7 +378,7 @@ class ProMP(Persistent):
             L_inv, _ = scipy.linalg.lapack.dtrtri(L, lower=1)
             V = np.einsum("de,ne->dn", L_inv, cov_psi)
             new.weight_mean_ = mean + np.einsum("dn,d->n", V, L_inv @ innovation)
-            new.weight_cov_ = _minus_gram(cov, V)
+            new.weight_cov_ = minus_gram(cov, V)
         except np.linalg.LinAlgError:  # singular gram: already conditioned at this phase
             gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
             new.weight_mean_ = mean + gain_t.T @ innovation
@@ -454,157 +409,3 @@ class ProMP(Persistent):
         return cls(n_dims=2, n_weights_per_dim=4).imitate(T, Ys, n_iter=20)
 
 
-def _minus_gram(cov: np.ndarray, V: np.ndarray) -> np.ndarray:
-    """``cov - V.T @ V`` for a thin ``V`` (k x N), in row blocks.
-
-    Each block is small enough that OpenBLAS runs it on one thread: on a loaded 2-core
-    machine its threaded gemm for this shape took 3.5 ms instead of 0.1 ms.
-    """
-    n = cov.shape[0]
-    out = np.empty_like(cov)
-    block = max(8, 200_000 // max(1, n * V.shape[0]))
-    for i in range(0, n, block):
-        np.matmul(V[:, i:i + block].T, V, out=out[i:i + block])
-    np.subtract(cov, out, out=out)
-    return out
-
-
-def _as_random_state(random_state: Any) -> Any:
-    if isinstance(random_state, np.random.Generator | np.random.RandomState):
-        return random_state
-    if isinstance(random_state, int | np.integer) and not isinstance(random_state, bool):
-        return np.random.default_rng(int(random_state))
-    raise ValueError("`random_state` must be a numpy Generator, RandomState or int; got "
-                     f"{type(random_state).__name__}")
-
-
-def _split_demos(
-    Ts: npt.ArrayLike, Ys: npt.ArrayLike, n_dims: int
-) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Validate demonstrations; return per-demo phases and (n_steps, D) position arrays."""
-    if isinstance(Ys, np.ndarray) and Ys.ndim == 3:
-        demos = [check_array(Ys, "Ys", (None, None, n_dims))[k] for k in range(len(Ys))]
-    else:
-        demos = [check_array(Y, f"Ys[{k}]", (None, n_dims)) for k, Y in enumerate(Ys)]
-    if not demos:
-        raise ValueError("`Ys` must contain at least one demonstration; got 0")
-    Ts_arr = np.asarray(Ts, dtype=object) if not isinstance(Ts, np.ndarray) else Ts
-    if Ts_arr.ndim == 1 and np.issubdtype(np.asarray(Ts_arr).dtype, np.number):
-        shared = _phase(Ts)
-        phases = [shared] * len(demos)
-    else:
-        phases = [_phase(T, f"Ts[{k}]") for k, T in enumerate(Ts)]
-        if len(phases) != len(demos):
-            raise ValueError(f"`Ts` and `Ys` must have the same number of demonstrations; "
-                             f"got {len(phases)} and {len(demos)}")
-    for k, (s, Y) in enumerate(zip(phases, demos, strict=True)):
-        if s.shape[0] != Y.shape[0]:
-            raise ValueError(f"`Ts[{k}]` has {s.shape[0]} times but `Ys[{k}]` has "
-                             f"{Y.shape[0]} steps")
-    return phases, demos
-
-
-def via_points(
-    promp: ProMP,
-    ts: npt.ArrayLike,
-    y_cond: npt.ArrayLike,
-    y_conditional_cov: npt.ArrayLike | None = None,
-) -> ProMP:
-    """Condition a ProMP on several via-points, one after the other (Paraschos 2013, 2.2).
-
-    Parameters
-    ----------
-    promp : ProMP
-    ts : array-like, shape (n_points,)
-        Phases in [0, 1] (``t_max = 1``).
-    y_cond : array-like, shape (n_points, D) or (n_points,) when D == 1
-    y_conditional_cov : array-like, optional (default: None = zero)
-        Shape (n_points,) (one variance per point, D == 1), (n_points, D) (diagonal variances)
-        or (n_points, D, D).
-
-    Returns
-    -------
-    conditional_promp : ProMP
-    """
-    ts = check_array(ts, "ts", (None,))
-    n, D = ts.shape[0], promp.n_dims
-    y = check_array(y_cond, "y_cond")
-    if y.shape == (n,) and D == 1:
-        y = y[:, None]
-    if y.shape != (n, D):
-        raise ValueError(f"`y_cond` must have shape ({n}, {D}); got {y.shape}")
-    covs = np.zeros((n, D, D))
-    if y_conditional_cov is not None:
-        c = check_array(y_conditional_cov, "y_conditional_cov")
-        if c.shape == (n,) and D == 1:
-            covs[:, 0, 0] = c
-        elif c.shape == (n, D):
-            covs[:, np.arange(D), np.arange(D)] = c
-        elif c.shape == (n, D, D):
-            covs = c
-        else:
-            raise ValueError(f"`y_conditional_cov` must have shape ({n},), ({n}, {D}) or "
-                             f"({n}, {D}, {D}); got {c.shape}")
-    for k in range(n):
-        promp = promp.condition_position(y[k], covs[k], t=ts[k], t_max=1.0)
-    return promp
-
-
-def blend_promps(
-    promp_a: ProMP, promp_b: ProMP, T: npt.ArrayLike, alpha: npt.ArrayLike
-) -> tuple[np.ndarray, np.ndarray]:
-    """Blend two ProMPs over time (Paraschos 2013, Sec. 2.3).
-
-    The blended state distribution is the weighted product of the two marginals,
-
-    .. math::
-
-        \\Sigma_t = ((1-\\alpha_t) \\Sigma_{a,t}^{-1} + \\alpha_t \\Sigma_{b,t}^{-1})^{-1}
-                  = \\Sigma_{b,t} S_t^{-1} \\Sigma_{a,t},\\quad
-        S_t = (1-\\alpha_t) \\Sigma_{b,t} + \\alpha_t \\Sigma_{a,t},
-
-        \\mu_t = (1-\\alpha_t) \\Sigma_{b,t} S_t^{-1} \\mu_{a,t}
-               + \\alpha_t \\Sigma_{a,t} S_t^{-1} \\mu_{b,t},
-
-    written with :math:`S_t` so that no marginal covariance needs to be inverted.
-
-    Parameters
-    ----------
-    promp_a, promp_b : ProMP
-        Same ``n_dims``.
-    T : array-like, shape (n_steps,)
-    alpha : array-like, shape (n_steps,)
-        Activation of ``promp_b`` in [0, 1]; ``promp_a`` has ``1 - alpha``.
-
-    Returns
-    -------
-    mean : ndarray, shape (n_steps, D)
-    cov : ndarray, shape (n_steps, D, D)
-        Per-step covariance of the blended positions.
-    """
-    if promp_a.n_dims != promp_b.n_dims:
-        raise ValueError(f"both ProMPs must have the same `n_dims`; got {promp_a.n_dims} "
-                         f"and {promp_b.n_dims}")
-    T = check_array(T, "T", (None,))
-    n, D = T.shape[0], promp_a.n_dims
-    alpha = check_array(alpha, "alpha", (n,))
-    if np.any((alpha < 0.0) | (alpha > 1.0)):
-        raise ValueError("`alpha` must lie in [0, 1]")
-    moments = []
-    for p in (promp_a, promp_b):
-        full = p.cov_trajectory(T).reshape(D, n, D, n)
-        moments.append((p.mean_trajectory(T), full[:, np.arange(n), :, np.arange(n)]))
-    (mu_a, cov_a), (mu_b, cov_b) = moments
-    a = alpha[:, None, None]
-    S = (1.0 - a) * cov_b + a * cov_a
-    rhs = np.concatenate([cov_a, mu_a[:, :, None], mu_b[:, :, None]], axis=2)
-    try:
-        sol = np.linalg.solve(S, rhs)
-    except np.linalg.LinAlgError as exc:
-        raise ValueError("blending needs (1 - alpha) cov_b + alpha cov_a to be positive "
-                         "definite at every step; a marginal covariance is singular") from exc
-    cov = cov_b @ sol[:, :, :D]
-    cov = 0.5 * (cov + np.swapaxes(cov, 1, 2))
-    mean = ((1.0 - alpha)[:, None] * (cov_b @ sol[:, :, D:D + 1])[:, :, 0]
-            + alpha[:, None] * (cov_a @ sol[:, :, D + 1:])[:, :, 0])
-    return mean, cov

@@ -151,8 +151,10 @@
     <position name="actuator5" joint="joint5" class="panda" kp="2000" kv="200" ctrlrange="-2.8973 2.8973" forcerange="-12 12"/>
     <position name="actuator6" joint="joint6" class="panda" kp="2000" kv="200" ctrlrange="-0.0175 3.7525" forcerange="-12 12"/>
     <position name="actuator7" joint="joint7" class="panda" kp="2000" kv="200" ctrlrange="-2.8973 2.8973" forcerange="-12 12"/>
-    <!-- one gripper actuator: target opening width 0..0.08 m, 70 N continuous force -->
-    <position name="gripper" tendon="gripper_width" class="panda" kp="1000" kv="50" ctrlrange="0 0.08" forcerange="-70 70"/>
+    <!-- one gripper actuator: target opening width 0..0.08 m; kp * 0.08 m = 64 N stays inside
+         the 140 N peak force, so the force never saturates (a clamped force with the implicit
+         kv damping chatters) -->
+    <position name="gripper" tendon="gripper_width" class="panda" kp="800" kv="10" ctrlrange="0 0.08" forcerange="-140 140"/>
   </actuator>
 
   <keyframe>

@@ -241,6 +241,17 @@ def _flatten(data: Any, ndim: int, where: str) -> list[Any]:
 def from_dict(d: Any) -> Persistent:
     """Rebuild any registered mp_gym object from the output of ``to_dict``.
 
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mp_gym.policies import ProMP, from_dict
+    >>> promp = ProMP(1, 3).from_weight_distribution(np.zeros(3), np.eye(3))
+    >>> d = promp.to_dict()
+    >>> d["class"], d["format_version"], d["args"]
+    ('ProMP', 1, {'n_dims': 1, 'n_weights_per_dim': 3})
+    >>> bool(np.array_equal(from_dict(d).weight_cov, promp.weight_cov))
+    True
+
     Raises
     ------
     PersistenceError

@@ -187,6 +187,24 @@ def test_degenerate_demonstrations_give_finite_distribution():
     assert_allclose(promp.mean_trajectory(T), Ys[0], atol=2e-5)
 
 
+@pytest.mark.parametrize(
+    "Ys",
+    [
+        np.sin(np.linspace(0.0, 1.0, 21))[None, :, None],  # one demonstration
+        np.zeros((3, 21, 1)),  # all zero
+        np.ones((3, 21, 1)),  # constant
+        np.zeros((3, 2, 1)) + np.arange(3.0)[:, None, None],  # two steps, 10 weights
+    ],
+    ids=["single", "zeros", "constant", "two-steps"],
+)
+def test_degenerate_demonstration_sets_stay_finite(Ys):
+    T = np.linspace(0.0, 1.0, Ys.shape[1])
+    promp = ProMP(1, 10).imitate(T, Ys)
+    assert np.all(np.isfinite(promp.weight_mean)) and np.all(np.isfinite(promp.weight_cov))
+    assert np.all(np.isfinite(promp.var_trajectory(T)))
+    assert np.isfinite(promp.variance_) and promp.variance_ > 0.0
+
+
 def test_blending_interpolates_between_promps():
     T = np.linspace(0.0, 1.0, 21)
     a = ProMP(1, 5).from_weight_distribution(np.zeros(5), 0.01 * np.eye(5))

@@ -228,3 +228,19 @@ def test_bad_input_raises_value_errors(call, match):
     dmp, _, _ = fitted()
     with pytest.raises(ValueError, match=match):
         call(dmp)
+
+
+def test_panel_rotation_example_runs(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "imitate_dual_panel_rotation.py"
+    done = subprocess.run([sys.executable, str(script), "--quick", "--output-dir", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "dual_panel_rotation.png").stat().st_size > 0
+    errors = dict(line.split(": ") for line in done.stdout.splitlines() if "_error_" in line)
+    # the pose coupling keeps the wider grasp within a millimetre; uncoupled it sags
+    assert float(errors["coupled_position_error_m"]) < 1e-3
+    assert float(errors["free_position_error_m"]) > 0.05

@@ -44,6 +44,19 @@ def test_reproduces_the_demonstration_with_unit_quaternions():
     np.testing.assert_allclose(Y2[-1], Y[-1], atol=2e-3)
 
 
+def test_temporal_scaling_and_goal_reached():
+    dmp, _, Y = fitted()
+    _, Y1 = dmp.open_loop()
+    weights = dmp.get_weights()
+    dmp.execution_time_ = 1.5
+    _, Y2 = dmp.open_loop(run_t=3.0)
+    np.testing.assert_array_equal(dmp.get_weights(), weights)
+    # the same path 1.5 times slower: samples 3k (of 10 ms) match samples 2k; Euler ~1e-3
+    np.testing.assert_allclose(Y2[:151:3], Y1[::2], atol=3e-3)
+    # at 2 tau the phase is z = 1e-4: the forcing term's residue is below a millimetre
+    np.testing.assert_allclose(Y2[-1], Y[-1], atol=1e-3)
+
+
 @pytest.mark.parametrize("step_function", ["cython", "rk4"])
 @pytest.mark.parametrize("with_coupling", [False, True])
 def test_stepwise_equals_open_loop(step_function, with_coupling):

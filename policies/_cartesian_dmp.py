@@ -62,7 +62,10 @@ class CartesianDMP(PoseDMPBase):
     ``ValueError``), ``open_loop`` samples the time grid of :func:`time_grid`, and a coupling
     term acts on the position only (it receives ``y[:3], yd[:3]`` and returns 3-vectors; the
     old library also passed the quaternion to it, which fails for every coupling term it
-    ships). Python coupling terms are called back from the compiled step.
+    ships). Python coupling terms are called back from the compiled step. The position RK4 is
+    the one of :class:`DMP` (forcing term at the stage times; the old library's is one step
+    late), and the orientation matches the old library's Python quaternion step (its Cython
+    one drifts from it by up to ~1e-2 on large rotations).
 
     References
     ----------

@@ -1,13 +1,22 @@
 """The demonstration-set generator and the demonstrator success-rate script."""
 
+import io
+
 import numpy as np
 from mp_gym.assets import asset_path
 from mp_gym.envs import demonstrator_success, make_demos
 
 
 def test_regenerating_the_reach_demo_set_gives_the_shipped_file() -> None:
-    shipped = asset_path("demos", "panda_reach.npz").read_bytes()
-    assert make_demos.generate("panda_reach") == shipped
+    first = make_demos.generate("panda_reach")
+    assert make_demos.generate("panda_reach") == first  # deterministic bytes
+    shipped = asset_path("demos", "panda_reach.npz")
+    if first != shipped.read_bytes():
+        # Same arrays up to floating-point differences of another CPU's MuJoCo code paths.
+        with np.load(io.BytesIO(first)) as new, np.load(shipped) as old:
+            assert sorted(new) == sorted(old)
+            for key in old:
+                np.testing.assert_allclose(new[key], old[key], rtol=0, atol=1e-9)
 
 
 def test_shipped_reach_demos_are_successful_and_shaped() -> None:

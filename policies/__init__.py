@@ -21,6 +21,7 @@ from mp_gym.policies._dmp import DMP, DMPWithFinalVelocity, quintic_goal_coeffic
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import ridge_regression
 from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
+from mp_gym.policies._parameters import PARAMETER_PARTS, ParameterSpace, PrimitiveConfig
 from mp_gym.policies._spring_damper import SpringDamper, SpringDamperOrientation
 from mp_gym.policies._state_following_dmp import StateFollowingDMP
 from mp_gym.policies._time_grid import time_grid
@@ -35,6 +36,9 @@ __all__ = [
     "DMPWithFinalVelocity",
     "ForcingTerm",
     "MinimumJerkTrajectory",
+    "PARAMETER_PARTS",
+    "ParameterSpace",
+    "PrimitiveConfig",
     "SpringDamper",
     "SpringDamperOrientation",
     "StateFollowingDMP",

@@ -144,6 +144,19 @@ class PointToPointMovement:
         """Extra validation of one meta-parameter (e.g. unit quaternions); returns it."""
         return value
 
+    # goal offsets used by ParameterSpace; pose primitives override these three
+    @property
+    def _goal_offset_dims(self) -> int:
+        return self.n_dims
+
+    @staticmethod
+    def _apply_goal_offset(goal: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        return goal + offset
+
+    @staticmethod
+    def _goal_offset_of(base_goal: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        return goal - base_goal
+
 
 class WeightsMixin:
     """Access to the forcing-term weights for optimisation (black-box search, RL).
@@ -203,6 +216,16 @@ class WeightsMixin:
 
     def _weights_changed(self) -> None:
         """Hook called after the weights changed (e.g. to drop cached forcing terms)."""
+
+    def parameter_space(self, learn: Any = ("weights", "goal", "duration"), **kwargs: Any
+                        ) -> Any:
+        """The flat parameter vector θ of this primitive for search and RL.
+
+        See :class:`~mp_gym.policies.ParameterSpace` (θ = 0 is the primitive as it is now).
+        """
+        from mp_gym.policies._parameters import ParameterSpace
+
+        return ParameterSpace(self, learn, **kwargs)
 
 
 def check_dt_pair(dt: Any, int_dt: Any) -> tuple[float, float]:

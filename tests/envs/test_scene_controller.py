@@ -140,3 +140,21 @@ def test_kinematic_plan_leaves_data_untouched_and_replays() -> None:
     _, done = ctrl.play(plan.ctrl)
     assert done == len(pos)
     np.testing.assert_allclose(ctrl.tcp_state()[0, :3], pos[-1], atol=2e-3)
+
+
+def test_open_loop_fast_path_equals_closed_loop() -> None:
+    """plan (kinematics only) + play gives bit-identical physics to tracking step by step."""
+    scene, data = _scene([panda()], [0.0])
+    ctrl = CartesianController(scene.model, data, scene.arms)
+    state = ctrl.tcp_state().copy()
+    pos, _, quat, vel = _min_jerk_move(state[0, :3], state[0, 3:7], np.array([0.1, 0.1, 0]), 0.6)
+    args = (pos[:, None], quat[:, None], vel[:, None])
+    plan = ctrl.track(*args, physics=False)
+    qpos_fast, _ = ctrl.play(plan.ctrl)
+    _, closed = _scene([panda()], [0.0])
+    ctrl_closed = CartesianController(scene.model, closed, scene.arms)
+    qpos_closed = []
+    for i in range(len(pos)):
+        ctrl_closed.track(*(a[i : i + 1] for a in args))
+        qpos_closed.append(closed.qpos.copy())
+    np.testing.assert_array_equal(qpos_fast, np.array(qpos_closed))

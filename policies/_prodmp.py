@@ -42,7 +42,7 @@ from mp_gym.errors import NotImitatedError
 
 from ._forcing_term import rbf_centers_and_widths
 from ._persistence import Persistent, register_persistent
-from ._promp_basis import as_random_state, split_demos
+from ._promp_basis import as_random_state, condition_blockwise, observation_cov, split_demos
 
 __all__ = ["ProDMP"]
 
@@ -279,6 +279,44 @@ class ProDMP(Persistent):
         thetas = self._theta(rng.multivariate_normal(self.weight_mean_, self.weight_cov_,
                                                      n_samples))
         return np.einsum("ti,sdi->std", A, thetas) + (B @ np.vstack([y_b, yd_b]))[None]
+
+    def condition_position(
+        self, y_mean: npt.ArrayLike, y_cov: npt.ArrayLike | None = None, t: float = 0.0,
+        start_y: npt.ArrayLike | None = None, start_yd: npt.ArrayLike | None = None,
+        start_t: float = 0.0,
+    ) -> ProDMP:
+        """Condition the parameters on passing ``y_mean`` at time ``t`` (a via-point).
+
+        The position at ``t`` is :math:`y_d(t) = a(t)^\\top \\theta_d + b(t)^\\top
+        [y_b, \\dot y_b]_d` for the given start state, so the ProMP update (Paraschos 2013,
+        eqs. 5-6) applies with :math:`a(t)` as the basis and the start term removed from the
+        observation.
+
+        Parameters
+        ----------
+        y_mean : array-like, shape (n_dims,)
+        y_cov : array-like, shape (n_dims, n_dims), scalar or None (zero)
+        t : float
+            Time of the via-point in seconds.
+        start_y, start_yd, start_t
+            Start state the trajectories will use (defaults: the learned start at 0).
+
+        Returns
+        -------
+        conditional : ProDMP
+            A new ProDMP with the same start; ``self`` is unchanged.
+        """
+        self._require()
+        y = check_vector(y_mean, "y_mean", self.n_dims)
+        cov_y = observation_cov(y_cov, self.n_dims)
+        A, _, B, _ = self._design(np.array([check_real(t, "t")]), start_t)
+        y_b, yd_b = self._start(start_y, start_yd)
+        offset = B[0] @ np.vstack([y_b, yd_b])
+        new = ProDMP(**self._constructor_args())
+        new.start_y_, new.start_yd_ = y_b.copy(), yd_b.copy()
+        new.weight_mean_, new.weight_cov_ = condition_blockwise(
+            self.weight_mean_, self.weight_cov_, A[0], self.n_dims, y - offset, cov_y)
+        return new
 
     # --- DMP-like access (used by the state-space propagation) ---------------------------
     def get_weights(self) -> np.ndarray:

@@ -23,14 +23,20 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
-import scipy.linalg.lapack
 
-from mp_gym._checks import check_array, check_int, check_real, check_vector
+from mp_gym._checks import check_array, check_int, check_positive, check_real, check_vector
 from mp_gym.errors import NotImitatedError
 
 from ._persistence import Persistent, register_persistent
-from ._promp_basis import as_random_state, minus_gram, phase_of, rbf_basis, rbf_point, split_demos
+from ._promp_basis import (
+    as_random_state,
+    condition_blockwise,
+    observation_cov,
+    phase_of,
+    rbf_basis,
+    rbf_point,
+    split_demos,
+)
 from ._promp_em import em_weight_distribution
 
 __all__ = ["ProMP"]
@@ -351,39 +357,11 @@ class ProMP(Persistent):
         self._require()
         D, M = self.n_dims, self.n_weights_per_dim
         y = check_vector(y_mean, "y_mean", D)
-        if y_cov is None:
-            cov_y = np.zeros((D, D))
-        else:
-            cov_y = check_array(y_cov, "y_cov", copy=False)
-            if cov_y.ndim == 0:
-                cov_y = float(cov_y) * np.eye(D)
-            elif cov_y.shape != (D, D):
-                raise ValueError(f"`y_cov` must be a scalar or have shape ({D}, {D}); "
-                                 f"got {cov_y.shape}")
-        s = check_real(t, "t") / check_real(t_max, "t_max")
-        phi = rbf_point(s, M)
-        mean, cov = self.weight_mean_, self.weight_cov_
-        # Sigma_w Psi_t without building the block-diagonal Psi_t: (N, D). Thin products use
-        # einsum or single-threaded blocks: OpenBLAS's threaded trsm/gemm for these shapes cost
-        # up to 30x on a loaded 2-core machine.
-        cov_psi = (cov.reshape(D * M * D, M) @ phi).reshape(D * M, D)
-        gram = np.einsum("dme,m->de", cov_psi.reshape(D, M, D), phi) + cov_y
-        innovation = y - np.einsum("dm,m->d", mean.reshape(D, M), phi)
+        cov_y = observation_cov(y_cov, D)
+        s = check_real(t, "t") / check_positive(t_max, "t_max")
         new = ProMP(D, M)
-        L, info = scipy.linalg.lapack.dpotrf(gram, lower=1, clean=1)
-        try:
-            if info != 0 or not np.all(np.isfinite(L)):
-                raise np.linalg.LinAlgError("innovation covariance is not positive definite")
-            # K Psi_t^T Sigma_w = V^T V with V = L^{-1} (Sigma_w Psi_t)^T
-            L_inv, _ = scipy.linalg.lapack.dtrtri(L, lower=1)
-            V = np.einsum("de,ne->dn", L_inv, cov_psi)
-            new.weight_mean_ = mean + np.einsum("dn,d->n", V, L_inv @ innovation)
-            new.weight_cov_ = minus_gram(cov, V)
-        except np.linalg.LinAlgError:  # singular gram: already conditioned at this phase
-            gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
-            new.weight_mean_ = mean + gain_t.T @ innovation
-            new_cov = cov - cov_psi @ gain_t
-            new.weight_cov_ = 0.5 * (new_cov + new_cov.T)
+        new.weight_mean_, new.weight_cov_ = condition_blockwise(
+            self.weight_mean_, self.weight_cov_, rbf_point(s, M), D, y, cov_y)
         return new
 
     # --- persistence ---------------------------------------------------------------------

@@ -11,11 +11,12 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import scipy.linalg.lapack
 
 from mp_gym._checks import check_array
 
-__all__ = ["as_random_state", "minus_gram", "phase_of", "rbf_basis", "rbf_point",
-           "split_demos"]
+__all__ = ["as_random_state", "condition_blockwise", "minus_gram", "observation_cov",
+           "phase_of", "rbf_basis", "rbf_point", "split_demos"]
 
 #: Overlap of neighbouring basis functions (value of a neighbour at a centre, see the width).
 _OVERLAP = 0.7
@@ -112,3 +113,48 @@ def split_demos(
     return phases, demos
 
 
+
+
+def observation_cov(y_cov: Any, n_dims: int) -> np.ndarray:
+    """Observation covariance (n_dims, n_dims) from None (zero), a scalar (times I) or a matrix."""
+    if y_cov is None:
+        return np.zeros((n_dims, n_dims))
+    cov_y = check_array(y_cov, "y_cov", copy=False)
+    if cov_y.ndim == 0:
+        return float(cov_y) * np.eye(n_dims)
+    if cov_y.shape != (n_dims, n_dims):
+        raise ValueError(f"`y_cov` must be a scalar or have shape ({n_dims}, {n_dims}); got "
+                         f"{cov_y.shape}")
+    return cov_y
+
+
+def condition_blockwise(
+    mean: np.ndarray, cov: np.ndarray, phi: np.ndarray, n_dims: int, y: np.ndarray,
+    cov_y: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Gaussian update of dimension-major weights observed through ``y_d = phi . w_d + noise``.
+
+    .. math::
+
+        K = \\Sigma \\Psi (\\Sigma_y + \\Psi^\\top \\Sigma \\Psi)^{-1},\\quad
+        \\mu' = \\mu + K (y - \\Psi^\\top \\mu),\\quad \\Sigma' = \\Sigma - K \\Psi^\\top \\Sigma
+
+    with the block-diagonal :math:`\\Psi = I_D \\otimes \\phi` never built. ``y`` must already
+    have any known offset removed. Thin products use einsum or single-threaded blocks:
+    OpenBLAS's threaded trsm/gemm for these shapes cost up to 30x on a loaded 2-core machine.
+    A singular innovation covariance (e.g. conditioning twice at one phase with zero noise)
+    falls back to least squares.
+    """
+    D, P = n_dims, phi.shape[0]
+    cov_psi = (cov.reshape(D * P * D, P) @ phi).reshape(D * P, D)  # Sigma Psi, (N, D)
+    gram = np.einsum("dme,m->de", cov_psi.reshape(D, P, D), phi) + cov_y
+    innovation = y - np.einsum("dm,m->d", mean.reshape(D, P), phi)
+    L, info = scipy.linalg.lapack.dpotrf(gram, lower=1, clean=1)
+    if info == 0 and np.all(np.isfinite(L)):
+        # K Psi^T Sigma = V^T V with V = L^{-1} (Sigma Psi)^T
+        L_inv, _ = scipy.linalg.lapack.dtrtri(L, lower=1)
+        V = np.einsum("de,ne->dn", L_inv, cov_psi)
+        return mean + np.einsum("dn,d->n", V, L_inv @ innovation), minus_gram(cov, V)
+    gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
+    new_cov = cov - cov_psi @ gain_t
+    return mean + gain_t.T @ innovation, 0.5 * (new_cov + new_cov.T)

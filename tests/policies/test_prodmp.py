@@ -112,3 +112,24 @@ def test_errors():
         ProDMP._example(np.random.default_rng(6)).mean_trajectory(T, start_y=[0.0])
     with pytest.raises(ValueError, match="times >= 0"):
         ProDMP._example(np.random.default_rng(6)).var_trajectory(-T)
+
+
+def test_condition_on_via_point_passes_through_it():
+    Ys = np.stack([_min_jerk(np.array([a, 2 * a])) for a in (0.6, 1.0, 1.4)])
+    prodmp = ProDMP(2, n_weights_per_dim=8).imitate(T, Ys)
+    via = np.array([0.9, 1.5])
+    cond = prodmp.condition_position(via, t=0.7)
+    k = 70  # T[70] == 0.7
+    # zero observation noise: exact up to round-off of a 2x2 Cholesky solve
+    assert_allclose(cond.mean_trajectory(T)[k], via, atol=1e-9)
+    assert np.all(cond.var_trajectory(T)[k] < 1e-12)
+    assert np.all(cond.var_trajectory(T)[-1] < prodmp.var_trajectory(T)[-1])
+    # the start is unchanged: still exactly the given state
+    assert_allclose(cond.mean_trajectory(T)[0], prodmp.start_y_, atol=1e-14)
+    # a different start state is honoured by the conditioning
+    cond2 = prodmp.condition_position(via, t=0.7, start_y=[0.2, 0.1])
+    assert_allclose(cond2.mean_trajectory(T, start_y=[0.2, 0.1])[k], via, atol=1e-9)
+    # with observation noise the update is a compromise; the demos make the two dimensions
+    # perfectly correlated (y_1 = 2 y_0), so a consistent via-point is reached to ~noise
+    cond3 = prodmp.condition_position([0.9, 1.8], y_cov=1e-6, t=0.7)
+    assert_allclose(cond3.mean_trajectory(T)[k], [0.9, 1.8], atol=1e-4)

@@ -25,6 +25,25 @@ def median_seconds(fn: Callable[[], Any], repeats: int, warmup: int = 1) -> floa
     return statistics.median(times)
 
 
+def interleaved_medians(fns: dict[str, Callable[[], Any]], repeats: int,
+                        warmup: int = 1) -> dict[str, float]:
+    """Median wall time of each function, timed round-robin so that all see the same load.
+
+    On a shared, noisy machine this keeps the ratios meaningful even when the absolute
+    figures drift.
+    """
+    for fn in fns.values():
+        for _ in range(warmup):
+            fn()
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(values) for name, values in times.items()}
+
+
 def machine() -> dict[str, Any]:
     """A short description of the machine the figures come from."""
     import os

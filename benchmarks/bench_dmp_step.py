@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from _timing import markdown_table, median_seconds, write_results
+from _timing import interleaved_medians, markdown_table, median_seconds, write_results
 
 from mp_gym.policies import DMP, generate_minimum_jerk
 
@@ -46,19 +46,20 @@ def _stepper(dmp, n_dims: int, step_function: str, n_steps: int = N_STEPS):
 def bench_steps(configs, repeats: int, old_module, old_python: bool) -> list[dict]:
     rows = []
     for n_dims, n_weights in configs:
-        row: dict = {"n_dims": n_dims, "n_weights_per_dim": n_weights}
+        fns = {}
         for integrator in ("rk4", "euler"):
             dmp = _fit(DMP, n_dims, n_weights, 0.1 * DT)
-            row[f"mp_gym_{integrator}_ms"] = 1e3 * median_seconds(
-                _stepper(dmp, n_dims, integrator), repeats)
+            fns[f"mp_gym_{integrator}_ms"] = _stepper(dmp, n_dims, integrator)
         if old_module is not None:
             for name in OLD_STEP_FUNCTIONS:
                 if not old_python and name in ("rk4", "euler"):
                     continue
                 old = _fit(old_module.DMP, n_dims, n_weights, 0.1 * DT)
-                reps = repeats if "cython" in name else max(1, repeats // 3)
-                row[f"old_{name}_ms"] = 1e3 * median_seconds(
-                    _stepper(old, n_dims, name), reps)
+                fns[f"old_{name}_ms"] = _stepper(old, n_dims, name)
+        medians = interleaved_medians(fns, repeats)
+        row: dict = {"n_dims": n_dims, "n_weights_per_dim": n_weights,
+                     **{k: 1e3 * v for k, v in medians.items()}}
+        if old_module is not None:
             fastest = min(v for k, v in row.items() if k.startswith("old_"))
             row["old_fastest_ms"] = fastest
             row["ratio_rk4_vs_old_fastest"] = fastest / row["mp_gym_rk4_ms"]
@@ -115,7 +116,7 @@ def main() -> None:
         print("movement-primitives is not installed: mp_gym figures only")
     configs = ([(3, 10), (50, 60)] if args.quick
                else [(n, m) for n in (3, 6, 15, 50) for m in (10, 30, 60)])
-    repeats = args.repeats or (3 if args.quick else 7)
+    repeats = args.repeats or (3 if args.quick else 9)
     steps = bench_steps(configs, repeats, old_module, not args.no_old_python)
     open_loop = bench_open_loop(repeats, old_module)
     path = write_results("bench_dmp_step", {"protocol": __doc__.split("\n\n")[1],

@@ -17,7 +17,8 @@ Making a class persistent
 Derive from :class:`Persistent`, decorate with :func:`register_persistent` and implement
 
 - ``_constructor_args(self) -> dict``: JSON-able keyword arguments of ``__init__``
-  (numbers, strings, bools, None, lists, dicts with string keys, numpy arrays);
+  (numbers, strings, bools, None, lists, dicts with string keys, numpy arrays); integer
+  arguments that size allocations are named ``n_*`` (their product is capped on loading);
 - ``_state(self) -> dict``: learned values (arrays, floats, bools, lists), ``{}`` if none;
 - ``_restore_state(self, state) -> None``: validate (``check_array`` with the shapes implied
   by the constructor arguments) and set the learned values;
@@ -294,10 +295,10 @@ def _from_dict(d: Any, budget: _Budget, depth: int) -> Persistent:
 
 
 def _check_sizes(args: dict[str, Any]) -> None:
-    """Integer constructor arguments allocate memory: cap their product."""
+    """Size arguments (integers named ``n_*``) allocate memory: cap their product."""
     total = 1
     for key, v in args.items():
-        if isinstance(v, int) and not isinstance(v, bool) and v > 0:
+        if key.startswith("n_") and isinstance(v, int) and not isinstance(v, bool) and v > 0:
             total *= v
             if total > MAX_ARRAY_ELEMENTS:
                 raise PersistenceError(f"`args.{key}`: integer arguments multiply to more than "

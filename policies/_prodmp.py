@@ -42,7 +42,13 @@ from mp_gym.errors import NotImitatedError
 
 from ._forcing_term import rbf_centers_and_widths
 from ._persistence import Persistent, register_persistent
-from ._promp_basis import as_random_state, condition_blockwise, observation_cov, split_demos
+from ._promp_basis import (
+    as_random_state,
+    blockwise_variance,
+    condition_blockwise,
+    observation_cov,
+    split_demos,
+)
 
 __all__ = ["ProDMP"]
 
@@ -260,11 +266,7 @@ class ProDMP(Persistent):
     def var_trajectory(self, T: npt.ArrayLike, start_t: float = 0.0) -> np.ndarray:
         """Variance of positions, shape (n_steps, n_dims) (the start state is given)."""
         self._require()
-        A = self._design(T, start_t)[0]
-        P = self.n_params_per_dim
-        blocks = self.weight_cov_.reshape(self.n_dims, P, self.n_dims, P)
-        diag = blocks[np.arange(self.n_dims), :, np.arange(self.n_dims), :]
-        return np.maximum(np.einsum("ti,dij,tj->td", A, diag, A), 0.0)
+        return blockwise_variance(self._design(T, start_t)[0], self.weight_cov_, self.n_dims)
 
     def sample_trajectories(self, T: npt.ArrayLike, n_samples: int, random_state: Any,
                             start_y: npt.ArrayLike | None = None,

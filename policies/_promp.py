@@ -30,6 +30,7 @@ from mp_gym.errors import NotImitatedError
 from ._persistence import Persistent, register_persistent
 from ._promp_basis import (
     as_random_state,
+    blockwise_variance,
     condition_blockwise,
     observation_cov,
     phase_of,
@@ -219,10 +220,7 @@ class ProMP(Persistent):
         return cov.transpose(0, 2, 1, 3).reshape(D * n, D * n)
 
     def _var(self, basis: np.ndarray) -> np.ndarray:
-        D, M = self.n_dims, self.n_weights_per_dim
-        blocks = self.weight_cov_.reshape(D, M, D, M)[np.arange(D), :, np.arange(D), :]
-        var = np.einsum("ti,dij,tj->td", basis, blocks, basis)
-        return np.maximum(var, 0.0)
+        return blockwise_variance(basis, self.weight_cov_, self.n_dims)
 
     def cov_trajectory(self, T: npt.ArrayLike) -> np.ndarray:
         """Covariance of positions, shape (D * n_steps, D * n_steps), dimension-major."""

@@ -15,8 +15,8 @@ import scipy.linalg.lapack
 
 from mp_gym._checks import check_array
 
-__all__ = ["as_random_state", "condition_blockwise", "minus_gram", "observation_cov",
-           "phase_of", "rbf_basis", "rbf_point", "split_demos"]
+__all__ = ["as_random_state", "blockwise_variance", "condition_blockwise", "minus_gram",
+           "observation_cov", "phase_of", "rbf_basis", "rbf_point", "split_demos"]
 
 #: Overlap of neighbouring basis functions (value of a neighbour at a centre, see the width).
 _OVERLAP = 0.7
@@ -158,3 +158,14 @@ def condition_blockwise(
     gain_t = np.linalg.lstsq(gram, cov_psi.T, rcond=None)[0]
     new_cov = cov - cov_psi @ gain_t
     return mean + gain_t.T @ innovation, 0.5 * (new_cov + new_cov.T)
+
+
+def blockwise_variance(basis: np.ndarray, cov: np.ndarray, n_dims: int) -> np.ndarray:
+    """Variance of ``y_d(t) = basis[t] . w_d`` per step and dimension, shape (n_steps, D).
+
+    Only the diagonal blocks of the dimension-major ``cov`` matter; clipped at 0 against
+    round-off.
+    """
+    P = basis.shape[1]
+    blocks = cov.reshape(n_dims, P, n_dims, P)[np.arange(n_dims), :, np.arange(n_dims), :]
+    return np.maximum(np.einsum("ti,dij,tj->td", basis, blocks, basis), 0.0)

@@ -66,6 +66,13 @@ def test_file_round_trip(tmp_path, fmt):
     assert sorted(os.listdir(tmp_path)) == [path.name]  # no temporary file left behind
 
 
+def test_large_seed_is_not_mistaken_for_a_size():
+    from mp_gym.policies import GaussianMixture
+
+    gmm = GaussianMixture(2, random_state=2**40)
+    assert from_dict(gmm.to_dict()).random_state == 2**40
+
+
 def test_unfitted_object_round_trips():
     restored = from_dict(ProMP(3, 4).to_dict())
     assert (restored.n_dims, restored.n_weights_per_dim) == (3, 4)

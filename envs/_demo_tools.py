@@ -12,7 +12,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["mat_to_quat", "quat_to_mat", "solve_ik", "world_rotvec"]
+__all__ = ["mat_to_quat", "mul_quat", "quat_to_mat", "solve_ik", "world_rotvec"]
 
 
 def mat_to_quat(rot: np.ndarray) -> np.ndarray:
@@ -27,6 +27,13 @@ def quat_to_mat(quat: np.ndarray) -> np.ndarray:
     out = np.zeros(9)
     mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
     return out.reshape(3, 3)
+
+
+def mul_quat(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+    """Quaternion product ``q_a * q_b`` (w, x, y, z)."""
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.asarray(q_a, dtype=float), np.asarray(q_b, dtype=float))
+    return out
 
 
 def world_rotvec(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:

@@ -21,6 +21,7 @@ __all__ = [
     "DubinsPath",
     "corner_heading",
     "dubins_path",
+    "dubins_words",
     "plan_drag",
     "pursuit_rod_target",
     "wrap",
@@ -59,10 +60,20 @@ def _sample_arc(p: np.ndarray, th: float, turn: int, angle: float, radius: float
     return pts, heading
 
 
-def dubins_path(
+def _sample_word(start, th0, t0, a0, heading, straight, t1, a1, radius, step) -> DubinsPath:
+    pts0, h0 = _sample_arc(start, th0, t0, a0, radius, step)
+    pts1, h1 = _sample_arc(pts0[-1], heading, 0, straight, radius, step)
+    pts2, h2 = _sample_arc(pts1[-1], heading, t1, a1, radius, step)
+    points = np.vstack([pts0, pts1[1:], pts2[1:]])
+    headings = np.concatenate([h0, h1[1:], h2[1:]])
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return DubinsPath(points, headings, np.concatenate([[0.0], np.cumsum(seg)]))
+
+
+def dubins_words(
     start: np.ndarray, th0: float, goal: np.ndarray, th1: float, radius: float, step: float = 0.002
-) -> DubinsPath:
-    """Shortest curve-straight-curve path between two planar poses (LSL, RSR, LSR, RSL).
+) -> list[DubinsPath]:
+    """Every feasible curve-straight-curve path (LSL, LSR, RSL, RSR) between two planar poses.
 
     Parameters
     ----------
@@ -71,11 +82,11 @@ def dubins_path(
     th0, th1 : float
         Start and goal headings (rad).
     radius : float
-        Minimum turning radius (m).
+        Turning radius (m).
     step : float, optional
         Sampling distance along the path (m).
     """
-    best = None
+    words = []
     for t0 in (1, -1):
         for t1 in (1, -1):
             c0 = start + t0 * radius * _unit(th0 + np.pi / 2)
@@ -94,30 +105,48 @@ def dubins_path(
             tan0 = c0 - t0 * radius * _unit(heading + np.pi / 2)
             tan1 = c1 - t1 * radius * _unit(heading + np.pi / 2)
             straight = float(np.hypot(*(tan1 - tan0)))
-            length = radius * (a0 + a1) + straight
-            if best is None or length < best[0]:
-                best = (length, t0, a0, heading, straight, t1, a1)
-    assert best is not None  # LSL and RSR always exist
-    _, t0, a0, heading, straight, t1, a1 = best
-    pts0, h0 = _sample_arc(start, th0, t0, a0, radius, step)
-    pts1, h1 = _sample_arc(pts0[-1], heading, 0, straight, radius, step)
-    pts2, h2 = _sample_arc(pts1[-1], heading, t1, a1, radius, step)
-    points = np.vstack([pts0, pts1[1:], pts2[1:]])
-    headings = np.concatenate([h0, h1[1:], h2[1:]])
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    return DubinsPath(points, headings, np.concatenate([[0.0], np.cumsum(seg)]))
+            words.append(_sample_word(start, th0, t0, a0, heading, straight, t1, a1, radius, step))
+    return words
+
+
+def dubins_path(
+    start: np.ndarray, th0: float, goal: np.ndarray, th1: float, radius: float, step: float = 0.002
+) -> DubinsPath:
+    """Shortest curve-straight-curve path between two planar poses (Dubins 1957).
+
+    Parameters are those of :func:`dubins_words`; LSL and RSR always exist.
+    """
+    return min(dubins_words(start, th0, goal, th1, radius, step), key=lambda p: p.arclength[-1])
 
 
 class DragPlan(NamedTuple):
-    """Corner index in use and the box-centre path to follow (Dubins part plus final pull)."""
+    """A drag: pull with corner ``corner`` along ``path``, switch to ``final_corner`` at the
+    end of ``path`` (the rod crosses the box interior) and pull along ``final_path``."""
 
     corner: int
     path: DubinsPath
+    final_corner: int
+    final_path: DubinsPath
 
 
 def corner_heading(yaw: float, corner: int) -> float:
     """Direction of inner corner ``corner`` (0..3, counter-clockwise from +x+y) at box ``yaw``."""
     return yaw + np.pi / 4 + corner * np.pi / 2
+
+
+def _straight(start: np.ndarray, heading: float, length: float, step: float = 0.002):
+    n = max(2, int(np.ceil(length / step)) + 1)
+    s = np.linspace(0.0, length, n)
+    return DubinsPath(start[None] + s[:, None] * _unit(heading)[None], np.full(n, heading), s)
+
+
+def _outside(path: DubinsPath, hitch: float, r_min: float, r_max: float, y_max: float,
+             x_min: float) -> float:
+    rod = path.points + hitch * np.stack([np.cos(path.headings), np.sin(path.headings)], axis=1)
+    r = np.hypot(rod[:, 0], rod[:, 1])
+    return float(np.maximum.reduce(
+        [r_min - r, r - r_max, np.abs(rod[:, 1]) - y_max, x_min - rod[:, 0], np.zeros(len(r))]
+    ).max())
 
 
 def plan_drag(
@@ -126,29 +155,43 @@ def plan_drag(
     target_xy: np.ndarray,
     target_yaw: float,
     *,
-    radius: float = 0.1,
-    final_pull: float = 0.1,
+    radius: float = 0.12,
+    final_pull: float = 0.15,
+    reach: tuple[float, float] = (0.34, 0.76),
+    y_max: float = 0.52,
+    x_min: float = 0.12,
+    hitch: float = 0.0,
 ) -> DragPlan:
-    """Pick the corner and the box-centre path that give the shortest drag.
+    """Choose the corners and the box-centre path of the shortest drag inside the workspace.
 
-    With corner ``k`` the box heading is ``corner_heading(yaw, k)``; the path starts with that
-    heading and ends with ``corner_heading(target_yaw, k)`` after a straight ``final_pull``.
+    With corner ``j`` the box heading is ``corner_heading(yaw, j)``. The box is pulled by
+    corner ``j`` along a Dubins path to the pre-goal ``target - final_pull * u(h_k)``, where
+    it arrives with the target yaw; the rod then moves to corner ``k`` and pulls straight along
+    ``h_k = corner_heading(target_yaw, k)`` into the target (a corner switch changes the
+    heading, not the yaw). Every (j, k) and every Dubins word is a candidate; the shortest one
+    whose rod positions (``hitch`` ahead of the centre) stay within ``reach`` (m) of the robot
+    base (origin), ``|y| <= y_max`` and ``x >= x_min`` wins, else the one that leaves that
+    region least.
     """
+    r_min, r_max = reach
+    limits = (hitch, r_min, r_max, y_max, x_min)
     best = None
     for k in range(4):
-        th0 = corner_heading(box_yaw, k)
-        th1 = corner_heading(target_yaw, k)
-        pre = target_xy - final_pull * _unit(th1)
-        path = dubins_path(box_xy, th0, pre, th1, radius)
-        n = max(2, int(np.ceil(final_pull / 0.002)) + 1)
-        s = np.linspace(0.0, final_pull, n)[1:]
-        pts = np.vstack([path.points, pre[None] + s[:, None] * _unit(th1)[None]])
-        head = np.concatenate([path.headings, np.full(n - 1, th1)])
-        arc = np.concatenate([path.arclength, path.arclength[-1] + s])
-        if best is None or arc[-1] < best[0]:
-            best = (arc[-1], k, DubinsPath(pts, head, arc))
+        h_k = corner_heading(target_yaw, k)
+        pre = target_xy - final_pull * _unit(h_k)
+        final = _straight(pre, h_k, final_pull)
+        out_final = _outside(final, *limits)
+        for j in range(4):
+            th0 = corner_heading(box_yaw, j)
+            th1 = corner_heading(target_yaw, j)
+            for path in dubins_words(box_xy, th0, pre, th1, radius):
+                outside = max(out_final, _outside(path, *limits))
+                switch = 0.05 if j != k else 0.0  # the switch costs about 0.05 m of pulling
+                key = (outside > 0.0, outside, path.arclength[-1] + switch)
+                if best is None or key < best[0]:
+                    best = (key, DragPlan(j, path, k, final))
     assert best is not None
-    return DragPlan(best[1], best[2])
+    return best[1]
 
 
 def pursuit_rod_target(
@@ -162,6 +205,7 @@ def pursuit_rod_target(
     *,
     lookahead: float = 0.05,
     cone: float = 0.7,
+    trailer_length: float | None = None,
 ) -> tuple[np.ndarray, int, float]:
     """Rod position for one control step of the pure-pursuit drag.
 
@@ -184,6 +228,9 @@ def pursuit_rod_target(
     lookahead, cone : float, optional
         Pure-pursuit look-ahead distance (m) and largest angle between the pull and the diagonal
         (rad; the corner's cone is pi/4 plus the friction angle).
+    trailer_length : float, optional
+        Effective trailer length (m): the box turns at ``v_lateral / trailer_length``; defaults
+        to ``hitch`` (an ideal trailer). A sliding box turns slower than an ideal trailer.
 
     Returns
     -------
@@ -206,7 +253,8 @@ def pursuit_rod_target(
     delta = look - box_xy
     alpha = float(wrap(np.arctan2(delta[1], delta[0]) - heading))
     curvature = 2.0 * np.sin(alpha) / lookahead
-    lateral = float(np.clip(hitch * curvature, -np.tan(cone), np.tan(cone)))
+    length = hitch if trailer_length is None else trailer_length
+    lateral = float(np.clip(length * curvature, -np.tan(cone), np.tan(cone)))
     direction = _unit(heading) + lateral * _unit(heading + np.pi / 2)
     direction /= np.linalg.norm(direction)
     # The rod moves by ``step``; drifting off the corner (it should not, the box only moves when

@@ -4,13 +4,17 @@ An open-top box (inner 0.10 × 0.10 m, walls 5 cm high, 0.5 kg) starts at ``BOX_
 0. A rod (radius 1 cm) is mounted in the hand; its tip is ``ROD_LENGTH`` beyond the TCP site.
 Context: target ``(x, y, yaw)`` with x ∈ [0.3, 0.6], y ∈ [−0.45, 0.45], yaw ∈ [0, 2π), at least
 0.3 m from the start. Success (fancy_gym's BoxPushing criterion, held for 0.5 s at the end): box
-centre within 5 cm and yaw within 0.5 rad of the target.
+centre within 5 cm and yaw within 0.5 rad of the target. The scene uses elliptic friction cones
+(the pyramidal default is anisotropic and biased the dragged box towards 45° yaw).
 
 Demonstrator (:class:`BoxPushDemonstrator`, a scripted state-feedback policy): lower the rod into
-one inner corner, then drag the box by that corner along a Dubins path that ends with a straight
-pull whose direction is the corner's diagonal at the target yaw (the box trails the rod like a
-trailer, so the drag rotates it against the inner corner), tracked by pure pursuit on the
-measured box pose (:mod:`mp_gym.envs._push_planner`). Measured success rate: ``DEMO_SUCCESS_RATE``.
+an inner corner, drag the box by that corner along a Dubins path (a box pulled by an inner
+corner turns like a trailer, so the drag rotates it against the corner) to a pre-goal where it
+has the target yaw, move the rod through the box to the corner whose diagonal points at the
+target, and pull straight in; pure pursuit on the measured box pose turns the paths into rod
+positions (:mod:`mp_gym.envs._push_planner`); if the result is off, replan (at most 3 drags).
+Measured success rate: 100 % on 100 seeded contexts (seeds 0..99; 98 needed one drag, 2 two;
+finished after 7.2 s median, 12.3 s at most), ``DEMO_SUCCESS_RATE``.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import mujoco
 import numpy as np
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._demo_tools import mul_quat, world_rotvec
 from mp_gym.envs._push_planner import corner_heading, plan_drag, pursuit_rod_target, wrap
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
@@ -32,8 +37,10 @@ ROD_RADIUS, ROD_LENGTH = 0.01, 0.12
 HITCH = (INNER_HALF - ROD_RADIUS) * np.sqrt(2.0)  # box centre to rod axis in a corner
 TIP_HEIGHT = FLOOR + 0.006  # rod tip above the table while dragging
 POS_TOL, YAW_TOL, MIN_DISTANCE = 0.05, 0.5, 0.3
-DEMO_SUCCESS_RATE = 0.28
-"""Demonstrator success rate measured over 100 seeded contexts (seeds 0..99): 28 %."""
+TURN_RADIUS = 0.12  # Dubins radius of the planned box path (m)
+TRAILER_LENGTH = 0.15  # measured: a corner-dragged box turns like a trailer of this length (m)
+DEMO_SUCCESS_RATE = 1.0
+"""Demonstrator success rate measured over 100 seeded contexts (seeds 0..99)."""
 
 
 def _yaw(quat: np.ndarray) -> float:
@@ -95,6 +102,9 @@ class PandaBoxPush(MPGymEnv):
 
     def _build_scene(self) -> Scene:
         builder = SceneBuilder()
+        # Elliptic friction cones: the default pyramidal cone is anisotropic and made the
+        # dragged box settle at 45° to the world axes whatever the pull direction.
+        builder.spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
         builder.add_arm(panda())
         add_rod(builder.spec.body("hand"))
         add_open_box(builder.worldbody)
@@ -161,63 +171,116 @@ class PandaBoxPush(MPGymEnv):
         return {"position_error": pos_err, "angle_error": yaw_err}
 
 
+def _unit(angle: float) -> np.ndarray:
+    return np.array([np.cos(angle), np.sin(angle)])
+
+
 class BoxPushDemonstrator:
     """Scripted state-feedback policy of :class:`PandaBoxPush` (delta actions).
 
-    Call :meth:`reset` after ``env.reset`` and :meth:`act` before every step.
+    Phases: ``approach`` (above the first corner, then down into the box), ``drag`` (pure
+    pursuit of the planned path with the first corner), ``switch`` (the rod crosses the box
+    interior through its centre to the final corner), ``pull`` (straight final pull into the
+    target), ``done`` (hold). Call :meth:`reset` after ``env.reset`` and :meth:`act` before
+    every step.
     """
 
-    def __init__(self, env: PandaBoxPush, speed: float = 0.1) -> None:
-        self.env, self.speed = env, speed
+    def __init__(self, env: PandaBoxPush, speed: float = 0.2, max_attempts: int = 3) -> None:
+        self.env, self.speed, self.max_attempts = env, speed, max_attempts
 
     def reset(self) -> None:
         env = self.env.unwrapped
         xy, yaw = env.box_pose()
-        self.plan = plan_drag(xy, yaw, env.context[:2], env.context[2])
-        self.index, self.t, self.done = 0, 0.0, False
+        self.plan = plan_drag(
+            xy, yaw, env.context[:2], env.context[2], radius=TURN_RADIUS, hitch=HITCH
+        )
+        self.phase, self.index, self.t, self.t_phase = "approach", 0, 0.0, 0.0
+        self.attempts = 1
+        self.switch = (self.plan.corner, self.plan.final_corner, "pull")
         pos, self.quat = env.target_pose(0)
         self.rod = pos[:2].copy()
         self.start = pos.copy()
+
+    def _next(self, phase: str) -> None:
+        self.phase, self.index, self.t_phase = phase, 0, 0.0
+
+    def _pursue(self, path, corner: int, xy: np.ndarray, yaw: float) -> None:
+        dt = self.env.unwrapped.dt
+        speed = min(self.speed, 0.03 + 0.1 * self.t_phase)
+        self.rod, self.index, remaining = pursuit_rod_target(
+            path, self.index, xy, corner_heading(yaw, corner), HITCH, self.rod, speed * dt,
+            trailer_length=TRAILER_LENGTH,
+        )
+        if remaining < 0.003 and self.index > len(path.points) - 60:
+            if self.phase == "drag":
+                self.switch = (self.plan.corner, self.plan.final_corner, "pull")
+                self._next("switch")
+                return
+            env = self.env.unwrapped
+            pos_err, yaw_err = env._errors()
+            if self.attempts >= self.max_attempts or (pos_err < 0.02 and yaw_err < 0.2):
+                self._next("done")
+                return
+            # replan from the measured pose; the rod crosses to the new first corner
+            self.attempts += 1
+            previous = self.plan.final_corner
+            self.plan = plan_drag(
+                xy, yaw, env.context[:2], env.context[2], radius=TURN_RADIUS, hitch=HITCH
+            )
+            self.switch = (previous, self.plan.corner, "drag")
+            self._next("switch")
 
     def act(self) -> np.ndarray:
         env = self.env.unwrapped
         dt = env.dt
         self.t += dt
+        self.t_phase += dt
         xy, yaw = env.box_pose()
-        heading = corner_heading(yaw, self.plan.corner)
-        corner = xy + (HITCH - 0.004) * np.array([np.cos(heading), np.sin(heading)])
-        if self.t < 2.5:  # above the corner (2 s), then down into the box (0.5 s)
-            s = np.clip(self.t / 2.0, 0, 1)
+        plan = self.plan
+        z = TIP_HEIGHT + ROD_LENGTH
+        if self.phase == "approach":  # above the corner (2 s), then down into the box (0.5 s)
+            corner = xy + (HITCH - 0.004) * _unit(corner_heading(yaw, plan.corner))
+            s = np.clip(self.t_phase / 2.0, 0, 1)
             s = s**3 * (10 - 15 * s + 6 * s * s)
-            above = np.array([*corner, TIP_HEIGHT + 0.08 + ROD_LENGTH])
-            tcp = self.start + s * (above - self.start)
-            if self.t > 2.0:
-                tcp[2] = TIP_HEIGHT + ROD_LENGTH + 0.08 * (2.5 - self.t) / 0.5
+            tcp = self.start + s * (np.array([*corner, z + 0.08]) - self.start)
+            tcp[2] -= 0.08 * np.clip((self.t_phase - 2.0) / 0.5, 0.0, 1.0)
             self.rod = tcp[:2].copy()
+            if self.t_phase >= 2.5:
+                self._next("drag")
         else:
-            if not self.done:
-                speed = min(self.speed, 0.03 + 0.1 * (self.t - 2.5))
-                self.rod, self.index, remaining = pursuit_rod_target(
-                    self.plan.path, self.index, xy, heading, HITCH, self.rod, speed * dt
-                )
-                n = len(self.plan.path.points)
-                self.done = remaining < 0.003 and self.index > n - 60
-            tcp = np.array([*self.rod, TIP_HEIGHT + ROD_LENGTH])
-        target, _ = env.target_pose(0)
+            if self.phase == "drag":
+                self._pursue(plan.path, plan.corner, xy, yaw)
+            elif self.phase == "switch":  # corner -> centre -> corner, in the box frame
+                first, second, after = self.switch
+                dist = 2 * (HITCH - 0.006)
+                s = 1.0 if first == second else min(1.0, 0.15 * self.t_phase / dist)
+                a = corner_heading(yaw, first if s < 0.5 else second)
+                self.rod = xy + (HITCH - 0.006) * abs(1.0 - 2.0 * s) * _unit(a)
+                if s >= 1.0:
+                    self._next(after)
+            elif self.phase == "pull":
+                self._pursue(plan.final_path, plan.final_corner, xy, yaw)
+            tcp = np.array([*self.rod, z])
+        # the rod is symmetric: turn the hand with the base direction to stay far from the
+        # wrist limits (reachable annulus 0.3-0.8 m at this height, measured by IK)
+        heading = np.arctan2(tcp[1], tcp[0])
+        quat = mul_quat(np.array([np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)]), self.quat)
+        target, target_quat = env.target_pose(0)
         action = np.zeros(env.action_space.shape)
         action[:3] = tcp - target
+        action[3:6] = world_rotvec(target_quat, quat)
         action[6] = -1.0  # gripper closed on the rod
         return action
 
 
-DEMO_SEEDS = (0, 1, 5, 9, 11)
-"""Reset seeds of the recorded demo set (contexts on which the demonstrator succeeds)."""
+DEMO_SEEDS = (0, 1, 2, 3, 4)
+"""Reset seeds of the contexts of the recorded demo set."""
 
 
 def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
     """Recorded demonstration set on the contexts of :data:`DEMO_SEEDS` (deterministic).
 
-    Each demo drags at 0.1 m/s × (1 + N(0, 0.05)). Returns ``contexts`` (m, 3), ``times`` (n,),
+    Each demo drags at 0.2 m/s × (1 + N(0, 0.05)). Returns ``contexts`` (m, 3), ``times`` (n,),
     ``commanded`` and ``measured`` TCP poses (m, n, 7), box poses ``box`` (m, n, 7) and
     ``success`` (m,).
     """
@@ -228,7 +291,7 @@ def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]
     for reset_seed in DEMO_SEEDS:
         for _ in range(demos_per_context):
             env.reset(seed=reset_seed)
-            demo = BoxPushDemonstrator(env, speed=0.1 * (1.0 + 0.05 * rng.standard_normal()))
+            demo = BoxPushDemonstrator(env, speed=0.2 * (1.0 + 0.05 * rng.standard_normal()))
             demo.reset()
             cmd, tcp, box = [], [], []
             for _ in range(env.episode_steps):

@@ -25,10 +25,18 @@ def test_dubins_path_joins_the_poses_with_bounded_curvature(seed):
     assert np.all(turn <= np.linalg.norm(seg, axis=1) / 0.1 * (1 + 1e-3))
 
 
-def test_drag_plan_ends_along_the_corner_diagonal_at_the_target_yaw():
-    plan = plan_drag(BOX_START, 0.0, np.array([0.5, 0.4]), 1.0)
-    final = plan.path.headings[-1]
-    assert abs(wrap(final - (1.0 + np.pi / 4 + plan.corner * np.pi / 2))) < 1e-9
+@pytest.mark.parametrize("seed", range(4))
+def test_drag_plan_arrives_with_the_target_yaw(seed):
+    rng = np.random.default_rng(seed)
+    target, yaw = np.array([rng.uniform(0.3, 0.6), 0.4]), rng.uniform(0, 2 * np.pi)
+    plan = plan_drag(BOX_START, 0.0, target, yaw)
+    # heading of corner k = yaw + pi/4 + k pi/2: the first path ends with the target yaw for
+    # its corner, the final pull runs along the final corner's diagonal into the target
+    first = plan.path.headings[-1] - (np.pi / 4 + plan.corner * np.pi / 2)
+    final = plan.final_path.headings[-1] - (np.pi / 4 + plan.final_corner * np.pi / 2)
+    assert abs(wrap(first - yaw)) < 1e-9 and abs(wrap(final - yaw)) < 1e-9
+    np.testing.assert_allclose(plan.final_path.points[-1], target, atol=1e-12)
+    np.testing.assert_allclose(plan.path.points[-1], plan.final_path.points[0], atol=1e-9)
 
 
 def _rollout(env, seed):
@@ -52,10 +60,11 @@ def env():
 
 
 def test_demonstrator_on_seeded_contexts(env):
-    # seeds 0 and 1 succeed with the documented demonstrator (rate in DEMO_SUCCESS_RATE)
-    for seed in (0, 1):
+    # documented rate 100 % on seeds 0..99; three seeds here keep the test short
+    for seed in (0, 2, 7):
         _, _, info = _rollout(env, seed)
         assert info["is_success"], info
+        assert info["position_error"] < 0.05 and info["angle_error"] < 0.5
 
 
 def test_same_seed_identical_and_reward_sum(env):

@@ -3,7 +3,18 @@
 # and MuJoCo physics steps called through the C function pointer of mj_step, so one env step
 # (frame_skip physics steps) runs without Python in between.
 
-from libc.math cimport atan2, cos, fabs, isfinite, sin, sqrt
+from libc.math cimport cos, fabs, isfinite, sin, sqrt
+
+from _pose_math cimport (
+    axis_rot,
+    cholesky_solve6,
+    mat2quat,
+    mat_mul3,
+    mat_vec3,
+    quat_exp,
+    quat_log,
+    quat_mul,
+)
 
 import numpy as np
 
@@ -13,122 +24,6 @@ cdef enum:
     MAXL = 24
 
 ctypedef void (*mj_step_fn)(const void* m, void* d) noexcept nogil
-
-
-cdef inline void quat2mat(const double* q, double* R) noexcept nogil:
-    cdef double w = q[0], x = q[1], y = q[2], z = q[3]
-    R[0] = 1 - 2 * (y * y + z * z); R[1] = 2 * (x * y - w * z); R[2] = 2 * (x * z + w * y)
-    R[3] = 2 * (x * y + w * z); R[4] = 1 - 2 * (x * x + z * z); R[5] = 2 * (y * z - w * x)
-    R[6] = 2 * (x * z - w * y); R[7] = 2 * (y * z + w * x); R[8] = 1 - 2 * (x * x + y * y)
-
-
-cdef inline void mat2quat(const double* R, double* q) noexcept nogil:
-    cdef double tr = R[0] + R[4] + R[8], s
-    if tr > 0:
-        s = 0.5 / sqrt(tr + 1.0)
-        q[0] = 0.25 / s; q[1] = (R[7] - R[5]) * s; q[2] = (R[2] - R[6]) * s
-        q[3] = (R[3] - R[1]) * s
-    elif R[0] > R[4] and R[0] > R[8]:
-        s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8])
-        q[0] = (R[7] - R[5]) / s; q[1] = 0.25 * s; q[2] = (R[1] + R[3]) / s
-        q[3] = (R[2] + R[6]) / s
-    elif R[4] > R[8]:
-        s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8])
-        q[0] = (R[2] - R[6]) / s; q[1] = (R[1] + R[3]) / s; q[2] = 0.25 * s
-        q[3] = (R[5] + R[7]) / s
-    else:
-        s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4])
-        q[0] = (R[3] - R[1]) / s; q[1] = (R[2] + R[6]) / s; q[2] = (R[5] + R[7]) / s
-        q[3] = 0.25 * s
-    if q[0] < 0:
-        q[0] = -q[0]; q[1] = -q[1]; q[2] = -q[2]; q[3] = -q[3]
-
-
-cdef inline void quat_mul(const double* a, const double* b, double* out) noexcept nogil:
-    cdef double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
-    cdef double x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
-    cdef double y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
-    cdef double z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
-    out[0] = w; out[1] = x; out[2] = y; out[3] = z
-
-
-cdef inline void quat_log(const double* a, const double* b, double* r) noexcept nogil:
-    """Rotation vector r with exp(r) * b = a (world-frame difference a * b^-1)."""
-    cdef double binv[4]
-    cdef double d[4]
-    binv[0] = b[0]; binv[1] = -b[1]; binv[2] = -b[2]; binv[3] = -b[3]
-    quat_mul(a, binv, d)
-    if d[0] < 0:
-        d[0] = -d[0]; d[1] = -d[1]; d[2] = -d[2]; d[3] = -d[3]
-    cdef double n = sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
-    cdef double f
-    if n < 1e-12:
-        f = 2.0 / d[0] if d[0] > 0 else 2.0
-    else:
-        f = 2.0 * atan2(n, d[0]) / n
-    r[0] = f * d[1]; r[1] = f * d[2]; r[2] = f * d[3]
-
-
-cdef inline void quat_exp(const double* r, double s, double* q) noexcept nogil:
-    cdef double a = s * sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
-    cdef double f
-    if a < 1e-12:
-        q[0] = 1.0; f = 0.5 * s
-    else:
-        q[0] = cos(0.5 * a); f = sin(0.5 * a) * s / a
-    q[1] = f * r[0]; q[2] = f * r[1]; q[3] = f * r[2]
-
-
-cdef inline void mat_mul3(const double* A, const double* B, double* C) noexcept nogil:
-    cdef int i, j
-    for i in range(3):
-        for j in range(3):
-            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j]
-
-
-cdef inline void mat_vec3(const double* A, const double* v, double* out) noexcept nogil:
-    out[0] = A[0] * v[0] + A[1] * v[1] + A[2] * v[2]
-    out[1] = A[3] * v[0] + A[4] * v[1] + A[5] * v[2]
-    out[2] = A[6] * v[0] + A[7] * v[1] + A[8] * v[2]
-
-
-cdef inline void axis_rot(const double* u, double t, double* R) noexcept nogil:
-    cdef double c = cos(t), s = sin(t), v = 1.0 - c
-    R[0] = c + u[0] * u[0] * v; R[1] = u[0] * u[1] * v - u[2] * s
-    R[2] = u[0] * u[2] * v + u[1] * s
-    R[3] = u[1] * u[0] * v + u[2] * s; R[4] = c + u[1] * u[1] * v
-    R[5] = u[1] * u[2] * v - u[0] * s
-    R[6] = u[2] * u[0] * v - u[1] * s; R[7] = u[2] * u[1] * v + u[0] * s
-    R[8] = c + u[2] * u[2] * v
-
-
-cdef int cholesky_solve6(double* A, double* b) noexcept nogil:
-    """Solve A x = b in place (A symmetric positive definite 6x6, overwritten by L)."""
-    cdef int i, j, k
-    cdef double s
-    for j in range(6):
-        s = A[6 * j + j]
-        for k in range(j):
-            s -= A[6 * j + k] * A[6 * j + k]
-        if s <= 0:
-            return -1
-        A[6 * j + j] = sqrt(s)
-        for i in range(j + 1, 6):
-            s = A[6 * i + j]
-            for k in range(j):
-                s -= A[6 * i + k] * A[6 * j + k]
-            A[6 * i + j] = s / A[6 * j + j]
-    for i in range(6):
-        s = b[i]
-        for k in range(i):
-            s -= A[6 * i + k] * b[k]
-        b[i] = s / A[6 * i + i]
-    for i in range(5, -1, -1):
-        s = b[i]
-        for k in range(i + 1, 6):
-            s -= A[6 * k + i] * b[k]
-        b[i] = s / A[6 * i + i]
-    return 0
 
 
 cdef class ControllerKernel:

@@ -91,3 +91,10 @@ def test_command_on_file_and_demo(tmp_path, demo, capsys) -> None:
         command.run(_args(str(path), "--key", "poses", "--no-plot"))
     with pytest.raises(FileNotFoundError):
         command.run(_args(str(tmp_path / "missing.npz"), "--no-plot"))
+
+
+def test_registered_in_the_cli(capsys) -> None:
+    from mp_gym.cli import main
+
+    assert main(["check-trajectory", "--demo", "--no-plot"]) == 0
+    assert "feasible: True" in capsys.readouterr().out

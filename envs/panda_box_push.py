@@ -19,7 +19,7 @@ finished after 7.2 s median, 12.3 s at most), ``DEMO_SUCCESS_RATE``.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -93,13 +93,6 @@ class PandaBoxPush(MPGymEnv):
     context_high: ClassVar[np.ndarray] = np.array([0.6, 0.45, 2 * np.pi])
     context_names: ClassVar[tuple[str, ...]] = ("target_x", "target_y", "target_yaw")
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        self._box = self.model.body("box").id
-        self._box_qadr = self.model.jnt_qposadr[self.model.joint("box_free").id]
-        self._marker = self.model.body("target").mocapid[0]
-        self._tip = self.model.site("rod_tip").id
-
     def _build_scene(self) -> Scene:
         builder = SceneBuilder()
         # Elliptic friction cones: the default pyramidal cone is anisotropic and made the
@@ -115,7 +108,13 @@ class PandaBoxPush(MPGymEnv):
         )
         target.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.005, 0.02, 0.003],
                         pos=[0.065, 0, 0.003], contype=0, conaffinity=0, rgba=[0.1, 0.5, 0.1, 0.8])
-        return builder.compile()
+        scene = builder.compile()
+        model = scene.model
+        self._box = model.body("box").id
+        self._box_qadr = int(model.jnt_qposadr[model.joint("box_free").id])
+        self._marker = int(model.body("target").mocapid[0])
+        self._tip = model.site("rod_tip").id
+        return scene
 
     def _sample_context(self) -> np.ndarray:
         rng = self.np_random
@@ -162,8 +161,7 @@ class PandaBoxPush(MPGymEnv):
         return {g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] == self._box}
 
     def _task_obs(self) -> np.ndarray:
-        if not hasattr(self, "_box_qadr"):
-            return np.zeros(7)
+        """Box pose: position (3) and quaternion wxyz (4)."""
         return self.data.qpos[self._box_qadr : self._box_qadr + 7].copy()
 
     def _metrics(self) -> dict[str, float]:

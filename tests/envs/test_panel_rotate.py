@@ -138,9 +138,10 @@ def test_same_seed_gives_identical_rollouts_and_pickle_round_trip(env):
         env.step(a)
     clone = pickle.loads(pickle.dumps(env))
     for a in actions[20:40]:
-        o1, r1, *_ = env.step(a)
-        o2, r2, *_ = clone.step(a)
+        o1, r1, _, _, i1 = env.step(a)
+        o2, r2, _, _, i2 = clone.step(a)
         assert np.array_equal(o1, o2) and r1 == r2
+        assert i1["peak_internal_force"] == i2["peak_internal_force"]
 
 
 def test_inconsistent_arm_motion_breaks_the_weld(env):

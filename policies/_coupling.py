@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from mp_gym.policies import _kernels
+from mp_gym.policies._persistence import Persistent, register_persistent
 
 from mp_gym._checks import check_array, check_positive, check_real, check_vector
-from mp_gym.policies import _kernels
 
 __all__ = [
     "CouplingTermObstacleAvoidance2D",
@@ -26,7 +27,7 @@ __all__ = [
 ]
 
 
-class _BuiltinCoupling:
+class _BuiltinCoupling(Persistent):
     """Base of the compiled coupling terms (``required_n_dims``, ``_kernel_spec``)."""
 
     required_n_dims: int
@@ -62,12 +63,23 @@ class _BuiltinCoupling:
     def _restore_state(self, state: dict[str, Any]) -> None:
         return None
 
+    def _rollout(self) -> np.ndarray:
+        """Coupling at a few fixed states (used by the persistence round-trip test)."""
+        grid = np.linspace(-1.0, 1.0, 3 * self.required_n_dims).reshape(3, -1)
+        return np.array([np.hstack(self.coupling(y, y[::-1].copy())) for y in grid])
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> _BuiltinCoupling:
+        args = cls._example_args(rng)
+        return cls(**args)
+
 
 def _check_lf(lf: Any) -> np.ndarray:
     lf = check_vector(lf, "lf", 2, hint="(leader/follower weights of the two parts)")
     return lf
 
 
+@register_persistent
 class CouplingTermObstacleAvoidance2D(_BuiltinCoupling):
     r"""Steer a 2-D DMP around a point obstacle (Ijspeert et al. 2013, eq. 4.12).
 
@@ -102,7 +114,13 @@ class CouplingTermObstacleAvoidance2D(_BuiltinCoupling):
         self._kernel_spec = (_kernels.COUPLING_OBSTACLE_2D,
                              np.array([*self.obstacle_position, self.gamma, self.beta]))
 
+    @classmethod
+    def _example_args(cls, rng: np.random.Generator) -> dict[str, Any]:
+        return {"obstacle_position": rng.normal(size=cls.required_n_dims).tolist(),
+                "gamma": float(rng.uniform(10.0, 1000.0))}
 
+
+@register_persistent
 class CouplingTermObstacleAvoidance3D(CouplingTermObstacleAvoidance2D):
     """Steer a 3-D DMP around a point obstacle; see :class:`CouplingTermObstacleAvoidance2D`.
 
@@ -126,6 +144,7 @@ class CouplingTermObstacleAvoidance3D(CouplingTermObstacleAvoidance2D):
                              np.array([*self.obstacle_position, self.gamma, self.beta]))
 
 
+@register_persistent
 class CouplingTermPos1DToPos1D(_BuiltinCoupling):
     r"""Virtual spring between the two dimensions of a 2-D DMP (Gams et al. 2013).
 
@@ -159,7 +178,13 @@ class CouplingTermPos1DToPos1D(_BuiltinCoupling):
         self._kernel_spec = (_kernels.COUPLING_POS1D, np.array(
             [self.desired_distance, *self.lf, self.k, self.c1, self.c2]))
 
+    @classmethod
+    def _example_args(cls, rng: np.random.Generator) -> dict[str, Any]:
+        return {"desired_distance": float(rng.normal()), "lf": [0.0, 1.0],
+                "k": float(rng.uniform(0.5, 2.0))}
 
+
+@register_persistent
 class CouplingTermPos3DToPos3D(_BuiltinCoupling):
     r"""Virtual spring between two 3-D positions stacked in a 6-D DMP (Gams et al. 2013).
 
@@ -189,6 +214,10 @@ class CouplingTermPos3DToPos3D(_BuiltinCoupling):
                       "k": self.k, "c1": self.c1, "c2": self.c2}
         self._kernel_spec = (_kernels.COUPLING_POS3D, np.array(
             [*self.desired_distance, *self.lf, self.k, self.c1, self.c2]))
+
+    @classmethod
+    def _example_args(cls, rng: np.random.Generator) -> dict[str, Any]:
+        return {"desired_distance": rng.normal(size=3).tolist(), "lf": [1.0, 0.5]}
 
 
 def _obstacle_batch(y: npt.ArrayLike, yd: npt.ArrayLike, obstacle_position: npt.ArrayLike,

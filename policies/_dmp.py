@@ -8,9 +8,6 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
-
-from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import MPGymError, NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import (
     DMP_STEP_FUNCTIONS,
@@ -22,7 +19,11 @@ from mp_gym.policies._base import (
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
+from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.errors import MPGymError, NonFiniteStateError
 
 __all__ = ["DMP", "DMPWithFinalVelocity", "quintic_goal_coefficients"]
 
@@ -76,7 +77,7 @@ def quintic_goal_coefficients(
     return np.ascontiguousarray(np.linalg.solve(M, rhs))
 
 
-class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
+class _DMPFamily(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
     """Shared implementation of :class:`DMP` and :class:`DMPWithFinalVelocity`."""
 
     _goal_mode = 0
@@ -480,12 +481,19 @@ class _DMPFamily(WeightsMixin, PointToPointMovement, abc.ABC):
     def _restore_state(self, state: dict[str, Any]) -> None:
         self.configure(**{k: state[k] for k in (
             "start_y", "start_yd", "start_ydd", "goal_y", "goal_yd", "goal_ydd")})
+        self.t = 0.0
         self.forcing_term.weights_[...] = check_array(
             state["weights"], "weights", self.forcing_term.shape)
         self._weights_ready = bool(state["weights_ready"])
         self._weights_changed()
 
+    def _rollout(self) -> np.ndarray:
+        """A deterministic trajectory (used by the persistence round-trip test)."""
+        _, Y, Yd = self.open_loop(return_velocities=True)
+        return np.hstack([Y, Yd])
 
+
+@register_persistent
 class DMP(_DMPFamily):
     r"""Dynamical movement primitive (Ijspeert et al. 2013).
 
@@ -601,6 +609,7 @@ class DMP(_DMPFamily):
         return cls(3, execution_time=1.0, dt=0.02, n_weights_per_dim=8).imitate(T, Y)
 
 
+@register_persistent
 class DMPWithFinalVelocity(_DMPFamily):
     r"""DMP that reaches a goal velocity, with a moving quintic goal (Mülling et al. 2013).
 

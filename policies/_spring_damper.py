@@ -6,12 +6,13 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
+from mp_gym.policies import _kernels
+from mp_gym.policies._base import PointToPointMovement, check_dt_pair
+from mp_gym.policies._persistence import Persistent, register_persistent
+from mp_gym.policies._time_grid import time_grid
 
 from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.errors import NonFiniteStateError
-from mp_gym.policies import _kernels
-from mp_gym.policies._base import PointToPointMovement, check_dt_pair
-from mp_gym.policies._time_grid import time_grid
 
 __all__ = ["SpringDamper", "SpringDamperOrientation"]
 
@@ -31,7 +32,23 @@ def _check_unit_quaternion(value: npt.ArrayLike, name: str) -> np.ndarray:
     return q / norm
 
 
-class SpringDamper(PointToPointMovement):
+class _MetaState(Persistent):
+    """Persistence of attractors whose only state is their start and goal."""
+
+    def _state(self) -> dict[str, Any]:
+        return {"start_y": self._start_y.copy(), "start_yd": self._start_yd.copy(),
+                "goal_y": self._goal_y.copy()}
+
+    def _restore_state(self, state: dict[str, Any]) -> None:
+        self.configure(start_y=state["start_y"], start_yd=state["start_yd"],
+                       goal_y=state["goal_y"])
+
+    def _rollout(self) -> np.ndarray:
+        return self.open_loop(1.0)[1]
+
+
+@register_persistent
+class SpringDamper(_MetaState, PointToPointMovement):
     r"""Critically damped (by default) spring towards the goal, integrated with Euler.
 
     .. math::
@@ -68,6 +85,15 @@ class SpringDamper(PointToPointMovement):
 
     def _meta_changed(self) -> None:
         self._dmp.configure(start_y=self._start_y, start_yd=self._start_yd, goal_y=self._goal_y)
+
+    def _constructor_args(self) -> dict[str, Any]:
+        return {"n_dims": self.n_dims, "dt": self.dt, "k": self.k, "c": self.c,
+                "int_dt": self.int_dt}
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> SpringDamper:
+        sd = cls(2, dt=0.02, k=float(rng.uniform(5.0, 20.0)))
+        return sd.configure(start_y=rng.normal(size=2), goal_y=rng.normal(size=2))
 
     def reset(self) -> Self:
         """Reset time to 0."""
@@ -114,7 +140,8 @@ class SpringDamper(PointToPointMovement):
                                    step_function="euler")
 
 
-class SpringDamperOrientation(PointToPointMovement):
+@register_persistent
+class SpringDamperOrientation(_MetaState, PointToPointMovement):
     r"""Spring-damper on unit quaternions (the quaternion DMP of Ude et al. 2014 without f).
 
     .. math::
@@ -148,13 +175,21 @@ class SpringDamperOrientation(PointToPointMovement):
             return _check_unit_quaternion(value, name)
         return value
 
+    def _constructor_args(self) -> dict[str, Any]:
+        return {"dt": self.dt, "k": self.k, "c": self.c, "int_dt": self.int_dt}
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> SpringDamperOrientation:
+        q = rng.normal(size=4)
+        return cls(dt=0.02, k=9.0).configure(goal_y=q / np.linalg.norm(q))
+
     def reset(self) -> Self:
         """Reset time to 0."""
         self.t = 0.0
         self.last_t = None
         return self
 
-    def _rollout(self, T: np.ndarray, q: np.ndarray, omega: np.ndarray
+    def _integrate(self, T: np.ndarray, q: np.ndarray, omega: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
         Q = np.empty((T.shape[0], 4))
         W = np.empty((T.shape[0], 3))
@@ -178,7 +213,7 @@ class SpringDamperOrientation(PointToPointMovement):
             raise ValueError("SpringDamperOrientation does not support coupling terms")
         q = _check_unit_quaternion(last_y, "last_y")
         omega = check_array(last_yd, "last_yd", (3,))
-        Q, W = self._rollout(np.array([self.t, self.t + self.dt]), q, omega)
+        Q, W = self._integrate(np.array([self.t, self.t + self.dt]), q, omega)
         self.last_t = self.t
         self.t += self.dt
         return Q[1], W[1]
@@ -195,5 +230,5 @@ class SpringDamperOrientation(PointToPointMovement):
         if coupling_term is not None:
             raise ValueError("SpringDamperOrientation does not support coupling terms")
         T = time_grid(check_positive(run_t, "run_t"), self.dt)
-        Q, _ = self._rollout(T, self._start_y, self._start_yd)
+        Q, _ = self._integrate(T, self._start_y, self._start_yd)
         return T, Q

@@ -7,16 +7,17 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
-
-from mp_gym._checks import check_int, check_positive
-from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
 from mp_gym.policies._dmp import _gain_vector
 from mp_gym.policies._forcing_term import rbf_centers_and_widths
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
+from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.errors import NonFiniteStateError
 
 __all__ = ["StateFollowingDMP"]
 
@@ -46,7 +47,8 @@ class _ViaPoints:
         return self.weights_.shape
 
 
-class StateFollowingDMP(WeightsMixin, PointToPointMovement):
+@register_persistent
+class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
     r"""DMP that follows via-points activated over the phase (Vidakovic et al. 2019).
 
     .. math::
@@ -99,8 +101,8 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement):
         self.last_t = None
         return self
 
-    def _rollout(self, T: np.ndarray, y: np.ndarray, yd: np.ndarray, coupling_term: Any
-                 ) -> tuple[np.ndarray, np.ndarray]:
+    def _integrate(self, T: np.ndarray, y: np.ndarray, yd: np.ndarray, coupling_term: Any
+                   ) -> tuple[np.ndarray, np.ndarray]:
         self._require_weights()
         Y = np.empty((T.shape[0], self.n_dims))
         Yd = np.empty_like(Y)
@@ -118,11 +120,9 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement):
         -------
         y, yd : array, shape (n_dims,) (copies, never the primitive's own arrays)
         """
-        from mp_gym._checks import check_array
-
         y = check_array(last_y, "last_y", (self.n_dims,))
         yd = check_array(last_yd, "last_yd", (self.n_dims,))
-        Y, Yd = self._rollout(np.array([self.t, self.t + self.dt_]), y, yd, coupling_term)
+        Y, Yd = self._integrate(np.array([self.t, self.t + self.dt_]), y, yd, coupling_term)
         self.last_t = self.t
         self.t += self.dt_
         return Y[1], Yd[1]
@@ -138,7 +138,7 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement):
         """
         run_t = self.execution_time if run_t is None else check_positive(run_t, "run_t")
         T = time_grid(run_t, self.dt_)
-        Y, _ = self._rollout(T, self._start_y, np.zeros(self.n_dims), coupling_term)
+        Y, _ = self._integrate(T, self._start_y, np.zeros(self.n_dims), coupling_term)
         return T, Y
 
     def imitate(self, T: npt.ArrayLike, Y: npt.ArrayLike, regularization_coefficient: float = 0.0,
@@ -165,6 +165,25 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement):
         self._weights_ready = True
         self.configure(start_y=Y[0], goal_y=Y[-1])
         return self
+
+    def _constructor_args(self) -> dict[str, Any]:
+        return {"n_dims": self.n_dims, "execution_time": self.execution_time, "dt": self.dt_,
+                "n_viapoints": self.n_viapoints, "int_dt": self.int_dt,
+                "alpha_y": self.alpha_y.tolist(), "beta_y": self.beta_y.tolist()}
+
+    def _state(self) -> dict[str, Any]:
+        return {"start_y": self._start_y.copy(), "goal_y": self._goal_y.copy(),
+                "weights": self.forcing_term.weights_.copy(),
+                "weights_ready": self._weights_ready}
+
+    def _restore_state(self, state: dict[str, Any]) -> None:
+        self.configure(start_y=state["start_y"], goal_y=state["goal_y"])
+        self.forcing_term.weights_[...] = check_array(state["weights"], "weights",
+                                                      self.forcing_term.shape)
+        self._weights_ready = bool(state["weights_ready"])
+
+    def _rollout(self) -> np.ndarray:
+        return self.open_loop()[1]
 
     @classmethod
     def _example(cls, rng: np.random.Generator) -> StateFollowingDMP:

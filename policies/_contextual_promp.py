@@ -96,11 +96,11 @@ class ContextualProMP(Persistent):
         -------
         self : ContextualProMP
         """
-        phases, demos = split_demos(Ts, Ys, self.n_dims)
+        times, demos = split_demos(Ts, Ys, self.n_dims)
         C = check_array(contexts, "contexts", (len(demos), self.n_context_dims),
                         hint="(n_demos, n_context_dims)")
         promp = self._promp()
-        W = np.stack([promp.weights(s, Y, self.lmbda) for s, Y in zip(phases, demos,
+        W = np.stack([promp.weights(s, Y, self.lmbda) for s, Y in zip(times, demos,
                                                                        strict=True)])
         self.gmm_ = GaussianMixture(self.n_components, reg_covar=self.reg_covar,
                                     random_state=self.random_state).fit(np.hstack([C, W]))

@@ -203,15 +203,7 @@ class ProDMP(Persistent):
         lam = check_positive(regularization_coefficient, "regularization_coefficient",
                              allow_zero=True)
         reg = check_positive(cov_regularization, "cov_regularization", allow_zero=True)
-        if len(Ts) == 0:  # type: ignore[arg-type]
-            raise ValueError("`Ts` must not be empty")
-        if np.ndim(Ts[0]) == 0:  # type: ignore[index]  # one grid shared by all demos
-            times = [check_array(Ts, "Ts", (None,))]
-        else:
-            times = [check_array(T, f"Ts[{k}]", (None,)) for k, T in enumerate(Ts)]
-        _, demos = split_demos(Ts, Ys, self.n_dims)  # validates shapes
-        if len(times) == 1:
-            times = times * len(demos)
+        times, demos = split_demos(Ts, Ys, self.n_dims)
         thetas, starts, start_vels = [], [], []
         for T, Y in zip(times, demos, strict=True):
             theta, yd_0 = self._fit_single(Y, T, lam)

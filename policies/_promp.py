@@ -309,7 +309,8 @@ class ProMP(Persistent):
         """
         n_iter = check_int(n_iter, "n_iter", minimum=1)
         min_delta = check_real(min_delta, "min_delta")
-        phases, demos = split_demos(Ts, Ys, self.n_dims)
+        times, demos = split_demos(Ts, Ys, self.n_dims)
+        phases = [phase_of(T, f"Ts[{k}]") for k, T in enumerate(times)]
         grids: dict[bytes, tuple[np.ndarray, list[np.ndarray]]] = {}
         for s, Y in zip(phases, demos, strict=True):
             grids.setdefault(s.tobytes(), (s, []))[1].append(Y)

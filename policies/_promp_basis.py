@@ -90,29 +90,31 @@ def as_random_state(random_state: Any) -> Any:
 def split_demos(
     Ts: npt.ArrayLike, Ys: npt.ArrayLike, n_dims: int
 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Validate demonstrations; return per-demo phases and (n_steps, D) position arrays."""
+    """Validate demonstrations; return per-demo times (n_steps,) and positions (n_steps, D).
+
+    ``Ts`` is one grid shared by all demonstrations or one grid per demonstration.
+    """
     if isinstance(Ys, np.ndarray) and Ys.ndim == 3:
-        demos = [check_array(Ys, "Ys", (None, None, n_dims))[k] for k in range(len(Ys))]
+        demos = list(check_array(Ys, "Ys", (None, None, n_dims)))
     else:
         demos = [check_array(Y, f"Ys[{k}]", (None, n_dims)) for k, Y in enumerate(Ys)]
     if not demos:
         raise ValueError("`Ys` must contain at least one demonstration; got 0")
-    Ts_arr = np.asarray(Ts, dtype=object) if not isinstance(Ts, np.ndarray) else Ts
-    if Ts_arr.ndim == 1 and np.issubdtype(np.asarray(Ts_arr).dtype, np.number):
-        shared = phase_of(Ts)
-        phases = [shared] * len(demos)
+    if len(Ts) == 0:  # type: ignore[arg-type]
+        raise ValueError("`Ts` must not be empty")
+    if np.ndim(Ts[0]) == 0:  # type: ignore[index]  # one time grid shared by every demo
+        times = [check_array(Ts, "Ts", (None,))] * len(demos)
     else:
-        phases = [phase_of(T, f"Ts[{k}]") for k, T in enumerate(Ts)]
-        if len(phases) != len(demos):
+        times = [check_array(T, f"Ts[{k}]", (None,))
+                 for k, T in enumerate(Ts)]  # type: ignore[arg-type]
+        if len(times) != len(demos):
             raise ValueError(f"`Ts` and `Ys` must have the same number of demonstrations; "
-                             f"got {len(phases)} and {len(demos)}")
-    for k, (s, Y) in enumerate(zip(phases, demos, strict=True)):
-        if s.shape[0] != Y.shape[0]:
-            raise ValueError(f"`Ts[{k}]` has {s.shape[0]} times but `Ys[{k}]` has "
+                             f"got {len(times)} and {len(demos)}")
+    for k, (T, Y) in enumerate(zip(times, demos, strict=True)):
+        if T.shape[0] != Y.shape[0]:
+            raise ValueError(f"`Ts[{k}]` has {T.shape[0]} times but `Ys[{k}]` has "
                              f"{Y.shape[0]} steps")
-    return phases, demos
-
-
+    return times, demos
 
 
 def observation_cov(y_cov: Any, n_dims: int) -> np.ndarray:

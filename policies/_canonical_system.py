@@ -44,7 +44,9 @@ def canonical_system_alpha(goal_z: float, goal_t: float, start_t: float) -> floa
     if goal_z <= 0.0:
         raise ValueError(f"`goal_z` must be > 0; got {goal_z}")
     if start_t >= goal_t:
-        raise ValueError(f"`goal_t` must be after `start_t`; got goal_t={goal_t}, start_t={start_t}")
+        raise ValueError(
+            f"`goal_t` must be after `start_t`; got goal_t={goal_t}, start_t={start_t}"
+        )
     return float(-math.log(goal_z))
 
 
@@ -68,7 +70,9 @@ def phase(
     """
     execution_time = goal_t - start_t
     if execution_time <= 0.0:
-        raise ValueError(f"`goal_t` must be after `start_t`; got goal_t={goal_t}, start_t={start_t}")
+        raise ValueError(
+            f"`goal_t` must be after `start_t`; got goal_t={goal_t}, start_t={start_t}"
+        )
     t_array = np.asarray(t, dtype=np.float64)
     z = np.exp(-alpha * (t_array - start_t) / execution_time)
     return float(z) if z.ndim == 0 else z

@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from mp_gym.policies import _kernels
-from mp_gym.policies._persistence import Persistent, register_persistent
 
 from mp_gym._checks import check_array, check_positive, check_real, check_vector
+from mp_gym.policies import _kernels
+from mp_gym.policies._persistence import Persistent, register_persistent
 
 __all__ = [
     "CouplingTermObstacleAvoidance2D",

@@ -8,6 +8,9 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.errors import MPGymError, NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import (
     DMP_STEP_FUNCTIONS,
@@ -21,9 +24,6 @@ from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
 from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
-
-from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import MPGymError, NonFiniteStateError
 
 __all__ = ["DMP", "DMPWithFinalVelocity", "quintic_goal_coefficients"]
 

@@ -108,7 +108,8 @@ class ForcingTerm:
     def activations(self, z: npt.ArrayLike) -> np.ndarray:
         """Normalised basis functions, shape (n_weights_per_dim, n_steps)."""
         z = np.atleast_1d(np.asarray(z, dtype=np.float64))
-        psi = np.exp(-self.widths[:, np.newaxis] * (z[np.newaxis] - self.centers[:, np.newaxis]) ** 2)
+        distance = z[np.newaxis] - self.centers[:, np.newaxis]
+        psi = np.exp(-self.widths[:, np.newaxis] * distance**2)
         return psi / psi.sum(axis=0)
 
     def design_matrix(self, T: npt.ArrayLike) -> np.ndarray:

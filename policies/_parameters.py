@@ -85,7 +85,8 @@ class ParameterSpace:
                                      (self._goal_dims,)).copy()
         lo, hi = (check_positive(v, "duration_bounds") for v in duration_bounds)
         if not lo < 1.0 < hi:
-            raise ValueError(f"`duration_bounds` must contain 1 (lo < 1 < hi); got {duration_bounds}")
+            raise ValueError(
+                f"`duration_bounds` must contain 1 (lo < 1 < hi); got {duration_bounds}")
         sizes = {"weights": self.base_weights.size, "goal": self._goal_dims, "duration": 1}
         bounds = {"weights": np.full(self.base_weights.size, weight_bound),
                   "goal": np.abs(goal_bound), "duration": None}

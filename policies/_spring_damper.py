@@ -6,13 +6,13 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, check_dt_pair
 from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
-
-from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import NonFiniteStateError
 
 __all__ = ["SpringDamper", "SpringDamperOrientation"]
 
@@ -28,7 +28,8 @@ def _check_unit_quaternion(value: npt.ArrayLike, name: str) -> np.ndarray:
     q = check_array(value, name, (4,), hint="(qw, qx, qy, qz)")
     norm = np.linalg.norm(q)
     if abs(norm - 1.0) > 1e-6:
-        raise ValueError(f"`{name}` must be a unit quaternion (qw, qx, qy, qz); got norm {norm:.6g}")
+        raise ValueError(
+            f"`{name}` must be a unit quaternion (qw, qx, qy, qz); got norm {norm:.6g}")
     return q / norm
 
 

@@ -7,6 +7,9 @@ from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
@@ -15,9 +18,6 @@ from mp_gym.policies._forcing_term import rbf_centers_and_widths
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
 from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
-
-from mp_gym._checks import check_array, check_int, check_positive
-from mp_gym.errors import NonFiniteStateError
 
 __all__ = ["StateFollowingDMP"]
 

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 pytest.importorskip("movement_primitives", minversion="0.9.1")
-import movement_primitives.data as old_data  # noqa: E402
-import movement_primitives.dmp as old_dmp  # noqa: E402
-import movement_primitives.spring_damper as old_sd  # noqa: E402
-import pytransform3d.rotations as pr  # noqa: E402
+import movement_primitives.data as old_data
+import movement_primitives.dmp as old_dmp
+import movement_primitives.spring_damper as old_sd
+import pytransform3d.rotations as pr
 
-import mp_gym.policies as new  # noqa: E402
+import mp_gym.policies as new
 
 pytestmark = pytest.mark.compat
 

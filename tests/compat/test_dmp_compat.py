@@ -94,7 +94,7 @@ def test_rk4_deviation_is_the_old_one_step_phase_shift():
 
 
 def test_imitation_agrees_with_old_trajectories():
-    o, n, T, Y = _pair(n_weights_per_dim=20)
+    o, n, _T, _Y = _pair(n_weights_per_dim=20)
     _, Yo = o.open_loop(step_function="euler")
     _, Yn = n.open_loop(step_function="euler")
     np.testing.assert_allclose(Yn, Yo, atol=1e-6)  # deviation 2: regression round-off only

@@ -6,6 +6,7 @@ tests compare the compiled kernel against these over many random inputs.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -45,7 +46,8 @@ def quintic(coefficients, t, tau):
 
 
 def acceleration(p, t, y, yd, cdd, tdd):
-    """tau^2 ydd = alpha (beta (g - y) + tau (gd - yd) - [beta (g - y0) z]) + f + C + T [+ tau^2 gdd]."""
+    """tau^2 ydd = alpha (beta (g - y) + tau (gd - yd) - [beta (g - y0) z]) + f + C + T
+    [+ tau^2 gdd] (moving goal)."""
     tau = p["tau"]
     z = phase(t, p["alpha_z"], tau)
     f = forcing(z, p["weights"], p["centers"], p["widths"])
@@ -100,7 +102,7 @@ def open_loop(p, T, integrator, coupling=None):
     step = rk4_step if integrator == "rk4" else euler_step
     y, yd = p["start_y"].copy(), p["start_yd"].copy()
     Y = [y]
-    for t0, t1 in zip(T[:-1], T[1:], strict=True):
+    for t0, t1 in itertools.pairwise(T):
         y, yd = step(p, t0, t1, y, yd, coupling)
         Y.append(y)
     return np.array(Y)

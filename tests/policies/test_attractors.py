@@ -96,8 +96,8 @@ def test_minimum_jerk_trajectory_steps_through_samples_and_holds_goal():
 
 
 def test_toy_distribution_is_seeded_and_shaped():
-    T, Y = generate_1d_trajectory_distribution(5, 40, random_state=3)
-    T2, Y2 = generate_1d_trajectory_distribution(5, 40, random_state=3)
+    _T, Y = generate_1d_trajectory_distribution(5, 40, random_state=3)
+    _T2, Y2 = generate_1d_trajectory_distribution(5, 40, random_state=3)
     assert Y.shape == (5, 40, 1)
     np.testing.assert_array_equal(Y, Y2)
     assert not np.allclose(Y[0], Y[1])

@@ -20,7 +20,8 @@ def _demo(n_steps=201, tau=1.0):
     T = np.linspace(0.0, tau, n_steps)
     s = T / tau
     Y = np.column_stack([np.sin(np.pi * s) ** 2 * 0.3, 10 * s**3 - 15 * s**4 + 6 * s**5,
-                         -0.5 * (10 * s**3 - 15 * s**4 + 6 * s**5) + 0.2 * np.sin(2 * np.pi * s) ** 2])
+                         -0.5 * (10 * s**3 - 15 * s**4 + 6 * s**5)
+                         + 0.2 * np.sin(2 * np.pi * s) ** 2])
     return T, Y
 
 
@@ -44,7 +45,7 @@ def test_phase_accepts_integer_times_and_keeps_caller_array():
 def test_zero_weights_converge_to_goal(step_function):
     dmp = DMP(2, execution_time=1.0, dt=0.01).set_weights(np.zeros(20))
     dmp.configure(start_y=[0.0, 1.0], goal_y=[1.0, -1.0])
-    T, Y = dmp.open_loop(run_t=3.0, step_function=step_function)
+    _T, Y = dmp.open_loop(run_t=3.0, step_function=step_function)
     # critically damped spring (alpha=25, beta=6.25): after 3 tau the error is ~1e-20 * e^...
     np.testing.assert_allclose(Y[-1], [1.0, -1.0], atol=1e-6)
     assert np.all(np.diff(Y[:, 0]) >= -1e-12)  # critically damped: no overshoot
@@ -229,7 +230,7 @@ def test_set_weights_mid_rollout_is_seen_by_the_next_step():
     y = np.zeros(2)
     for _ in range(10):
         ya, _ = a.step(y, y)
-        yb, _ = b.step(y, y)
+        _yb, _ = b.step(y, y)
     new_weights = rng.normal(size=20) * 50
     a.set_weights(new_weights)
     ya, _ = a.step(y, y)

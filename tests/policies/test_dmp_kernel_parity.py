@@ -77,7 +77,8 @@ def test_final_velocity_matches_reference(seed, integrator):
 
 def _coupling_cases(rng):
     return [
-        (2, CouplingTermObstacleAvoidance2D(rng.normal(size=2), gamma=float(rng.uniform(10, 1000)))),
+        (2, CouplingTermObstacleAvoidance2D(rng.normal(size=2),
+                                            gamma=float(rng.uniform(10, 1000)))),
         (3, CouplingTermObstacleAvoidance3D(rng.normal(size=3), beta=float(rng.uniform(1, 8)))),
         (2, CouplingTermPos1DToPos1D(float(rng.normal()), rng.uniform(0, 1, 2), k=2.0, c1=3.0,
                                      c2=5.0)),
@@ -100,7 +101,8 @@ def test_builtin_couplings_match_reference(seed, case, integrator):
     else:
         oracle = term.coupling  # the virtual springs are linear: checked on their own below
     expected = ref.open_loop(_params(dmp), T, integrator, coupling=oracle)
-    np.testing.assert_allclose(Y, expected, atol=1e-8)  # obstacle term: acos near +-1 amplifies round-off
+    # the obstacle term's acos near +-1 amplifies round-off, hence 1e-8 rather than 1e-9
+    np.testing.assert_allclose(Y, expected, atol=1e-8)
 
 
 @pytest.mark.parametrize("seed", range(20))

@@ -86,11 +86,11 @@ def test_step_and_weights_reject_bad_shapes_and_values():
         dmp.step(np.zeros(4), np.zeros(3))
     with pytest.raises(ValueError, match="last_yd"):
         dmp.step(np.zeros(3), np.zeros(2))
-    with pytest.raises(ValueError, match="last_y.*finite"):
+    with pytest.raises(ValueError, match=r"last_y.*finite"):
         dmp.step(np.array([0.0, np.nan, 0.0]), np.zeros(3))
     with pytest.raises(ValueError, match=r"`weights` must have shape \(30,\)"):
         dmp.set_weights(np.zeros(29))
-    with pytest.raises(ValueError, match="step_function.*'rk4', 'euler'"):
+    with pytest.raises(ValueError, match=r"step_function.*'rk4', 'euler'"):
         dmp.step(np.zeros(3), np.zeros(3), step_function="RK4")
     with pytest.raises(ValueError, match="run_t"):
         dmp.open_loop(run_t=-1.0)
@@ -100,7 +100,7 @@ def test_coupling_terms_are_checked_against_the_primitive():
     dmp = _ready(2)
     with pytest.raises(ValueError, match="couples 3 dimensions"):
         dmp.open_loop(coupling_term=CouplingTermObstacleAvoidance3D(np.zeros(3)))
-    with pytest.raises(ValueError, match="coupling\\(y, yd\\)"):
+    with pytest.raises(ValueError, match=r"coupling\(y, yd\)"):
         dmp.open_loop(coupling_term=object())
     with pytest.raises(ValueError, match="lf"):
         CouplingTermPos1DToPos1D(0.1, lf=[1.0])

@@ -42,7 +42,7 @@ def test_batch_matches_individual_configurations():
     rng = np.random.default_rng(1)
     thetas = rng.uniform(space.lower, space.upper, size=(5, space.size))
     W, G, taus = space.batch(thetas)
-    T, Y = dmp.open_loop_batch(W, G, taus)
+    _T, Y = dmp.open_loop_batch(W, G, taus)
     for i, theta in enumerate(thetas):
         space.apply(dmp, theta)
         np.testing.assert_array_equal(dmp.open_loop()[1], Y[i])

@@ -12,7 +12,14 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-__all__ = ["mat_to_quat", "mul_quat", "quat_to_mat", "solve_ik", "world_rotvec"]
+__all__ = [
+    "canonical_quaternions",
+    "mat_to_quat",
+    "mul_quat",
+    "quat_to_mat",
+    "solve_ik",
+    "world_rotvec",
+]
 
 
 def mat_to_quat(rot: np.ndarray) -> np.ndarray:
@@ -20,6 +27,28 @@ def mat_to_quat(rot: np.ndarray) -> np.ndarray:
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot, dtype=float).ravel())
     return q if q[0] >= 0 else -q
+
+
+def canonical_quaternions(quats: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+    """Sign-consistent copy of a quaternion sequence (..., n, 4) for recorded demonstrations.
+
+    With ``reference`` (same shape) each quaternion takes the sign that agrees with it;
+    otherwise the first one has its largest-magnitude component positive and the others follow
+    by continuity. A w ≥ 0 convention is not enough here: a TCP pointing down has w ≈ 0, so its
+    sign would follow round-off.
+    """
+    q = np.array(quats, dtype=float)
+    if reference is not None:
+        flip = np.sum(q * reference, axis=-1) < 0
+        q[flip] *= -1
+        return q
+    first = q[..., 0, :]
+    big = np.take_along_axis(first, np.argmax(np.abs(first), axis=-1)[..., None], axis=-1)
+    q[..., 0, :] *= np.where(big < 0, -1.0, 1.0)
+    for t in range(1, q.shape[-2]):
+        flip = np.sum(q[..., t, :] * q[..., t - 1, :], axis=-1) < 0
+        q[..., t, :][flip] *= -1
+    return q
 
 
 def quat_to_mat(quat: np.ndarray) -> np.ndarray:

@@ -21,6 +21,8 @@ __all__ = ["DEMONSTRATORS", "main", "success_rate"]
 
 DEMONSTRATORS: dict[str, str] = {
     "mp_gym/PandaReach-v0": "mp_gym.envs.panda_reach:run_demonstrator",
+    "mp_gym/PandaBoxPush-v0": "mp_gym.envs.panda_box_push:run_demonstrator",
+    "mp_gym/DualPandaPanelRotate-v0": "mp_gym.envs.dual_panda_panel_rotate:run_demonstrator",
 }
 """Env id -> ``"module:function(env, seed) -> info"``."""
 

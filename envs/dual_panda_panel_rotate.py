@@ -28,9 +28,11 @@ from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
+
+from mp_gym._checks import check_choice
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
-from mp_gym.envs._demo_tools import mat_to_quat, solve_ik, world_rotvec
+from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
 from mp_gym.envs._panel import (
     HANDLE_HEIGHT,
     PANEL_THICKNESS,
@@ -42,14 +44,13 @@ from mp_gym.envs._panel import (
 )
 from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
 
-from mp_gym._checks import check_choice
-
 __all__ = [
     "DEMO_SUCCESS_RATE",
     "DualPandaPanelRotate",
     "demo_actions",
-    "demo_set",
     "demonstration",
+    "make_demo_set",
+    "run_demonstrator",
 ]
 
 TRAIN_WIDTHS = (0.30, 0.40, 0.50)
@@ -270,16 +271,32 @@ def demo_actions(env: MPGymEnv, poses: np.ndarray) -> np.ndarray:
     return actions
 
 
-def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
-    """Recorded demonstration set: every training width, both directions, 75° (deterministic).
+def run_demonstrator(env: DualPandaPanelRotate, seed: int) -> dict[str, Any]:
+    """Reset with ``seed``, execute the demonstration and return the last step's info."""
+    env = env.unwrapped
+    env.reset(seed=seed)
+    info: dict[str, Any] = {}
+    for action in demo_actions(env, demonstration(env.context, env.dt)):
+        _, _, _, truncated, info = env.step(action)
+        if truncated:
+            break
+    return info
 
-    Each demo rotates by the context angle plus N(0, 0.5°) noise over 3 s × (1 + N(0, 0.03)).
-    Returns arrays ``contexts`` (m, 3), ``times`` (n,), ``commanded`` and ``measured`` TCP poses
-    (m, n, 2, 7) and ``success`` (m,).
+
+def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
+    """The recorded demonstration set ``assets/demos/dual_panda_panel_rotate.npz``.
+
+    Contexts: every training width, both directions, 75°; each demo rotates by the context
+    angle plus N(0, 0.5°) over 3 s × (1 + N(0, 0.03)) (seeded, deterministic). Arrays: ``T``
+    (n,), ``Y`` (N, n, 2, 7) commanded TCP poses of both arms (left, right; position and
+    quaternion wxyz), ``Y_measured`` (N, n, 2, 7) executed TCP poses, ``contexts`` (N, 3),
+    ``context_index`` (N,), ``success`` (N,).
     """
     rng = np.random.default_rng(seed)
     env = DualPandaPanelRotate()
-    contexts, commanded, measured, success = [], [], [], []
+    keys = ("Y", "Y_measured", "contexts", "context_index", "success")
+    arrays: dict[str, list] = {k: [] for k in keys}
+    index = 0
     for width in TRAIN_WIDTHS:
         for direction in (-1.0, 1.0):
             context = np.array([width, np.deg2rad(75.0), direction])
@@ -289,17 +306,19 @@ def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]
                 noisy[1] += np.deg2rad(0.5) * rng.standard_normal()
                 scale = 1.0 + 0.03 * rng.standard_normal()
                 poses = demonstration(noisy, env.dt, 4.5, rotation_time=ROTATION_TIME * scale)
-                tcp = np.zeros_like(poses)
+                measured = np.zeros_like(poses)
                 for i, action in enumerate(demo_actions(env, poses)):
                     _, _, _, _, info = env.step(action)
-                    tcp[i, :, :7] = [env.tcp_state(k)[:7] for k in range(2)]
-                contexts.append(context)
-                commanded.append(poses)
-                measured.append(tcp)
-                success.append(info["is_success"])
+                    measured[i] = [env.tcp_state(k)[:7] for k in range(2)]
+                for k in range(2):
+                    poses[:, k, 3:] = canonical_quaternions(poses[:, k, 3:])
+                    measured[:, k, 3:] = canonical_quaternions(measured[:, k, 3:], poses[:, k, 3:])
+                arrays["Y"].append(poses)
+                arrays["Y_measured"].append(measured)
+                arrays["contexts"].append(context)
+                arrays["context_index"].append(index)
+                arrays["success"].append(bool(info["is_success"]))
+            index += 1
     env.close()
-    return {
-        "contexts": np.array(contexts), "times": env.dt * np.arange(1, env.episode_steps + 1),
-        "commanded": np.array(commanded), "measured": np.array(measured),
-        "success": np.array(success),
-    }
+    times = env.dt * np.arange(1, env.episode_steps + 1)
+    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

@@ -19,17 +19,25 @@ finished after 7.2 s median, 12.3 s at most), ``DEMO_SUCCESS_RATE``.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
+
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
-from mp_gym.envs._demo_tools import mul_quat, world_rotvec
+from mp_gym.envs._demo_tools import canonical_quaternions, mul_quat, world_rotvec
 from mp_gym.envs._push_planner import corner_heading, plan_drag, pursuit_rod_target, wrap
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
-__all__ = ["DEMO_SEEDS", "DEMO_SUCCESS_RATE", "BoxPushDemonstrator", "PandaBoxPush", "demo_set"]
+__all__ = [
+    "DEMO_SEEDS",
+    "DEMO_SUCCESS_RATE",
+    "BoxPushDemonstrator",
+    "PandaBoxPush",
+    "make_demo_set",
+    "run_demonstrator",
+]
 
 BOX_START = np.array([0.45, 0.0])
 INNER_HALF, WALL, WALL_HEIGHT, FLOOR = 0.05, 0.01, 0.05, 0.01
@@ -271,22 +279,38 @@ class BoxPushDemonstrator:
         return action
 
 
-DEMO_SEEDS = (0, 1, 2, 3, 4)
+def run_demonstrator(env: PandaBoxPush, seed: int) -> dict[str, Any]:
+    """Reset with ``seed``, run :class:`BoxPushDemonstrator` and return the last step's info."""
+    env = env.unwrapped
+    env.reset(seed=seed)
+    demo = BoxPushDemonstrator(env)
+    demo.reset()
+    info: dict[str, Any] = {}
+    for _ in range(env.episode_steps):
+        _, _, _, truncated, info = env.step(demo.act())
+        if truncated:
+            break
+    return info
+
+
+DEMO_SEEDS = (1000, 1001, 1002, 1003, 1004)
 """Reset seeds of the contexts of the recorded demo set."""
 
 
-def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
-    """Recorded demonstration set on the contexts of :data:`DEMO_SEEDS` (deterministic).
+def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
+    """The recorded demonstration set ``assets/demos/panda_box_push.npz`` (deterministic).
 
-    Each demo drags at 0.2 m/s × (1 + N(0, 0.05)). Returns ``contexts`` (m, 3), ``times`` (n,),
-    ``commanded`` and ``measured`` TCP poses (m, n, 7), box poses ``box`` (m, n, 7) and
-    ``success`` (m,).
+    Contexts of ``reset(seed=s)`` for s in :data:`DEMO_SEEDS`; each demo drags at
+    0.2 m/s × (1 + N(0, 0.05)) (seeded). Arrays: ``T`` (n,), ``Y`` (N, n, 7) commanded TCP
+    poses (position, quaternion wxyz; the rod tip is ``ROD_LENGTH`` below the TCP), ``Y_measured``
+    (N, n, 7) executed TCP poses, ``box`` (N, n, 7) box poses, ``contexts`` (N, 3),
+    ``context_index`` (N,), ``success`` (N,).
     """
     rng = np.random.default_rng(seed)
     env = PandaBoxPush()
-    out: dict[str, list] = {"contexts": [], "commanded": [], "measured": [], "box": [],
-                            "success": []}
-    for reset_seed in DEMO_SEEDS:
+    keys = ("Y", "Y_measured", "box", "contexts", "context_index", "success")
+    arrays: dict[str, list] = {k: [] for k in keys}
+    for index, reset_seed in enumerate(DEMO_SEEDS):
         for _ in range(demos_per_context):
             env.reset(seed=reset_seed)
             demo = BoxPushDemonstrator(env, speed=0.2 * (1.0 + 0.05 * rng.standard_normal()))
@@ -296,12 +320,16 @@ def demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]
                 _, _, _, _, info = env.step(demo.act())
                 cmd.append(np.concatenate(env.target_pose(0)))
                 tcp.append(env.tcp_state(0)[:7])
-                box.append(env.data.qpos[env._box_qadr : env._box_qadr + 7].copy())
-            out["contexts"].append(env.context.copy())
-            for key, value in (("commanded", cmd), ("measured", tcp), ("box", box)):
-                out[key].append(np.array(value))
-            out["success"].append(info["is_success"])
+                box.append(env._task_obs())
+            cmd, tcp, box = np.array(cmd), np.array(tcp), np.array(box)
+            cmd[:, 3:] = canonical_quaternions(cmd[:, 3:])
+            tcp[:, 3:] = canonical_quaternions(tcp[:, 3:], cmd[:, 3:])
+            box[:, 3:] = canonical_quaternions(box[:, 3:])
+            for key, value in (("Y", cmd), ("Y_measured", tcp), ("box", box)):
+                arrays[key].append(value)
+            arrays["contexts"].append(env.context.copy())
+            arrays["context_index"].append(index)
+            arrays["success"].append(bool(info["is_success"]))
     env.close()
-    result = {key: np.array(value) for key, value in out.items()}
-    result["times"] = env.dt * np.arange(1, env.episode_steps + 1)
-    return result
+    times = env.dt * np.arange(1, env.episode_steps + 1)
+    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

@@ -5,6 +5,7 @@ import pickle
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+
 from mp_gym.envs._push_planner import dubins_path, plan_drag, wrap
 from mp_gym.envs.panda_box_push import BOX_START, BoxPushDemonstrator, PandaBoxPush
 
@@ -129,3 +130,23 @@ def test_renders_headless():
     image = e.render()
     assert image.shape == (120, 160, 3) and image.std() > 10.0  # not blank
     e.close()
+
+
+def test_shipped_demo_set_is_successful_and_regenerates():
+    import io
+
+    from mp_gym.assets import asset_path
+    from mp_gym.envs import make_demos
+
+    shipped = asset_path("demos", "panda_box_push.npz")
+    with np.load(shipped) as demos:
+        _, n_steps, width = demos["Y"].shape
+        assert width == 7 and demos["T"].shape == (n_steps,) and demos["success"].all()
+        assert demos["Y_measured"].shape == demos["Y"].shape == demos["box"].shape
+        first = demos["context_index"] == 0
+        assert first.sum() >= 2 and np.ptp(demos["Y"][first], axis=0).max() > 1e-3
+    data = make_demos.generate("panda_box_push")
+    if data != shipped.read_bytes():  # another CPU's MuJoCo code paths: round-off only
+        with np.load(io.BytesIO(data)) as new, np.load(shipped) as old:
+            for key in old:
+                np.testing.assert_allclose(new[key], old[key], rtol=0, atol=1e-9)

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+
 from mp_gym.envs._panel import (
     WeldGrasps,
     add_panel,
@@ -189,3 +190,23 @@ def test_renders_headless():
     image = e.render()
     assert image.shape == (120, 160, 3) and image.std() > 10.0  # not blank
     e.close()
+
+
+def test_shipped_demo_set_is_successful_and_regenerates():
+    import io
+
+    from mp_gym.assets import asset_path
+    from mp_gym.envs import make_demos
+
+    shipped = asset_path("demos", "dual_panda_panel_rotate.npz")
+    with np.load(shipped) as demos:
+        _, n_steps, n_arms, width = demos["Y"].shape
+        assert (n_arms, width) == (2, 7) and demos["T"].shape == (n_steps,)
+        assert demos["Y_measured"].shape == demos["Y"].shape and demos["success"].all()
+        first = demos["context_index"] == 0
+        assert first.sum() >= 2 and np.ptp(demos["Y"][first], axis=0).max() > 1e-3
+    data = make_demos.generate("dual_panda_panel_rotate")
+    if data != shipped.read_bytes():  # another CPU's MuJoCo code paths: round-off only
+        with np.load(io.BytesIO(data)) as new, np.load(shipped) as old:
+            for key in old:
+                np.testing.assert_allclose(new[key], old[key], rtol=0, atol=1e-9)

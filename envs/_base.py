@@ -22,7 +22,9 @@ without the collision penalty, e.g. the pushed box).
 Conventions (TASKS.md)
 ----------------------
 Observation, per arm: joint positions (nj), joint velocities (nj), TCP position (3),
-TCP quaternion wxyz (4, w ≥ 0), gripper opening (1, arms with a gripper); then the task
+TCP quaternion wxyz (4; its sign puts it in the hemisphere of the home TCP orientation, so it
+is continuous for every orientation within 180° of home), gripper opening (1, arms with a
+gripper); then the task
 observation, then the context vector. ``observation_layout`` maps names to slices.
 
 Action, per arm: 6 pose entries then 1 gripper entry for arms with a gripper (−1 closed … +1
@@ -168,6 +170,8 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if camera not in [self.model.camera(i).name for i in range(self.model.ncam)]:
             raise ValueError(f"`camera` {camera!r} is not a camera of the scene")
         self.controller = CartesianController(self.model, self.data, self.arms)
+        for a in range(len(self.arms)):  # quaternion sign: hemisphere of the home orientation
+            self.controller._kernel.set_obs_reference(a, self.controller.target(a)[1])
         self.dt = float(self.model.opt.timestep) * self.frame_skip
         duration = check_positive(duration, "episode_duration")
         self.episode_steps = check_int(round(duration / self.dt), "episode steps", minimum=1)

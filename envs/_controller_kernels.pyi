@@ -25,6 +25,7 @@ class ControllerKernel:
     def step_action(self, act: np.ndarray, absolute: bool, ws_lo: np.ndarray, ws_hi: np.ndarray,
                     max_dp: float, max_dr: float, nsub: int, pos_buf: np.ndarray,
                     quat_buf: np.ndarray) -> int: ...
+    def set_obs_reference(self, a: int, quat: np.ndarray) -> None: ...
     def env_configure(self, lo: np.ndarray, hi: np.ndarray, pose_offsets: list[int],
                       grip_offsets: list[int], grip_widths: list[float], ws_lo: np.ndarray,
                       ws_hi: np.ndarray, max_dp: float, max_dr: float, nsub: int,

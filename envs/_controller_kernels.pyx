@@ -88,6 +88,7 @@ cdef class ControllerKernel:
     cdef int e_grip_off[MAXARM]
     cdef double e_grip_width[MAXARM]
     cdef double e_max_dp, e_max_dr, e_margin, e_vfrac
+    cdef double obs_ref_quat[MAXARM][4]  # observed quaternions lie in this one's hemisphere
     cdef int e_nsub
     cdef bint e_absolute
     cdef void* m_ptr
@@ -117,6 +118,10 @@ cdef class ControllerKernel:
             raise ValueError(f"the controller supports 1 or {MAXARM} arms; got {len(arms)}")
         self.narm = len(arms)
         cdef int a, i, k
+        for a in range(MAXARM):
+            self.obs_ref_quat[a][0] = 1.0
+            for k in range(1, 4):
+                self.obs_ref_quat[a][k] = 0.0
         for a in range(self.narm):
             arm = arms[a]
             nl = len(arm["link_pos"])
@@ -453,6 +458,12 @@ cdef class ControllerKernel:
                     pos_buf[a, k] = ws_hi[a, k]
         return self.step_to(pos_buf, quat_buf, nsub)
 
+    def set_obs_reference(self, int a, double[::1] quat):
+        """Observed TCP quaternions of arm a are signed to lie in quat's hemisphere."""
+        cdef int k
+        for k in range(4):
+            self.obs_ref_quat[a][k] = quat[k]
+
     def env_configure(self, double[::1] lo, double[::1] hi, list pose_offsets, list grip_offsets,
                       list grip_widths, double[:, ::1] ws_lo, double[:, ::1] ws_hi,
                       double max_dp, double max_dr, int nsub, bint absolute,
@@ -515,6 +526,11 @@ cdef class ControllerKernel:
         self.tcp_state(tcp)
         with nogil:
             for a in range(self.narm):
+                v = (tcp[a, 3] * self.obs_ref_quat[a][0] + tcp[a, 4] * self.obs_ref_quat[a][1]
+                     + tcp[a, 5] * self.obs_ref_quat[a][2] + tcp[a, 6] * self.obs_ref_quat[a][3])
+                if v < 0:
+                    for j in range(3, 7):
+                        tcp[a, j] = -tcp[a, j]
                 n = self.nj[a]
                 for j in range(n):
                     obs[o + j] = self.qpos[self.qpos_adr[a][j]]

@@ -97,3 +97,18 @@ def test_invalid_constructor_arguments() -> None:
         PandaReach(episode_duration=0.0)
     with pytest.raises(ValueError, match="camera"):
         PandaReach(camera="nowhere")
+
+
+def test_observed_quaternion_is_continuous_through_large_yaws(env: PandaReach) -> None:
+    """The home TCP quaternion has w = 0; signing by the home hemisphere avoids flips."""
+    env.reset(seed=0, options={"context": [0.55, 0.0, 0.4, env.context_high[3]]})
+    action = np.zeros(7)
+    action[5] = env.max_delta_rot  # keep yawing: 0.1 rad per step, 1.5 rad in total
+    layout = env.observation_layout["tcp_quat"]
+    previous = None
+    for _ in range(15):
+        obs, *_ = env.step(action)
+        quat = obs[layout]
+        if previous is not None:
+            assert np.dot(quat, previous) > 0.9
+        previous = quat

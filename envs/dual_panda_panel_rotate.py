@@ -106,6 +106,7 @@ class DualPandaPanelRotate(MPGymEnv):
             ("left_tcp", "right_tcp"), ("panel_grasp_left", "panel_grasp_right"), limit=force_limit
         )
         self._force, self._peak_force, self._broken = 0.0, 0.0, False
+        self._err = (0.0, 0.0)
         super().__init__(**kwargs)
         self._init_kwargs.update(widths=self.widths, force_limit=force_limit)
 
@@ -171,21 +172,22 @@ class DualPandaPanelRotate(MPGymEnv):
         rel = _PANEL_ROT0.T @ rot
         return self.data.xpos[self._panel_body].copy(), float(np.arctan2(rel[1, 0], rel[0, 0]))
 
-    def _errors(self) -> tuple[float, float]:
-        centre, angle = self._panel_state()
-        goal = self.context[1] * self.context[2]
-        return float(np.linalg.norm(centre - PANEL_CENTRE)), float(abs(angle - goal))
-
-    def _success(self) -> bool:
-        # First hook after the physics of a step: measure the force and break the welds here.
+    def _after_observe(self) -> None:
+        # after every physics step (and at reset): measure the grasp force, break the welds
+        # above the limit, and cache the errors used by success, rewards and metrics
         self._force, broke = self.grasps.enforce_limit(self.data)
         self._broken = self._broken or broke or not self.grasps.attached(self.data)
         self._peak_force = max(self._peak_force, self._force)
-        moved, angle_err = self._errors()
+        centre, angle = self._panel_state()
+        goal = self.context[1] * self.context[2]
+        self._err = (float(np.linalg.norm(centre - PANEL_CENTRE)), float(abs(angle - goal)))
+
+    def _success(self) -> bool:
+        moved, angle_err = self._err
         return (not self._broken) and angle_err < ANGLE_TOL and moved < CENTRE_TOL
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
-        moved, angle_err = self._errors()
+        moved, angle_err = self._err
         force = float(rewards.tolerance(self._force, (0.0, 0.5 * FORCE_LIMIT), FORCE_LIMIT))
         dense = {
             "angle": float(rewards.tolerance(angle_err, (0.0, ANGLE_TOL), 0.5)),
@@ -209,7 +211,7 @@ class DualPandaPanelRotate(MPGymEnv):
         return self.data.qpos[adr : adr + 7].copy()
 
     def _metrics(self) -> dict[str, float]:
-        moved, angle_err = self._errors()
+        moved, angle_err = self._err
         return {
             "angle_error": angle_err,
             "position_error": moved,
@@ -220,12 +222,12 @@ class DualPandaPanelRotate(MPGymEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
-        state["grasp"] = (self._force, self._peak_force, self._broken)
+        state["grasp"] = (self._force, self._peak_force, self._broken, self._err)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
-        self._force, self._peak_force, self._broken = state["grasp"]
+        self._force, self._peak_force, self._broken, self._err = state["grasp"]
         self._set_width(float(self.context[0]))
         mujoco.mj_forward(self.model, self.data)
 

@@ -122,6 +122,7 @@ class PandaBoxPush(MPGymEnv):
         self._box_qadr = int(model.jnt_qposadr[model.joint("box_free").id])
         self._marker = int(model.body("target").mocapid[0])
         self._tip = model.site("rod_tip").id
+        self._err = (0.0, 0.0)
         return scene
 
     def _sample_context(self) -> np.ndarray:
@@ -145,16 +146,22 @@ class PandaBoxPush(MPGymEnv):
         return q[:2].copy(), _yaw(q[3:])
 
     def _errors(self) -> tuple[float, float]:
+        """Box position error (m) and yaw error (rad, in [0, π]) after the last step."""
+        return self._err
+
+    def _after_observe(self) -> None:
         xy, yaw = self.box_pose()
-        yaw_err = float(abs(wrap(yaw - self.context[2])))
-        return float(np.linalg.norm(xy - self.context[:2])), yaw_err
+        self._err = (
+            float(np.linalg.norm(xy - self.context[:2])),
+            float(abs(wrap(yaw - self.context[2]))),
+        )
 
     def _success(self) -> bool:
-        pos_err, yaw_err = self._errors()
+        pos_err, yaw_err = self._err
         return pos_err < POS_TOL and yaw_err < YAW_TOL
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
-        pos_err, yaw_err = self._errors()
+        pos_err, yaw_err = self._err
         xy, _ = self.box_pose()
         rod_gap = float(np.linalg.norm(self.data.site_xpos[self._tip, :2] - xy))
         position = float(rewards.tolerance(pos_err, (0.0, POS_TOL), 0.3))
@@ -173,7 +180,7 @@ class PandaBoxPush(MPGymEnv):
         return self.data.qpos[self._box_qadr : self._box_qadr + 7].copy()
 
     def _metrics(self) -> dict[str, float]:
-        pos_err, yaw_err = self._errors()
+        pos_err, yaw_err = self._err
         return {"position_error": pos_err, "angle_error": yaw_err}
 
 

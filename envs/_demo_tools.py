@@ -9,8 +9,13 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
+
+if TYPE_CHECKING:
+    from mp_gym.envs._controller import CartesianController
 
 __all__ = [
     "canonical_quaternions",
@@ -77,8 +82,14 @@ def world_rotvec(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
 
 
 def solve_ik(
-    controller, arm_index: int, pos: np.ndarray, rot: np.ndarray, q0: np.ndarray,
-    *, iterations: int = 200, tolerance: float = 1e-9,
+    controller: CartesianController,
+    arm_index: int,
+    pos: np.ndarray,
+    rot: np.ndarray,
+    q0: np.ndarray,
+    *,
+    iterations: int = 200,
+    tolerance: float = 1e-9,
 ) -> tuple[np.ndarray, float]:
     """Joint values reaching the TCP pose (``pos``, ``rot``) from ``q0`` (DLS, clamped to limits).
 

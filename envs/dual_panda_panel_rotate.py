@@ -29,7 +29,7 @@ from typing import Any, ClassVar
 import mujoco
 import numpy as np
 
-from mp_gym._checks import check_choice
+from mp_gym._checks import check_choice, check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
@@ -102,6 +102,7 @@ class DualPandaPanelRotate(MPGymEnv):
             not (self.context_low[0] <= w <= self.context_high[0]) for w in self.widths
         ):
             raise ValueError(f"`widths` must lie in [0.30, 0.50] m; got {widths!r}")
+        force_limit = check_positive(force_limit, "force_limit")
         self.grasps = WeldGrasps(
             ("left_tcp", "right_tcp"), ("panel_grasp_left", "panel_grasp_right"), limit=force_limit
         )

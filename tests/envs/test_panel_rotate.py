@@ -170,6 +170,8 @@ def test_bad_input():
         DualPandaPanelRotate(widths=[-0.3])
     with pytest.raises(ValueError, match="widths"):
         DualPandaPanelRotate(widths="validation")
+    with pytest.raises(ValueError, match="force_limit"):
+        DualPandaPanelRotate(force_limit=-5.0)
     with pytest.raises(ValueError, match="width"):
         add_panel(mujoco.MjSpec().worldbody, -0.3)
     with pytest.raises(ValueError, match="two sites"):

@@ -112,3 +112,17 @@ def test_observed_quaternion_is_continuous_through_large_yaws(env: PandaReach) -
         if previous is not None:
             assert np.dot(quat, previous) > 0.9
         previous = quat
+
+
+def test_collision_with_the_table_is_penalised() -> None:
+    env = PandaReach()
+    env._ws_lo[:, 2] = -0.2  # let the target go below the table top (kernel shares the array)
+    env.reset(seed=0)
+    down = np.zeros(7)
+    down[2] = -env.max_delta_pos
+    down[6] = 1.0
+    penalties = []
+    for _ in range(40):
+        _, _, _, _, info = env.step(down)
+        penalties.append(info["reward_collision"])
+    assert min(penalties) < 0.0 and penalties[0] == 0.0

@@ -67,11 +67,11 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
+
+from mp_gym._checks import check_choice, check_int, check_positive, check_vector
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._env_state import env_state, restore_env_state
 from mp_gym.envs._scene import Scene
-
-from mp_gym._checks import check_choice, check_int, check_positive, check_vector
 
 __all__ = ["REWARD_VARIANTS", "MPGymEnv"]
 

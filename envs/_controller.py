@@ -52,10 +52,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 import numpy.typing as npt
-from mp_gym.envs._controller_kernels import ControllerKernel
-from mp_gym.envs._scene import ArmInfo
 
 from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym.envs._controller_kernels import ControllerKernel
+from mp_gym.envs._scene import ArmInfo
 
 __all__ = ["CartesianController", "TrackResult"]
 

@@ -21,10 +21,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 import numpy.typing as npt
-from mp_gym.envs._controller import CartesianController
-from mp_gym.envs._scene import DUAL_ARM_Y, RobotConfig, SceneBuilder, panda
 
 from mp_gym._checks import check_array, check_positive
+from mp_gym.envs._controller import CartesianController
+from mp_gym.envs._scene import DUAL_ARM_Y, RobotConfig, SceneBuilder, panda
 
 __all__ = ["FeasibilityReport", "check_trajectory", "resample_poses"]
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from mp_gym.assets import asset_path
 
 from mp_gym._checks import check_real, check_vector
+from mp_gym.assets import asset_path
 
 __all__ = ["PANDA_HOME", "RobotConfig", "panda", "robot_from_mjcf", "ur5e_like"]
 

@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from mp_gym.envs._robots import PANDA_HOME, RobotConfig, panda, robot_from_mjcf, ur5e_like
 
 from mp_gym._checks import check_positive, check_real, check_vector
+from mp_gym.envs._robots import PANDA_HOME, RobotConfig, panda, robot_from_mjcf, ur5e_like
 
 __all__ = [
     "DUAL_ARM_Y",

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+
 from mp_gym.assets import ASSETS_DIR
 
 __all__ = ["DEMO_SETS", "demo_bytes", "generate", "main"]

@@ -31,11 +31,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
+
+from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
-
-from mp_gym._checks import check_positive
 
 __all__ = [
     "PandaReach",

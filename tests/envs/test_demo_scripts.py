@@ -3,6 +3,7 @@
 import io
 
 import numpy as np
+
 from mp_gym.assets import asset_path
 from mp_gym.envs import demonstrator_success, make_demos
 

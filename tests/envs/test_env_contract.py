@@ -11,9 +11,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from mp_gym.envs._base import REWARD_VARIANTS, MPGymEnv
 
 import mp_gym  # noqa: F401  (registers the ids)
+from mp_gym.envs._base import REWARD_VARIANTS, MPGymEnv
 
 
 def _entry_class(env_id: str) -> type:

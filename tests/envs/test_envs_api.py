@@ -4,8 +4,9 @@ import doctest
 import subprocess
 import sys
 
-import mp_gym.envs
 import pytest
+
+import mp_gym.envs
 from mp_gym.envs import _scene, rewards
 
 

@@ -4,10 +4,10 @@ import argparse
 
 import numpy as np
 import pytest
-from mp_gym.envs._feasibility import check_trajectory, resample_poses
-from mp_gym.envs.panda_reach import PandaReach, demonstrate
 
 from mp_gym.commands import check_trajectory as command
+from mp_gym.envs._feasibility import check_trajectory, resample_poses
+from mp_gym.envs.panda_reach import PandaReach, demonstrate
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,8 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import mp_gym  # noqa: F401
 from mp_gym.envs._scene import ur5e_like
 from mp_gym.envs.panda_reach import (
     PandaReach,
@@ -11,8 +13,6 @@ from mp_gym.envs.panda_reach import (
     poses_to_actions,
     run_demonstrator,
 )
-
-import mp_gym  # noqa: F401
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+
 from mp_gym.assets import asset_path
 
 # Franka Emika Panda, modified (Craig) DH: rows (a_{i-1}, d_i, alpha_{i-1}).

@@ -3,10 +3,11 @@
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
+
 from mp_gym.assets import asset_path
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._scene import DUAL_ARM_Y, SceneBuilder, panda, robot_from_mjcf, ur5e_like
-from scipy.spatial.transform import Rotation
 
 
 def _scene(robots, ys):

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from mp_gym.policies import ProMP
 
 N_DEMOS, N_STEPS, N_WEIGHTS = 100, 101, 50
@@ -32,6 +33,13 @@ def demos(n_dims: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     amp = rng.uniform(0.5, 1.5, (N_DEMOS, 1, n_dims))
     noise = 0.01 * rng.standard_normal((N_DEMOS, N_STEPS, n_dims)).cumsum(axis=1)
     return T, amp * np.sin(np.pi * T)[None, :, None] + noise
+
+
+def repeat_call(condition, y: np.ndarray, n_calls: int) -> None:
+    """Call ``condition(y, t=0.5)`` ``n_calls`` times, dropping each result as a user would
+    (keeping all of them measured page faults of fresh memory, not the conditioning)."""
+    for _ in range(n_calls):
+        condition(y, t=0.5)
 
 
 def median_time(fn, repeats: int) -> float:
@@ -81,14 +89,14 @@ def run_case(n_dims: int, OldProMP, repeats: int, quick: bool, rows: list) -> di
     if n_dims == 7:
         y = ours.mean_trajectory(np.array([0.0, 0.5, 1.0]))[1] + 0.05
         n_calls = 50 if quick else 300
-        t_c = median_time(lambda: [ours.condition_position(y, t=0.5) for _ in range(n_calls)],
+        t_c = median_time(lambda: repeat_call(ours.condition_position, y, n_calls),
                           repeats) / n_calls
         case["condition_mp_gym_s"] = t_c
         if OldProMP is not None:
             old_c = OldProMP(n_dims, N_WEIGHTS).from_weight_distribution(
                 ours.weight_mean.copy(), ours.weight_cov.copy())
             t_co = median_time(
-                lambda: [old_c.condition_position(y, t=0.5) for _ in range(n_calls)],
+                lambda: repeat_call(old_c.condition_position, y, n_calls),
                 repeats) / n_calls
             a, b = ours.condition_position(y, t=0.5), old_c.condition_position(y, t=0.5)
             case.update(condition_movement_primitives_s=t_co, condition_ratio=t_co / t_c,

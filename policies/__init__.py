@@ -8,7 +8,6 @@ only numpy, scipy and pytransform3d (never mujoco, gymnasium, torch or cma).
 # --- canonical system, forcing term, DMP family (issue: DMP core) ---
 from mp_gym.policies._base import DMP_STEP_FUNCTIONS
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
-from mp_gym.policies._data import generate_1d_trajectory_distribution
 from mp_gym.policies._coupling import (
     CouplingTermObstacleAvoidance2D,
     CouplingTermObstacleAvoidance3D,
@@ -17,7 +16,10 @@ from mp_gym.policies._coupling import (
     obstacle_avoidance_acceleration_2d,
     obstacle_avoidance_acceleration_3d,
 )
-from mp_gym.policies._dmp import DMP, DMPWithFinalVelocity, quintic_goal_coefficients
+from mp_gym.policies._data import generate_1d_trajectory_distribution
+from mp_gym.policies._dmp import DMP
+from mp_gym.policies._dmp_family import quintic_goal_coefficients
+from mp_gym.policies._dmp_with_final_velocity import DMPWithFinalVelocity
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import ridge_regression
 from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
@@ -29,6 +31,7 @@ from mp_gym.policies._time_grid import time_grid
 __all__ = [
     "DMP",
     "DMP_STEP_FUNCTIONS",
+    "PARAMETER_PARTS",
     "CouplingTermObstacleAvoidance2D",
     "CouplingTermObstacleAvoidance3D",
     "CouplingTermPos1DToPos1D",
@@ -36,7 +39,6 @@ __all__ = [
     "DMPWithFinalVelocity",
     "ForcingTerm",
     "MinimumJerkTrajectory",
-    "PARAMETER_PARTS",
     "ParameterSpace",
     "PrimitiveConfig",
     "SpringDamper",
@@ -55,7 +57,6 @@ __all__ = [
 
 # --- Cartesian and dual Cartesian DMPs, pose toolkit (issue: Cartesian DMPs) ---
 from mp_gym.policies._cartesian_dmp import CartesianDMP
-from mp_gym.policies._dual_cartesian_dmp import DualCartesianDMP
 from mp_gym.policies._demo_preprocessing import (
     align_demonstrations,
     make_quaternions_continuous,
@@ -63,6 +64,7 @@ from mp_gym.policies._demo_preprocessing import (
     smooth_poses,
     trim_still_segments,
 )
+from mp_gym.policies._dual_cartesian_dmp import DualCartesianDMP
 from mp_gym.policies._dual_coupling import (
     CouplingTermDualCartesianDistance,
     CouplingTermDualCartesianPose,
@@ -81,15 +83,30 @@ from mp_gym.policies._pose import (
 from mp_gym.policies._pose_dmp import CARTESIAN_STEP_FUNCTIONS
 
 __all__ += [  # Cartesian and dual Cartesian DMPs, pose toolkit
-    "CARTESIAN_STEP_FUNCTIONS", "CartesianDMP", "CouplingTermDualCartesianDistance",
-    "CouplingTermDualCartesianPose", "CouplingTermDualCartesianTrajectory", "DualCartesianDMP",
-    "minimum_jerk_pose_trajectory", "object_frame_grasp_trajectories", "panel_grasp_poses",
-    "panel_rotation_demo", "poses_to_transforms", "relative_pose", "transforms_to_poses",
-    "align_demonstrations", "angular_velocities", "make_quaternions_continuous",
-    "resample_poses", "smooth_poses", "trim_still_segments",
+    "CARTESIAN_STEP_FUNCTIONS",
+    "CartesianDMP",
+    "CouplingTermDualCartesianDistance",
+    "CouplingTermDualCartesianPose",
+    "CouplingTermDualCartesianTrajectory",
+    "DualCartesianDMP",
+    "align_demonstrations",
+    "angular_velocities",
+    "make_quaternions_continuous",
+    "minimum_jerk_pose_trajectory",
+    "object_frame_grasp_trajectories",
+    "panel_grasp_poses",
+    "panel_rotation_demo",
+    "poses_to_transforms",
+    "relative_pose",
+    "resample_poses",
+    "smooth_poses",
+    "transforms_to_poses",
+    "trim_still_segments",
 ]
 
 # --- ProMP, contextual ProMP, ProDMP, persistence (issue: ProMP) ---
+from ._contextual_promp import ContextualProMP
+from ._gmm import GaussianMixture
 from ._persistence import (
     Persistent,
     from_dict,
@@ -101,11 +118,9 @@ from ._persistence import (
     write_pickle,
     write_yaml,
 )
+from ._prodmp import ProDMP
 from ._promp import ProMP
 from ._promp_tools import blend_promps, via_points
-from ._gmm import GaussianMixture
-from ._contextual_promp import ContextualProMP
-from ._prodmp import ProDMP
 from ._state_space import StateDistribution, propagate_weight_distribution
 
 __all__ += [  # ProMP, contextual ProMP, ProDMP, persistence

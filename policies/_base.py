@@ -16,6 +16,7 @@ __all__ = [
     "PointToPointMovement",
     "WeightsMixin",
     "check_dt_pair",
+    "check_gains",
     "resolve_step_function",
 ]
 
@@ -226,6 +227,18 @@ class WeightsMixin:
         from mp_gym.policies._parameters import ParameterSpace
 
         return ParameterSpace(self, learn, **kwargs)
+
+
+def check_gains(value: Any, n_dims: int, name: str) -> np.ndarray:
+    """A gain given as a scalar or per dimension, as a positive vector of length n_dims."""
+    array = check_array(value, name, None)
+    if array.ndim == 0:
+        array = np.full(n_dims, float(array))
+    if array.shape != (n_dims,):
+        raise ValueError(f"`{name}` must be a scalar or have shape ({n_dims},); got {array.shape}")
+    if np.any(array <= 0.0):
+        raise ValueError(f"`{name}` must be > 0; got {array.tolist()}")
+    return array
 
 
 def check_dt_pair(dt: Any, int_dt: Any) -> tuple[float, float]:

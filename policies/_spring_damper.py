@@ -11,6 +11,7 @@ from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, check_dt_pair
+from mp_gym.policies._dmp import DMP
 from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
 
@@ -78,8 +79,6 @@ class SpringDamper(_MetaState, PointToPointMovement):
         super().__init__(check_int(n_dims, "n_dims", minimum=1), n_dims)
         self.dt, self.int_dt = check_dt_pair(dt, int_dt)
         self.k, self.c = _damping(k, c)
-        from mp_gym.policies._dmp import DMP  # the spring-damper is a DMP without forcing
-
         self._dmp = DMP(n_dims, execution_time=1.0, dt=self.dt, n_weights_per_dim=2,
                         int_dt=self.int_dt, alpha_y=self.c, beta_y=self.k / self.c)
         self._dmp.set_weights(np.zeros(2 * n_dims))

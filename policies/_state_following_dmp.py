@@ -11,9 +11,8 @@ import numpy.typing as npt
 from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
-from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair
+from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair, check_gains
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
-from mp_gym.policies._dmp import _gain_vector
 from mp_gym.policies._forcing_term import rbf_centers_and_widths
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
 from mp_gym.policies._persistence import Persistent, register_persistent
@@ -83,8 +82,8 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
         self.execution_time = check_positive(execution_time, "execution_time")
         self.dt_, self.int_dt = check_dt_pair(dt, int_dt)
         self.n_viapoints = check_int(n_viapoints, "n_viapoints", minimum=2)
-        self.alpha_y = _gain_vector(alpha_y, n_dims, "alpha_y")
-        self.beta_y = _gain_vector(beta_y, n_dims, "beta_y")
+        self.alpha_y = check_gains(alpha_y, n_dims, "alpha_y")
+        self.beta_y = check_gains(beta_y, n_dims, "beta_y")
         self.alpha_z = canonical_system_alpha(0.01, self.execution_time, 0.0)
         self.forcing_term = _ViaPoints(n_dims, self.n_viapoints, self.alpha_z)
         self._kernel = _kernels.DMPKernel(n_dims, self.n_viapoints)

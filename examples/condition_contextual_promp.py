@@ -19,9 +19,9 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from mp_gym.policies import ContextualProMP
 
 from mp_gym.plotting import plot_distribution, plot_pose_trajectories_3d, plot_trajectories
+from mp_gym.policies import ContextualProMP
 
 PANEL_START = np.array([0.5, 0.0, 0.3])
 LIFT = np.array([0.05, 0.0, 0.25])

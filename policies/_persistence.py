@@ -269,10 +269,10 @@ def _from_dict(d: Any, budget: _Budget, depth: int) -> Persistent:
         extra = sorted(str(k) for k in set(d) - set(_TOP_KEYS))
         raise PersistenceError(f"a saved object needs keys {list(_TOP_KEYS)}; missing "
                                f"{missing}, unexpected {extra}")
-    if d["format"] != FORMAT:
+    if not isinstance(d["format"], str) or d["format"] != FORMAT:
         raise PersistenceError(f"`format` must be {FORMAT!r}; got {d['format']!r:.80}")
     version = d["format_version"]
-    if isinstance(version, bool) or version != FORMAT_VERSION:
+    if type(version) is not int or version != FORMAT_VERSION:
         raise PersistenceError(f"`format_version` must be {FORMAT_VERSION}; got {version!r:.80}")
     name = d["class"]
     if not isinstance(name, str) or name not in _REGISTRY:

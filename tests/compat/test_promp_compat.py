@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
-from mp_gym.policies import ProMP, via_points
 from numpy.testing import assert_allclose
+
+from mp_gym.policies import ProMP, via_points
 
 mp_promp = pytest.importorskip("movement_primitives.promp")
 

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from mp_gym.policies import ContextualProMP, GaussianMixture, ProMP
 from numpy.testing import assert_allclose
 
 from mp_gym.errors import NotImitatedError
+from mp_gym.policies import ContextualProMP, GaussianMixture, ProMP
 
 
 def _clusters(rng):

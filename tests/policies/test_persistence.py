@@ -5,11 +5,13 @@ import json
 import os
 import pickle
 
-import mp_gym.policies  # noqa: F401 - registers every persistent class
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+import mp_gym.policies  # noqa: F401 - registers every persistent class
+from mp_gym.errors import PersistenceError
 from mp_gym.policies import (
     ProMP,
     from_dict,
@@ -21,8 +23,6 @@ from mp_gym.policies import (
     write_yaml,
 )
 from mp_gym.policies import _persistence as persistence
-
-from mp_gym.errors import PersistenceError
 
 REGISTRY = persistence.registered_classes()
 FORMATS = {
@@ -94,6 +94,8 @@ def test_class_method_checks_the_type():
         (lambda d: d.update({"format": "pickle"}), "`format`"),
         (lambda d: d.update({"format_version": 2}), "format_version"),
         (lambda d: d.update({"format_version": True}), "format_version"),
+        (lambda d: d.update({"format_version": np.ones(2)}), "format_version"),
+        (lambda d: d.update({"format": np.array(["mp_gym"])}), "`format`"),
         (lambda d: d["args"].update({"n_dims": 3}), "shape"),
         (lambda d: d["args"].update({"n_dims": "2"}), "integer"),
         (lambda d: d["args"].update({"bogus": 1}), "bogus"),

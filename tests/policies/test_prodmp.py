@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from mp_gym.policies import ProDMP
 from numpy.testing import assert_allclose
 
 from mp_gym.errors import NotImitatedError
+from mp_gym.policies import ProDMP
 
 T = np.linspace(0.0, 1.0, 101)
 

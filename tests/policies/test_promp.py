@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from mp_gym.policies import ProMP, blend_promps, via_points
 from numpy.testing import assert_allclose
 
 from mp_gym.errors import NotImitatedError
+from mp_gym.policies import ProMP, blend_promps, via_points
 
 
 def _demos(rng, n_demos=30, n_steps=101, n_dims=2):

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
+
 from mp_gym.policies import ProDMP
 from mp_gym.policies._state_space import propagate_weight_distribution
-from numpy.testing import assert_allclose
 
 
 def _random_cov(rng, n, scale):

@@ -309,10 +309,12 @@ cdef class ControllerKernel:
                 scale = self.vmax[a][j] / fabs(s)
         for j in range(n):
             qn = self.q[a][j] + scale * qdot[j] * self.dt
-            if qn < self.qlo[a][j]:
-                qn = self.qlo[a][j]
-            elif qn > self.qhi[a][j]:
-                qn = self.qhi[a][j]
+            # clamp to the range minus the margin, but never pull a reference that starts
+            # outside that band back in one step (no velocity spike in the feed-forward)
+            if qn < self.qlo[a][j] and qn < self.q[a][j]:
+                qn = self.qlo[a][j] if self.q[a][j] > self.qlo[a][j] else self.q[a][j]
+            elif qn > self.qhi[a][j] and qn > self.q[a][j]:
+                qn = self.qhi[a][j] if self.q[a][j] < self.qhi[a][j] else self.q[a][j]
             self.qd[a][j] = (qn - self.q[a][j]) / self.dt
             self.q[a][j] = qn
             if self.act_id[a][j] >= 0:

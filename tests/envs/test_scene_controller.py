@@ -159,3 +159,21 @@ def test_open_loop_fast_path_equals_closed_loop() -> None:
         ctrl_closed.track(*(a[i : i + 1] for a in args))
         qpos_closed.append(closed.qpos.copy())
     np.testing.assert_array_equal(qpos_fast, np.array(qpos_closed))
+
+
+def test_reference_respects_joint_limits_without_velocity_spikes() -> None:
+    scene, data = _scene([panda()], [0.0])
+    arm = scene.arms[0]
+    ctrl = CartesianController(scene.model, data, scene.arms)
+    # start joint 4 inside the 0.02 rad margin band, then ask for a far unreachable pose
+    data.qpos[arm.qpos_adr[3]] = arm.joint_range[3, 1] - 0.005
+    mujoco.mj_forward(scene.model, data)
+    ctrl.reset()
+    state = ctrl.tcp_state().copy()
+    n = 500
+    pos = np.repeat(state[None, :, :3] + [1.0, 0.0, 0.0], n, 0)
+    quat = np.repeat(state[None, :, 3:7], n, 0)
+    plan = ctrl.track(pos, quat, physics=False)
+    low, high = arm.joint_range.T
+    assert np.all(plan.q[:, 0] >= low - 1e-12) and np.all(plan.q[:, 0] <= high + 1e-12)
+    assert np.all(np.abs(plan.qd[:, 0]) <= arm.velocity_limits * (1 + 1e-9))

@@ -16,16 +16,21 @@ is built inside it). Optional hooks: ``_after_observe(self)`` (shared per-step q
 ``_reset_task(self)`` (put objects/goal markers into ``self.data`` for
 ``self.context``; called after the home keyframe is loaded, before ``mj_forward``),
 ``_task_obs(self) -> ndarray`` (object poses; shape fixed per task), ``_metrics(self) -> dict``
-(task metrics for ``info``), ``_allowed_contact_geoms(self) -> set[int]`` (geoms the arms may touch
-without the collision penalty, e.g. the pushed box).
+(task metrics for ``info``), ``_allowed_contact_geoms(self) -> set[int]`` (geoms the arms may
+touch without the collision penalty, e.g. the pushed box). Class attributes: ``context_low`` /
+``context_high`` (required), ``context_names``, ``default_episode_duration`` (s),
+``workspace_low`` / ``workspace_high`` (target-position box, m), ``static_task_obs`` (True when
+``_task_obs`` only changes at reset). During ``step`` the measured TCP states are in
+``self._tcp`` (narm, 13: pos, quat, linear and angular velocity) before ``_after_observe``.
 
 Conventions (TASKS.md)
 ----------------------
 Observation, per arm: joint positions (nj), joint velocities (nj), TCP position (3),
 TCP quaternion wxyz (4; its sign puts it in the hemisphere of the home TCP orientation, so it
 is continuous for every orientation within 180° of home), gripper opening (1, arms with a
-gripper); then the task
-observation, then the context vector. ``observation_layout`` maps names to slices.
+gripper); then the task observation, then the context vector. ``observation_layout`` maps
+names (``q``, ``qd``, ``tcp_pos``, ``tcp_quat``, ``gripper`` with the arm prefix, ``task``,
+``context``) to slices.
 
 Action, per arm: 6 pose entries then 1 gripper entry for arms with a gripper (−1 closed … +1
 open, linear in the opening width).

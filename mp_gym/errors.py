@@ -6,6 +6,7 @@ This module is a leaf: it imports nothing, so every sub-package may use it.
 """
 
 __all__ = [
+    "EvaluatorError",
     "MPGymError",
     "NonFiniteStateError",
     "NotImitatedError",
@@ -32,3 +33,7 @@ class PersistenceError(MPGymError, ValueError):
 
 class SimulationDivergedError(MPGymError, RuntimeError):
     """The physics produced non-finite state."""
+
+
+class EvaluatorError(MPGymError, RuntimeError):
+    """An evaluator could not run episodes at all (e.g. the worker factory failed)."""

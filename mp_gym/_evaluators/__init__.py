@@ -1,0 +1,1 @@
+"""Implementation of :mod:`mp_gym.evaluators` (one engine per module)."""

@@ -1,0 +1,142 @@
+"""Shared scheduling of episodes over worker slots (process pool and Ray).
+
+A *backend* owns ``n_slots`` workers, each running one episode at a time; the scheduler
+hands out episodes, retries those whose worker raised or died, and fails (after restarting
+the worker) those that run past the timeout. Knowing which slot runs which episode is what
+makes crashes and hangs attributable to one candidate.
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from mp_gym._evaluators._base import failure_info
+from mp_gym.errors import EvaluatorError
+
+__all__ = ["Backend", "run_on_slots"]
+
+Task = tuple[int, np.ndarray, np.ndarray, int]
+Result = tuple[float, dict[str, Any]]
+
+#: Events a backend reports: (slot, kind, payload) with kind one of these.
+READY, INIT_ERROR, RESULT, DIED = "ready", "init_error", "result", "died"
+_MAX_START_FAILURES = 3
+
+
+class Backend(abc.ABC):
+    """Workers in slots ``0 .. n_slots - 1``; ``status[slot]`` is "starting", "idle" or "busy"."""
+
+    def __init__(self, n_slots: int) -> None:
+        self.n_slots = n_slots
+        self.status: list[str] = ["stopped"] * n_slots
+
+    def ensure_started(self) -> None:
+        for slot in range(self.n_slots):
+            if self.status[slot] == "stopped":
+                self.start(slot)
+
+    @abc.abstractmethod
+    def start(self, slot: int) -> None:
+        """Start a worker in ``slot`` (it reports READY or INIT_ERROR later)."""
+
+    @abc.abstractmethod
+    def submit(self, slot: int, task: Task) -> None:
+        """Send one episode to the idle worker in ``slot``."""
+
+    @abc.abstractmethod
+    def wait(self, timeout: float | None) -> list[tuple[int, str, Any]]:
+        """Events of starting and busy slots, waiting at most ``timeout`` seconds."""
+
+    @abc.abstractmethod
+    def kill(self, slot: int) -> None:
+        """Stop the worker in ``slot`` at once (it may be hanging)."""
+
+    @abc.abstractmethod
+    def shutdown(self) -> None:
+        """Stop every worker."""
+
+
+def run_on_slots(backend: Backend, tasks: list[Task],
+                 finish: Callable[[Result | str, int], tuple[bool, Result | None]],
+                 timeout: float | None) -> list[Result]:
+    """Run ``tasks`` on the backend's slots; results in task order.
+
+    Parameters
+    ----------
+    backend : Backend
+    tasks : list of (index, theta, context, seed)
+    finish : callable
+        ``finish(outcome, attempts) -> (done, result)``, the evaluator's retry policy.
+    timeout : float or None
+        Seconds an episode may run; past it the worker is killed and restarted and the
+        episode fails (it is not retried: a hang usually repeats).
+    """
+    backend.ensure_started()
+    queue = deque(range(len(tasks)))
+    attempts = [0] * len(tasks)
+    results: list[Result | None] = [None] * len(tasks)
+    running: dict[int, tuple[int, float]] = {}
+    start_failures = 0
+    remaining = len(tasks)
+
+    def settle(k: int, outcome: Result | str) -> None:
+        nonlocal remaining
+        done, result = finish(outcome, attempts[k])
+        if done:
+            results[k] = result
+            remaining -= 1
+        else:
+            queue.appendleft(k)
+
+    while remaining:
+        for slot in range(backend.n_slots):
+            if backend.status[slot] == "idle" and queue:
+                k = queue.popleft()
+                attempts[k] += 1
+                backend.submit(slot, tasks[k])
+                backend.status[slot] = "busy"
+                deadline = np.inf if timeout is None else time.monotonic() + timeout
+                running[slot] = (k, deadline)
+        wait = None
+        if running and timeout is not None:
+            wait = max(0.0, min(d for _, d in running.values()) - time.monotonic())
+        for slot, kind, payload in backend.wait(wait):
+            if kind == READY:
+                backend.status[slot] = "idle"
+                start_failures = 0
+            elif kind == RESULT:
+                backend.status[slot] = "idle"
+                k, _ = running.pop(slot)
+                settle(k, payload)
+            elif kind == INIT_ERROR:
+                backend.shutdown()
+                raise EvaluatorError(f"the episode factory failed in a worker: {payload}")
+            elif kind == DIED:
+                was = running.pop(slot, None)
+                if was is None:  # died while starting (or while idle)
+                    start_failures += 1
+                    if start_failures >= _MAX_START_FAILURES:
+                        backend.shutdown()
+                        raise EvaluatorError(
+                            f"workers keep dying while starting ({payload}); giving up")
+                backend.start(slot)
+                if was is not None:
+                    settle(was[0], f"the worker process died ({payload}) while running "
+                                   f"episode {tasks[was[0]][0]}; worker restarted")
+        now = time.monotonic()
+        for slot, (k, deadline) in list(running.items()):
+            if now >= deadline:
+                running.pop(slot)
+                backend.kill(slot)
+                backend.start(slot)
+                results[k] = (float("nan"), failure_info(
+                    f"episode {tasks[k][0]} timed out after {timeout} s (worker hung); "
+                    "worker restarted", attempts[k]))
+                remaining -= 1
+    return results  # type: ignore[return-value]

@@ -1,0 +1,61 @@
+"""Episodes one after the other in the calling process."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from mp_gym._evaluators._base import Episodes, Evaluator, call_episode, format_exception
+from mp_gym.errors import EvaluatorError
+
+__all__ = ["SerialEvaluator"]
+
+
+class SerialEvaluator(Evaluator):
+    """Runs the episodes in the calling process with one worker object.
+
+    Parameters are those of :class:`~mp_gym.evaluators.Evaluator`. An episode that raises is
+    retried ``retries`` times, then marked failed. There is no timeout: a hanging episode
+    hangs the caller (use :class:`~mp_gym.evaluators.ProcessPoolEvaluator` for that).
+
+    Examples
+    --------
+    >>> from mp_gym._toy_tasks import ToyReachTask
+    >>> task = ToyReachTask()
+    >>> evaluator = SerialEvaluator(task, theta_size=task.theta_size)
+    >>> returns, infos = evaluator.evaluate([[0.0] * task.theta_size], [task.context_center])
+    >>> returns.shape, sorted(infos[0])
+    ((1,), ['final_distance', 'is_success'])
+    """
+
+    _episodes: Episodes | None = None
+
+    def _worker(self) -> Episodes:
+        if self._episodes is None:
+            try:
+                self._episodes = self.factory()
+            except Exception as exc:
+                raise EvaluatorError(
+                    f"the episode factory {self.factory!r} failed: {format_exception(exc)}"
+                ) from exc
+        return self._episodes
+
+    def _run(self, tasks: list[tuple[int, np.ndarray, np.ndarray, int]]
+             ) -> list[tuple[float, dict[str, Any]]]:
+        episodes = self._worker()
+        results = []
+        for _, theta, context, seed in tasks:
+            attempts = 0
+            done, result = False, None
+            while not done:
+                attempts += 1
+                done, result = self._finish(call_episode(episodes, theta, context, seed),
+                                            attempts)
+            assert result is not None
+            results.append(result)
+        return results
+
+    def close(self) -> None:
+        """Drop the worker object."""
+        self._episodes = None

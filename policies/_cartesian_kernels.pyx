@@ -21,6 +21,8 @@ from _quaternion cimport (
     q_conj, q_error, q_exp, q_log, q_mul, q_norm, q_normalize_checked, q_rotate, q_slerp,
 )
 
+from _buffers cimport contiguous, data_ptr
+
 cnp.import_array()
 
 EULER = 0
@@ -204,22 +206,22 @@ cdef class PoseDMPKernel:
         """Keep references to the owner's arrays (C-contiguous float64) and their pointers."""
         cdef Py_ssize_t a = self.it.p.n_arms, m = self.it.p.n_weights
         refs = {
-            "alpha_y": _contiguous(alpha_y, (6 * a,)),
-            "beta_y": _contiguous(beta_y, (6 * a,)),
-            "centers": _contiguous(centers, (m,)),
-            "widths": _contiguous(widths, (m,)),
-            "weights": _contiguous(weights, (6 * a, m)),
-            "start_y": _contiguous(start_y, (7 * a,)),
-            "goal_y": _contiguous(goal_y, (7 * a,)),
+            "alpha_y": contiguous(alpha_y, (6 * a,)),
+            "beta_y": contiguous(beta_y, (6 * a,)),
+            "centers": contiguous(centers, (m,)),
+            "widths": contiguous(widths, (m,)),
+            "weights": contiguous(weights, (6 * a, m)),
+            "start_y": contiguous(start_y, (7 * a,)),
+            "goal_y": contiguous(goal_y, (7 * a,)),
         }
         self._refs = refs
-        self.it.p.alpha_y = _ptr(refs["alpha_y"])
-        self.it.p.beta_y = _ptr(refs["beta_y"])
-        self.it.p.centers = _ptr(refs["centers"])
-        self.it.p.widths = _ptr(refs["widths"])
-        self.it.p.weights = _ptr(refs["weights"])
-        self.it.p.start_y = _ptr(refs["start_y"])
-        self.it.p.goal_y = _ptr(refs["goal_y"])
+        self.it.p.alpha_y = data_ptr(refs["alpha_y"])
+        self.it.p.beta_y = data_ptr(refs["beta_y"])
+        self.it.p.centers = data_ptr(refs["centers"])
+        self.it.p.widths = data_ptr(refs["widths"])
+        self.it.p.weights = data_ptr(refs["weights"])
+        self.it.p.start_y = data_ptr(refs["start_y"])
+        self.it.p.goal_y = data_ptr(refs["goal_y"])
         sync_position(&self.it)
 
     def set_scalars(self, double execution_time, double alpha_z, double p_gain,
@@ -253,7 +255,7 @@ cdef class PoseDMPKernel:
         spec = getattr(coupling, "_kernel_spec", None)
         if self.it.p.n_arms == 2 and spec is not None and builtin_pose_coupling(spec[0]) != NULL:
             fn[0] = builtin_pose_coupling(spec[0])
-            ctx[0] = <void*>_ptr(spec[1])
+            ctx[0] = <void*>data_ptr(spec[1])
             return None
         if self.it.p.n_arms == 1:
             adapter = _PythonCoupling(coupling, 3, 3, 3)
@@ -375,13 +377,3 @@ cdef class PoseDMPKernel:
             free(mem)
         return failures
 
-cdef object _contiguous(object array, tuple shape):
-    if not isinstance(array, np.ndarray) or array.dtype != np.float64 \
-            or not array.flags.c_contiguous or array.shape != shape:
-        raise ValueError(f"kernel arrays must be C-contiguous float64 of shape {shape}")
-    return array
-
-
-cdef const double* _ptr(object array):
-    cdef cnp.ndarray a = array
-    return <const double*>cnp.PyArray_DATA(a)

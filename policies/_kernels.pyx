@@ -16,6 +16,8 @@ from _dmp_core cimport (
 )
 from _quaternion cimport q_error, q_integrate
 
+from _buffers cimport contiguous, data_ptr
+
 cnp.import_array()
 
 # integrators
@@ -279,25 +281,25 @@ cdef class DMPKernel:
         cdef Py_ssize_t n = self.p.n_dims
         cdef Py_ssize_t m = self.p.n_weights
         refs = {
-            "alpha_y": _contiguous(alpha_y, (n,)),
-            "beta_y": _contiguous(beta_y, (n,)),
-            "centers": _contiguous(centers, (m,)),
-            "widths": _contiguous(widths, (m,)),
-            "weights": _contiguous(weights, (n, m)),
-            "start_y": _contiguous(start_y, (n,)),
-            "goal_y": _contiguous(goal_y, (n,)),
+            "alpha_y": contiguous(alpha_y, (n,)),
+            "beta_y": contiguous(beta_y, (n,)),
+            "centers": contiguous(centers, (m,)),
+            "widths": contiguous(widths, (m,)),
+            "weights": contiguous(weights, (n, m)),
+            "start_y": contiguous(start_y, (n,)),
+            "goal_y": contiguous(goal_y, (n,)),
         }
-        refs["goal_poly"] = _contiguous(
+        refs["goal_poly"] = contiguous(
             goal_poly if goal_poly is not None else np.zeros((6, n)), (6, n))
         self._refs = refs
-        self.p.alpha_y = _ptr(refs["alpha_y"])
-        self.p.beta_y = _ptr(refs["beta_y"])
-        self.p.centers = _ptr(refs["centers"])
-        self.p.widths = _ptr(refs["widths"])
-        self.p.weights = _ptr(refs["weights"])
-        self.p.start_y = _ptr(refs["start_y"])
-        self.p.goal_y = _ptr(refs["goal_y"])
-        self.p.goal_poly = _ptr(refs["goal_poly"])
+        self.p.alpha_y = data_ptr(refs["alpha_y"])
+        self.p.beta_y = data_ptr(refs["beta_y"])
+        self.p.centers = data_ptr(refs["centers"])
+        self.p.widths = data_ptr(refs["widths"])
+        self.p.weights = data_ptr(refs["weights"])
+        self.p.start_y = data_ptr(refs["start_y"])
+        self.p.goal_y = data_ptr(refs["goal_y"])
+        self.p.goal_poly = data_ptr(refs["goal_poly"])
         self.w.end_valid = 0
 
     def set_scalars(self, double execution_time, double alpha_z, double p_gain,
@@ -335,7 +337,7 @@ cdef class DMPKernel:
         spec = getattr(coupling, "_kernel_spec", None)
         if spec is not None and builtin_coupling(spec[0]) != NULL:
             fn[0] = builtin_coupling(spec[0])
-            ctx[0] = <void*>_ptr(spec[1])
+            ctx[0] = <void*>data_ptr(spec[1])
             return None
         adapter = _PythonCoupling(coupling, self.p.n_dims)
         fn[0] = python_coupling
@@ -443,18 +445,6 @@ cdef class DMPKernel:
         finally:
             free(mem)
         return failures
-
-
-cdef object _contiguous(object array, tuple shape):
-    if not isinstance(array, np.ndarray) or array.dtype != np.float64 \
-            or not array.flags.c_contiguous or array.shape != shape:
-        raise ValueError(f"kernel arrays must be C-contiguous float64 of shape {shape}")
-    return array
-
-
-cdef const double* _ptr(object array):
-    cdef cnp.ndarray a = array
-    return <const double*>cnp.PyArray_DATA(a)
 
 
 # --- state-following DMP (Vidakovic et al. 2019) --------------------------------------------

@@ -18,7 +18,15 @@ import numpy as np
 from mp_gym._checks import check_real, check_vector
 from mp_gym.assets import asset_path
 
-__all__ = ["PANDA_HOME", "RobotConfig", "panda", "robot_from_mjcf", "ur5e_like"]
+__all__ = [
+    "PANDA_HOME",
+    "RobotConfig",
+    "actuator_of_joint",
+    "check_position_servos",
+    "panda",
+    "robot_from_mjcf",
+    "ur5e_like",
+]
 
 PANDA_HOME = (0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 4)
 
@@ -147,15 +155,27 @@ def robot_from_mjcf(
         home_qpos = model.jnt_range[ids].mean(axis=1)
     home = check_vector(home_qpos, "home_qpos", n)
     rest = None if rest_qpos is None else tuple(check_vector(rest_qpos, "rest_qpos", n))
-    if actuator_names is None:
-        actuator_names = [_actuator_of_joint(model, j, path.name) for j in names]
-    acts = tuple(str(a) for a in actuator_names)
     available_acts = [model.actuator(i).name for i in range(model.nu)]
-    for act in (*acts, *([gripper_actuator] if gripper_actuator else [])):
+    if actuator_names is None:
+        found = [actuator_of_joint(model, model.joint(j).id) for j in names]
+        for joint, act in zip(names, found, strict=True):
+            if act < 0:
+                raise ValueError(
+                    f"no actuator drives joint {joint!r} in {path.name}; the controller needs one"
+                )
+        check_position_servos(model, found, path.name)
+        # unnamed actuators are found again by their joint once the scene is compiled
+        named = all(available_acts[a] for a in found)
+        acts = tuple(available_acts[a] for a in found) if named else None
+    else:
+        acts = tuple(str(a) for a in actuator_names)
+    for act in (*(acts or ()), *([gripper_actuator] if gripper_actuator else [])):
         if act not in available_acts:
             raise ValueError(
                 f"actuator {act!r} not found in {path.name}; actuators: {available_acts}"
             )
+    if acts is not None:
+        check_position_servos(model, [available_acts.index(a) for a in acts], path.name)
     return RobotConfig(
         xml_path=str(path),
         joint_names=names,
@@ -170,12 +190,28 @@ def robot_from_mjcf(
     )
 
 
-def _actuator_of_joint(model: mujoco.MjModel, joint: str, file: str) -> str:
-    jid = model.joint(joint).id
+def actuator_of_joint(model: mujoco.MjModel, joint_id: int) -> int:
+    """Id of the first actuator whose transmission is joint ``joint_id``; -1 if none."""
     for i in range(model.nu):
         if (
             model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT
-            and model.actuator_trnid[i, 0] == jid
+            and model.actuator_trnid[i, 0] == joint_id
         ):
-            return model.actuator(i).name
-    raise ValueError(f"no actuator drives joint {joint!r} in {file}; the controller needs one")
+            return i
+    return -1
+
+
+def check_position_servos(model: mujoco.MjModel, actuator_ids: Sequence[int], file: str) -> None:
+    """Raise ``ValueError`` unless every actuator is a position servo (kp > 0, kv >= 0).
+
+    A position servo has force ``kp (ctrl - q) - kv q̇``: gain (kp, 0, 0), bias (0, -kp, -kv).
+    """
+    for i in actuator_ids:
+        kp = model.actuator_gainprm[i, 0]
+        bias = model.actuator_biasprm[i, :3]
+        if not (kp > 0 and bias[0] == 0 and bias[1] == -kp and bias[2] <= 0):
+            name = model.actuator(i).name or f"#{i}"
+            raise ValueError(
+                f"actuator {name!r} in {file} must be a position servo (kp > 0, kv >= 0) for the "
+                f"controller; got gain {model.actuator_gainprm[i, :3]}, bias {bias}"
+            )

@@ -34,7 +34,15 @@ import mujoco
 import numpy as np
 
 from mp_gym._checks import check_positive, check_real, check_vector
-from mp_gym.envs._robots import PANDA_HOME, RobotConfig, panda, robot_from_mjcf, ur5e_like
+from mp_gym.envs._robots import (
+    PANDA_HOME,
+    RobotConfig,
+    actuator_of_joint,
+    check_position_servos,
+    panda,
+    robot_from_mjcf,
+    ur5e_like,
+)
 
 __all__ = [
     "DUAL_ARM_Y",
@@ -293,9 +301,13 @@ def _resolve_arm(model: mujoco.MjModel, pending: _PendingArm) -> ArmInfo:
             raise ValueError(f"{kind} {p + name!r} not found in the compiled scene") from None
 
     joint_ids = np.array([find("joint", j) for j in robot.joint_names])
-    if robot.actuator_names is None:
-        raise ValueError("RobotConfig.actuator_names must be set (use robot_from_mjcf)")
-    act_ids = np.array([find("actuator", a) for a in robot.actuator_names])
+    if robot.actuator_names is None:  # find each joint's actuator (unnamed actuators)
+        act_ids = np.array([actuator_of_joint(model, j) for j in joint_ids])
+        if np.any(act_ids < 0):
+            raise ValueError(f"arm {p!r}: every arm joint needs a position actuator")
+    else:
+        act_ids = np.array([find("actuator", a) for a in robot.actuator_names])
+    check_position_servos(model, act_ids, "the scene")
     kp = model.actuator_gainprm[act_ids, 0].copy()
     kv = -model.actuator_biasprm[act_ids, 2].copy()
     root = robot.root_body or model.body(model.jnt_bodyid[joint_ids[0]]).name[len(p):]

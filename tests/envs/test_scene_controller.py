@@ -177,3 +177,68 @@ def test_reference_respects_joint_limits_without_velocity_spikes() -> None:
     low, high = arm.joint_range.T
     assert np.all(plan.q[:, 0] >= low - 1e-12) and np.all(plan.q[:, 0] <= high + 1e-12)
     assert np.all(np.abs(plan.qd[:, 0]) <= arm.velocity_limits * (1 + 1e-9))
+
+
+ODD_ARM = """
+<mujoco model="odd_arm">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="base" pos="0.05 0 0" quat="0.9 0.1 0 0.2">
+      <geom type="cylinder" size="0.05 0.02"/>
+      <body name="l1" pos="0 0 0.1">
+        <joint name="a1" axis="0.3 0.4 0.866" pos="0.01 0.02 0" ref="0.2" range="-3 3"/>
+        <geom type="capsule" fromto="0 0 0 0 0 0.2" size="0.03"/>
+        <body name="l2" pos="0 0.02 0.2" euler="0.3 -0.2 0.5">
+          <joint name="a2" axis="1 0 0" pos="0 0 0.03" range="-2 2"/>
+          <geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.03"/>
+          <body name="l3" pos="0.2 0 0">
+            <joint name="a3" axis="0 1 0" range="-2 2"/>
+            <geom type="capsule" fromto="0 0 0 0 0 0.15" size="0.02"/>
+            <site name="tip" pos="0.01 0.02 0.15" euler="0.1 0.2 0.3"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <position joint="a1" kp="100" kv="10"/>
+    <position joint="a2" kp="100" kv="10"/>
+    <position joint="a3" kp="100" kv="10"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def test_bring_your_own_robot_with_general_axes_anchors_and_refs(tmp_path) -> None:
+    """Kernel FK/Jacobian on a chain with tilted axes, joint anchors and refs."""
+    path = tmp_path / "odd_arm.xml"
+    path.write_text(ODD_ARM)
+    robot = robot_from_mjcf(path, ["a1", "a2", "a3"], "tip", home_qpos=[0.2, 0.1, -0.1])
+    builder = SceneBuilder(table=False)
+    builder.add_arm(robot, pos=(0.1, -0.2, 0.3), yaw=0.7)
+    scene = builder.compile()
+    data = mujoco.MjData(scene.model)
+    ctrl = CartesianController(scene.model, data, scene.arms)
+    arm = scene.arms[0]
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = rng.uniform(arm.joint_range[:, 0], arm.joint_range[:, 1])
+        pos, quat, jac = ctrl.forward_kinematics(0, q)
+        data.qpos[arm.qpos_adr] = q
+        mujoco.mj_kinematics(scene.model, data)
+        mujoco.mj_comPos(scene.model, data)
+        np.testing.assert_allclose(pos, data.site_xpos[arm.site_id], atol=1e-12)
+        expected = np.zeros(4)
+        mujoco.mju_mat2Quat(expected, data.site_xmat[arm.site_id])
+        np.testing.assert_allclose(quat, expected * np.sign(expected[0]), atol=1e-12)
+        jp, jr = np.zeros((3, scene.model.nv)), np.zeros((3, scene.model.nv))
+        mujoco.mj_jacSite(scene.model, data, jp, jr, arm.site_id)
+        np.testing.assert_allclose(jac, np.vstack([jp, jr])[:, arm.dof_adr], atol=1e-12)
+
+
+def test_bring_your_own_robot_needs_position_servos(tmp_path) -> None:
+    path = tmp_path / "motor_arm.xml"
+    servo = '<position joint="a3" kp="100" kv="10"/>'
+    path.write_text(ODD_ARM.replace(servo, '<motor joint="a3"/>'))
+    with pytest.raises(ValueError, match="position servo"):
+        robot_from_mjcf(path, ["a1", "a2", "a3"], "tip")

@@ -11,6 +11,10 @@ Per arm and physics step (TASKS.md, "Default controller"):
 with :math:`K = 0.5/\\Delta t`, :math:`\\lambda = 0.01`, :math:`k_n = 2\\,s^{-1}`; the pose error
 :math:`(e_p, e_o)` is taken between the desired pose and the forward kinematics of the reference
 :math:`q_{ref}` (not the measured state), :math:`e_o = \\log(R_d R^\\top)` as a rotation vector.
+Discrete time: the error uses the desired pose at the start of the physics step and the
+feed-forward twist the one over the step, so in steady state FK(q_ref) lands exactly on the
+desired pose at its end (taking the error at the end instead leads the reference by one sample,
+v·Δt ≈ 0.8 mm at 0.4 m/s).
 :math:`\\dot q` is scaled uniformly to respect the joint velocity limits, integrated, clamped to
 the joint ranges minus ``limit_margin``, and the servos receive
 ``ctrl = q_ref + (kv/kp) q̇`` (velocity feed-forward cancels the servo lag).

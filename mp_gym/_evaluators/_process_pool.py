@@ -52,6 +52,11 @@ class _ProcessBackend(Backend):
         super().__init__(n_slots)
         self.factory = factory
         self.context = mp.get_context(start_method)
+        if start_method == "forkserver":
+            # The fork server imports these once; every worker (and every restart after a
+            # crash or a hang) then forks with them loaded. Only the first server uses it.
+            module = getattr(factory, "__module__", None) or type(factory).__module__
+            self.context.set_forkserver_preload([__name__, module])
         self.processes: list[Any] = [None] * n_slots
         self.conns: list[Connection | None] = [None] * n_slots
 

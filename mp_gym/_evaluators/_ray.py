@@ -27,6 +27,12 @@ def _import_ray() -> Any:
     return ray
 
 
+def _last_line(exc: BaseException) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    text = f"{type(exc).__name__}: {lines[-1] if lines else ''}"
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
 class _EpisodeActor:
     """Body of the Ray actor: builds the episodes once, reports a factory error on ``ready``."""
 
@@ -78,7 +84,7 @@ class _RayBackend(Backend):
                 value = self.ray.get(ref)
             except self.ray.exceptions.RayActorError as exc:
                 self._forget(slot)
-                events.append((slot, DIED, f"Ray actor died: {type(exc).__name__}"))
+                events.append((slot, DIED, f"Ray actor died: {_last_line(exc)}"))
                 continue
             if self.status[slot] == "starting":
                 events.append((slot, *value))

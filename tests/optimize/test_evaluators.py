@@ -123,7 +123,7 @@ def test_pool_survives_raising_crashing_and_hanging_workers(tmp_path):
 def test_a_factory_that_fails_raises_a_clear_error(engine):
     kwargs = {} if engine is SerialEvaluator else {"n_workers": 1}
     evaluator = engine(failing_factory, **kwargs)
-    with pytest.raises(EvaluatorError, match="FileNotFoundError: model.xml not found"):
+    with pytest.raises(EvaluatorError, match=r"FileNotFoundError: model\.xml not found"):
         evaluator.evaluate(*_batch(2)[:2])
     evaluator.close()
 

@@ -71,9 +71,9 @@ import mp_gym
 from mp_gym.policies import DMP
 assert 'site-packages' in mp_gym.__file__, mp_gym.__file__
 T = np.linspace(0, 1, 101)
-Y = np.column_stack([T ** 2, np.sin(T)])
+Y = np.column_stack([T ** 2 * (3 - 2 * T), np.sin(np.pi * T) ** 2])  # at rest at both ends
 _, Y2 = DMP(2, n_weights_per_dim=20).imitate(T, Y).open_loop()
-assert abs(Y2[-1] - Y[-1]).max() < 1e-2
+assert abs(Y2 - Y).max() < 1e-2, abs(Y2 - Y).max()  # 20 RBFs reproduce it to ~1e-3
 print("wheel ok", len(sys.argv) - 1, "modules")
 """
 

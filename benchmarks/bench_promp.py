@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import time
@@ -121,6 +122,7 @@ def main() -> int:
               "(pip install movement-primitives==0.9.1)")
     repeats = 3 if args.quick else 7
     results: dict[str, object] = {"quick": args.quick, "python": platform.python_version(),
+                                  "load_average_before": list(os.getloadavg()),
                                   "n_demos": N_DEMOS, "n_steps": N_STEPS,
                                   "n_weights_per_dim": N_WEIGHTS, "cases": {}}
     rows: list = []
@@ -135,6 +137,10 @@ def main() -> int:
         if "max_abs_diff_mean" in case:
             print(f"{key}: max |mean diff| = {case['max_abs_diff_mean']:.2e}, max |cov diff| = "
                   f"{case['max_abs_diff_cov']:.2e} (max |cov| = {case['max_abs_cov']:.2e})")
+    results["load_average_after"] = list(os.getloadavg())
+    print("load average after the run (1, 5, 15 min): "
+          + ", ".join(f"{v:.2f}" for v in results["load_average_after"])  # type: ignore[union-attr]
+          + " on", os.cpu_count(), "cores (other processes slow both libraries)")
     out = Path(__file__).resolve().parent / "results" / "bench_promp.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")

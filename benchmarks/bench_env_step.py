@@ -85,12 +85,14 @@ def measure(env_id: str, n_steps: int, repeats: int, *, unwrapped: bool = True) 
             raw_times.append(raw)
     env.close()
     step, raw = statistics.median(step_times), statistics.median(raw_times)
+    paired = statistics.median(s / r for s, r in zip(step_times, raw_times, strict=True))
     return {
         "env": env_id if unwrapped else f"{env_id} (gym.make wrappers)",
         "frame_skip": _physics(env)[2],
         "step_us": round(step * 1e6, 2),
         "raw_physics_us": round(raw * 1e6, 2),
         "ratio": round(step / raw, 3),
+        "ratio_median_of_pairs": round(paired, 3),  # robust to load changes between repeats
         "steps_per_s": round(1.0 / step),
     }
 

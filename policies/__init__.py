@@ -5,9 +5,10 @@ imports; see ``docs/compatibility.md`` for the deliberate differences. This pack
 only numpy, scipy and pytransform3d (never mujoco, gymnasium, torch or cma).
 """
 
-# --- canonical system, forcing term, DMP family (issue: DMP core) ---
 from mp_gym.policies._base import DMP_STEP_FUNCTIONS
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
+from mp_gym.policies._cartesian_dmp import CartesianDMP
+from mp_gym.policies._contextual_promp import ContextualProMP
 from mp_gym.policies._coupling import (
     CouplingTermObstacleAvoidance2D,
     CouplingTermObstacleAvoidance3D,
@@ -17,46 +18,6 @@ from mp_gym.policies._coupling import (
     obstacle_avoidance_acceleration_3d,
 )
 from mp_gym.policies._data import generate_1d_trajectory_distribution
-from mp_gym.policies._dmp import DMP
-from mp_gym.policies._dmp_family import quintic_goal_coefficients
-from mp_gym.policies._dmp_with_final_velocity import DMPWithFinalVelocity
-from mp_gym.policies._forcing_term import ForcingTerm
-from mp_gym.policies._imitation import ridge_regression
-from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
-from mp_gym.policies._parameters import PARAMETER_PARTS, ParameterSpace, PrimitiveConfig
-from mp_gym.policies._spring_damper import SpringDamper, SpringDamperOrientation
-from mp_gym.policies._state_following_dmp import StateFollowingDMP
-from mp_gym.policies._time_grid import time_grid
-
-__all__ = [
-    "DMP",
-    "DMP_STEP_FUNCTIONS",
-    "PARAMETER_PARTS",
-    "CouplingTermObstacleAvoidance2D",
-    "CouplingTermObstacleAvoidance3D",
-    "CouplingTermPos1DToPos1D",
-    "CouplingTermPos3DToPos3D",
-    "DMPWithFinalVelocity",
-    "ForcingTerm",
-    "MinimumJerkTrajectory",
-    "ParameterSpace",
-    "PrimitiveConfig",
-    "SpringDamper",
-    "SpringDamperOrientation",
-    "StateFollowingDMP",
-    "canonical_system_alpha",
-    "generate_1d_trajectory_distribution",
-    "generate_minimum_jerk",
-    "obstacle_avoidance_acceleration_2d",
-    "obstacle_avoidance_acceleration_3d",
-    "phase",
-    "quintic_goal_coefficients",
-    "ridge_regression",
-    "time_grid",
-]
-
-# --- Cartesian and dual Cartesian DMPs, pose toolkit (issue: Cartesian DMPs) ---
-from mp_gym.policies._cartesian_dmp import CartesianDMP
 from mp_gym.policies._demo_preprocessing import (
     align_demonstrations,
     make_quaternions_continuous,
@@ -64,11 +25,30 @@ from mp_gym.policies._demo_preprocessing import (
     smooth_poses,
     trim_still_segments,
 )
+from mp_gym.policies._dmp import DMP
+from mp_gym.policies._dmp_family import quintic_goal_coefficients
+from mp_gym.policies._dmp_with_final_velocity import DMPWithFinalVelocity
 from mp_gym.policies._dual_cartesian_dmp import DualCartesianDMP
 from mp_gym.policies._dual_coupling import (
     CouplingTermDualCartesianDistance,
     CouplingTermDualCartesianPose,
     CouplingTermDualCartesianTrajectory,
+)
+from mp_gym.policies._forcing_term import ForcingTerm
+from mp_gym.policies._gmm import GaussianMixture
+from mp_gym.policies._imitation import ridge_regression
+from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
+from mp_gym.policies._parameters import PARAMETER_PARTS, ParameterSpace, PrimitiveConfig
+from mp_gym.policies._persistence import (
+    Persistent,
+    from_dict,
+    read_json,
+    read_pickle,
+    read_yaml,
+    register_persistent,
+    write_json,
+    write_pickle,
+    write_yaml,
 )
 from mp_gym.policies._pose import (
     angular_velocities,
@@ -81,52 +61,73 @@ from mp_gym.policies._pose import (
     transforms_to_poses,
 )
 from mp_gym.policies._pose_dmp import CARTESIAN_STEP_FUNCTIONS
+from mp_gym.policies._prodmp import ProDMP
+from mp_gym.policies._promp import ProMP
+from mp_gym.policies._promp_tools import blend_promps, via_points
+from mp_gym.policies._spring_damper import SpringDamper, SpringDamperOrientation
+from mp_gym.policies._state_following_dmp import StateFollowingDMP
+from mp_gym.policies._state_space import StateDistribution, propagate_weight_distribution
+from mp_gym.policies._time_grid import time_grid
 
-__all__ += [  # Cartesian and dual Cartesian DMPs, pose toolkit
+__all__ = [
     "CARTESIAN_STEP_FUNCTIONS",
+    "DMP",
+    "DMP_STEP_FUNCTIONS",
+    "PARAMETER_PARTS",
     "CartesianDMP",
+    "ContextualProMP",
     "CouplingTermDualCartesianDistance",
     "CouplingTermDualCartesianPose",
     "CouplingTermDualCartesianTrajectory",
+    "CouplingTermObstacleAvoidance2D",
+    "CouplingTermObstacleAvoidance3D",
+    "CouplingTermPos1DToPos1D",
+    "CouplingTermPos3DToPos3D",
+    "DMPWithFinalVelocity",
     "DualCartesianDMP",
+    "ForcingTerm",
+    "GaussianMixture",
+    "MinimumJerkTrajectory",
+    "ParameterSpace",
+    "Persistent",
+    "PrimitiveConfig",
+    "ProDMP",
+    "ProMP",
+    "SpringDamper",
+    "SpringDamperOrientation",
+    "StateDistribution",
+    "StateFollowingDMP",
     "align_demonstrations",
     "angular_velocities",
+    "blend_promps",
+    "canonical_system_alpha",
+    "from_dict",
+    "generate_1d_trajectory_distribution",
+    "generate_minimum_jerk",
     "make_quaternions_continuous",
     "minimum_jerk_pose_trajectory",
     "object_frame_grasp_trajectories",
+    "obstacle_avoidance_acceleration_2d",
+    "obstacle_avoidance_acceleration_3d",
     "panel_grasp_poses",
     "panel_rotation_demo",
+    "phase",
     "poses_to_transforms",
+    "propagate_weight_distribution",
+    "quintic_goal_coefficients",
+    "read_json",
+    "read_pickle",
+    "read_yaml",
+    "register_persistent",
     "relative_pose",
     "resample_poses",
+    "ridge_regression",
     "smooth_poses",
+    "time_grid",
     "transforms_to_poses",
     "trim_still_segments",
-]
-
-# --- ProMP, contextual ProMP, ProDMP, persistence (issue: ProMP) ---
-from ._contextual_promp import ContextualProMP
-from ._gmm import GaussianMixture
-from ._persistence import (
-    Persistent,
-    from_dict,
-    read_json,
-    read_pickle,
-    read_yaml,
-    register_persistent,
-    write_json,
-    write_pickle,
-    write_yaml,
-)
-from ._prodmp import ProDMP
-from ._promp import ProMP
-from ._promp_tools import blend_promps, via_points
-from ._state_space import StateDistribution, propagate_weight_distribution
-
-__all__ += [  # ProMP, contextual ProMP, ProDMP, persistence
-    "Persistent", "ProMP", "blend_promps", "from_dict", "read_json", "read_pickle",
-    "read_yaml", "register_persistent", "via_points", "write_json", "write_pickle",
+    "via_points",
+    "write_json",
+    "write_pickle",
     "write_yaml",
 ]
-__all__ += ["ContextualProMP", "GaussianMixture", "ProDMP", "StateDistribution",
-            "propagate_weight_distribution"]

@@ -25,7 +25,7 @@ class _FaultyEpisodes:
     def run(self, theta: np.ndarray, context: np.ndarray, seed: int
             ) -> tuple[float, dict[str, Any]]:
         spec = self.spec
-        if seed in spec.raise_on:
+        if spec.raise_always or seed in spec.raise_on or theta[0] > spec.raise_above:
             raise ValueError(f"injected failure for seed {seed}")
         if seed in spec.flaky_on:  # fails on the first attempt only (marker file per seed)
             marker = Path(spec.marker_dir) / f"seed-{seed}"
@@ -52,6 +52,8 @@ class FaultyTask:
     hang_on: frozenset[int] = frozenset()
     nan_on: frozenset[int] = frozenset()
     marker_dir: str = ""
+    raise_always: bool = False
+    raise_above: float = float("inf")  # raise when theta[0] exceeds it
 
     def __call__(self) -> _FaultyEpisodes:
         return _FaultyEpisodes(self)

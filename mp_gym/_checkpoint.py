@@ -1,0 +1,85 @@
+"""Atomic files and the optimisation checkpoint format.
+
+Checkpoints are pickles (they hold pycma's ``CMAEvolutionStrategy`` as it is): they are
+trusted local files written by mp_gym itself, never a format to exchange. Loading an
+untrusted pickle can run arbitrary code.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from mp_gym.errors import PersistenceError
+
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "atomic_write_bytes", "load_checkpoint",
+           "save_checkpoint", "write_json"]
+
+CHECKPOINT_FORMAT = "mp_gym.optimize.checkpoint"
+CHECKPOINT_VERSION = 1
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` so that a reader sees the old or the new file, never half.
+
+    The bytes go to a temporary file in the same folder, are flushed to disk and then
+    renamed over ``path`` with :func:`os.replace` (atomic on POSIX and Windows).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as file:
+            file.write(data)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: str | os.PathLike[str], document: dict[str, Any]) -> None:
+    """Write a JSON document atomically (floats keep their exact ``repr``)."""
+    atomic_write_bytes(path, (json.dumps(document, indent=1) + "\n").encode())
+
+
+def save_checkpoint(path: str | os.PathLike[str], task_id: str, state: dict[str, Any]) -> None:
+    """Write ``state`` with the format name, version and task id, atomically."""
+    document = {"format": CHECKPOINT_FORMAT, "format_version": CHECKPOINT_VERSION,
+                "task_id": task_id, **state}
+    atomic_write_bytes(path, pickle.dumps(document, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def load_checkpoint(path: str | os.PathLike[str], task_id: str) -> dict[str, Any]:
+    """Read a checkpoint written by :func:`save_checkpoint` for ``task_id``.
+
+    Raises
+    ------
+    PersistenceError
+        The file is not an mp_gym checkpoint, has another format version or belongs to
+        another task.
+    """
+    try:
+        with open(path, "rb") as file:
+            document = pickle.load(file)
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError,
+            TypeError) as exc:
+        raise PersistenceError(f"{os.fspath(path)!r} is not a readable optimisation checkpoint "
+                               f"({type(exc).__name__}: {exc})") from exc
+    if not isinstance(document, dict) or document.get("format") != CHECKPOINT_FORMAT:
+        raise PersistenceError(f"{os.fspath(path)!r} is not an mp_gym optimisation checkpoint")
+    version = document.get("format_version")
+    if version != CHECKPOINT_VERSION:
+        raise PersistenceError(
+            f"checkpoint {os.fspath(path)!r} has format version {version!r}; this mp_gym "
+            f"reads version {CHECKPOINT_VERSION} (start a new run without resume)")
+    if document.get("task_id") != task_id:
+        raise PersistenceError(
+            f"checkpoint {os.fspath(path)!r} belongs to task {document.get('task_id')!r}, "
+            f"not to {task_id!r}; use another checkpoint path or the matching task")
+    return document

@@ -1,0 +1,367 @@
+"""CMA-ES refinement of a primitive's parameter vector θ (pycma's ask/tell loop).
+
+θ = 0 is the imitated primitive; CMA-ES searches in normalised units ``x = θ / s`` with
+``s = (upper - lower) / 2`` so one ``sigma0`` fits weights, goal offsets and durations. Each
+candidate runs on one context or on a batch of contexts sampled per generation (the same
+contexts and seeds for every candidate of a generation) and scores its mean return.
+
+Runs are deterministic given ``seed``: pycma's random numbers live in a private copy of
+NumPy's global random state (swapped in around ``ask``/``tell``), contexts and episode seeds
+come from a ``numpy.random.Generator``; both are saved in the checkpoints, so a run killed at
+any moment and resumed reaches bit for bit the result of an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from mp_gym._checkpoint import load_checkpoint, save_checkpoint, write_json
+from mp_gym._checks import check_array, check_int, check_positive, check_real
+from mp_gym.errors import PersistenceError
+
+__all__ = ["GenerationStats", "OptimizeResult", "optimize"]
+
+ContextSource = Callable[[np.random.Generator, int], npt.ArrayLike] | npt.ArrayLike
+_RESUME_KEYS = ("seed", "popsize", "sigma0", "n_contexts", "theta_size", "lower", "upper",
+                "theta0")
+
+
+class GenerationStats(NamedTuple):
+    """Statistics of one generation (returns are means over the candidate's contexts)."""
+
+    generation: int
+    n_episodes: int
+    best_return: float
+    mean_return: float
+    best_so_far_return: float
+    best_success_rate: float
+    mean_success_rate: float
+    sigma: float
+    n_failed: int
+
+
+class OptimizeResult(NamedTuple):
+    """Result of :func:`optimize`.
+
+    Attributes
+    ----------
+    theta : array, shape (theta_size,)
+        Best candidate seen: highest success rate, ties broken by mean return.
+    mean_theta : array, shape (theta_size,)
+        Mean of the final search distribution (often the better choice over many contexts).
+    best_return, best_success_rate : float
+        Of ``theta``, on the contexts of its generation.
+    n_episodes, n_generations : int
+    stop_reason : str
+        "budget", "success", "stagnation", "all candidates failed" or "cma:<criterion>".
+    history : list of GenerationStats
+    """
+
+    theta: np.ndarray
+    mean_theta: np.ndarray
+    best_return: float
+    best_success_rate: float
+    n_episodes: int
+    n_generations: int
+    stop_reason: str
+    history: list[GenerationStats]
+
+
+@contextmanager
+def _cma_random(state: dict[str, Any]) -> Iterator[None]:
+    """Run pycma on its own copy of NumPy's global random state (``state["numpy"]``)."""
+    # pycma draws from the legacy global RandomState; hence the legacy calls here.
+    outer = np.random.get_state()  # noqa: NPY002
+    if state.get("numpy") is not None:
+        np.random.set_state(state["numpy"])  # noqa: NPY002
+    try:
+        yield
+    finally:
+        state["numpy"] = np.random.get_state()  # noqa: NPY002
+        np.random.set_state(outer)  # noqa: NPY002
+
+
+def _costs(mean_returns: np.ndarray) -> np.ndarray:
+    """The one place where returns become costs: cost = -return; failed candidates last."""
+    costs = -mean_returns
+    failed = ~np.isfinite(costs)
+    if failed.any():
+        costs[failed] = costs[~failed].max() + 1.0
+    return costs
+
+
+def _context_source(contexts: ContextSource, n_contexts: int | None
+                    ) -> tuple[Callable[[np.random.Generator], np.ndarray], int]:
+    if callable(contexts):
+        n = 1 if n_contexts is None else check_int(n_contexts, "n_contexts", minimum=1)
+        return (lambda rng: np.asarray(contexts(rng, n), dtype=float)), n
+    fixed = check_array(contexts, "contexts", ndim=2, hint="(n_contexts, context_size)")
+    if fixed.shape[0] == 0:
+        raise ValueError("`contexts` must hold at least one context")
+    if n_contexts is not None and n_contexts != fixed.shape[0]:
+        raise ValueError(f"`n_contexts` ({n_contexts}) must match the {fixed.shape[0]} "
+                         "fixed contexts (or be None)")
+    return (lambda rng: fixed), fixed.shape[0]
+
+
+def _new_state(config: dict[str, Any], lower_x: np.ndarray, upper_x: np.ndarray,
+               x0: np.ndarray) -> dict[str, Any]:
+    import cma
+
+    state: dict[str, Any] = {"numpy": None}
+    options = {"seed": 1 + int(np.random.SeedSequence(config["seed"]).generate_state(1)[0]
+                               % 2**30),  # pycma seeds from the clock for seed 0
+               "verb_log": 0, "verb_disp": 0, "bounds": [lower_x.tolist(), upper_x.tolist()]}
+    if config["popsize"] is not None:
+        options["popsize"] = config["popsize"]
+    with _cma_random(state):
+        state["es"] = cma.CMAEvolutionStrategy(x0.tolist(), config["sigma0"], options)
+    state.update(rng=np.random.default_rng(config["seed"]), history=[], n_episodes=0,
+                 best=None, stop_reason=None, since_improvement=0)
+    return state
+
+
+def _save(path: Path, task_id: str, config: dict[str, Any], state: dict[str, Any]) -> None:
+    with _cma_random(state):  # pickled with its random state swapped in (see module doc)
+        es_bytes = pickle.dumps(state["es"])
+    save_checkpoint(path, task_id, {
+        "config": config, "es": es_bytes, "numpy": state["numpy"],
+        "rng": state["rng"].bit_generator.state,
+        "history": [stats._asdict() for stats in state["history"]],
+        **{k: state[k] for k in ("n_episodes", "best", "stop_reason", "since_improvement")}})
+
+
+def _resume(path: Path, task_id: str, config: dict[str, Any]) -> dict[str, Any]:
+    document = load_checkpoint(path, task_id)
+    old = document["config"]
+    changed = [k for k in _RESUME_KEYS if old.get(k) != config[k]]
+    if changed:
+        raise PersistenceError(
+            f"checkpoint {os.fspath(path)!r} was written with other settings "
+            f"({', '.join(f'{k}: {old.get(k)!r} != {config[k]!r}' for k in changed)}); "
+            "resume with the same settings or start a new run")
+    rng = np.random.default_rng()
+    rng.bit_generator.state = document["rng"]
+    state = {k: document[k] for k in ("numpy", "history", "n_episodes", "best", "stop_reason",
+                                      "since_improvement")}
+    state.update(es=pickle.loads(document["es"]), rng=rng)
+    state["history"] = [GenerationStats(**h) for h in state["history"]]
+    return state
+
+
+def _stop_reason(state: dict[str, Any], config: dict[str, Any], episodes_per_gen: int
+                 ) -> str | None:
+    best = state["best"]
+    if (config["target_success"] is not None and best is not None
+            and best["success_rate"] >= config["target_success"]):
+        return "success"
+    if state["n_episodes"] + episodes_per_gen > config["budget"]:
+        return "budget"
+    if config["patience"] is not None and state["since_improvement"] >= config["patience"]:
+        return "stagnation"
+    with _cma_random(state):
+        stop = state["es"].stop()
+    return f"cma:{','.join(sorted(stop))}" if stop else None
+
+
+def _generation(evaluator: Any, state: dict[str, Any], scale: np.ndarray,
+                sample: Callable[[np.random.Generator], np.ndarray], n_contexts: int,
+                config: dict[str, Any]) -> GenerationStats | None:
+    es, rng = state["es"], state["rng"]
+    with _cma_random(state):
+        X = np.array(es.ask())
+    thetas = np.clip(X * scale, config["lower"], config["upper"])  # rounding of x * s
+    contexts = sample(rng)
+    seeds = rng.integers(0, 2**31 - 1, size=n_contexts)
+    popsize = X.shape[0]
+    returns, infos = evaluator.evaluate(np.repeat(thetas, n_contexts, axis=0),
+                                        np.tile(contexts, (popsize, 1)), np.tile(seeds, popsize))
+    returns = returns.reshape(popsize, n_contexts)
+    success = np.array([bool(info.get("is_success", False)) for info in infos],
+                       dtype=float).reshape(popsize, n_contexts).mean(axis=1)
+    mean_returns = returns.mean(axis=1)  # NaN when one of its episodes failed
+    state["n_episodes"] += returns.size
+    ok = np.isfinite(mean_returns)
+    if not ok.any():
+        return None
+    with _cma_random(state):
+        es.tell(list(X), _costs(mean_returns.copy()).tolist())
+    key = np.where(ok, success, -1.0), np.where(ok, mean_returns, -np.inf)
+    i = int(np.lexsort((key[1], key[0]))[-1])
+    best = state["best"]
+    if best is None or (success[i], mean_returns[i]) > (best["success_rate"], best["return"]):
+        improved = best is None or mean_returns[i] > best["return"] + config["min_improvement"] \
+            or success[i] > best["success_rate"]
+        state["best"] = {"theta": thetas[i].tolist(), "return": float(mean_returns[i]),
+                         "success_rate": float(success[i]), "generation": len(state["history"])}
+        state["since_improvement"] = 0 if improved else state["since_improvement"] + 1
+    else:
+        state["since_improvement"] += 1
+    return GenerationStats(
+        generation=len(state["history"]), n_episodes=state["n_episodes"],
+        best_return=float(mean_returns[ok].max()), mean_return=float(mean_returns[ok].mean()),
+        best_so_far_return=state["best"]["return"], best_success_rate=float(success[i]),
+        mean_success_rate=float(success[ok].mean()), sigma=float(es.sigma),
+        n_failed=int((~ok).sum()))
+
+
+def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int = 1000,
+             n_contexts: int | None = None, sigma0: float = 0.3, popsize: int | None = None,
+             seed: int = 0, target_success: float | None = None, patience: int | None = 30,
+             min_improvement: float = 1e-9, theta0: npt.ArrayLike | None = None,
+             task_id: str = "task", checkpoint_path: str | os.PathLike[str] | None = None,
+             checkpoint_every: int = 5, resume: bool = False,
+             results_path: str | os.PathLike[str] | None = None,
+             plot_path: str | os.PathLike[str] | None = None, progress: bool | None = None,
+             callback: Callable[[GenerationStats], Any] | None = None) -> OptimizeResult:
+    """Refine θ with CMA-ES, starting at θ = 0 (the imitation).
+
+    Parameters
+    ----------
+    evaluator : Evaluator
+        Runs the episodes (see :mod:`mp_gym.evaluators`).
+    space : ParameterSpace-like
+        Has ``size`` and finite ``lower``, ``upper`` of shape (size,), with lower ≤ 0 ≤ upper.
+    contexts : callable or array-like, shape (n_fixed, context_size)
+        ``contexts(rng, n) -> (n, context_size)`` samples ``n_contexts`` contexts per
+        generation; an array is a fixed set on which every candidate runs (one row: the
+        per-context refinement).
+    budget : int
+        Maximum number of episodes; a generation that would exceed it is not started.
+    n_contexts : int, optional
+        Contexts per candidate when ``contexts`` is callable (default 1).
+    sigma0 : float
+        Initial step size in normalised units (θ / half-width of the bounds).
+    popsize : int, optional
+        Candidates per generation; default pycma's ``4 + floor(3 ln n)``.
+    seed : int
+        Seeds pycma, the context sampler and the episode seeds.
+    target_success : float, optional
+        Stop when the best candidate's success rate (``info["is_success"]``) reaches it.
+    patience : int, optional
+        Stop after this many generations without improvement (None: never).
+    min_improvement : float
+        Return improvement that counts for ``patience``.
+    theta0 : array-like, shape (size,), optional
+        Start of the search instead of θ = 0.
+    task_id : str
+        Stored in checkpoints and results; a checkpoint of another task is refused.
+    checkpoint_path : path, optional
+        Pickle checkpoint, written atomically every ``checkpoint_every`` generations and at
+        the end (trusted local files; see :mod:`mp_gym._checkpoint`).
+    resume : bool
+        Continue from ``checkpoint_path`` if it exists (same settings required).
+    results_path, plot_path : path, optional
+        Results JSON (config, best θ, per-generation stats) and learning-curve PNG.
+    progress : bool, optional
+        tqdm progress bar over episodes; default on when stderr is a terminal.
+    callback : callable, optional
+        Called with each generation's :class:`GenerationStats`.
+
+    Returns
+    -------
+    OptimizeResult
+    """
+    theta_size = check_int(space.size, "space.size", minimum=1)
+    lower = check_array(space.lower, "space.lower", (theta_size,))
+    upper = check_array(space.upper, "space.upper", (theta_size,))
+    if np.any(lower >= upper):
+        raise ValueError("`space.lower` must be < `space.upper` in every entry")
+    theta0 = np.zeros(theta_size) if theta0 is None else check_array(theta0, "theta0",
+                                                                     (theta_size,))
+    if np.any(theta0 < lower) or np.any(theta0 > upper):
+        raise ValueError("`theta0` (default θ = 0, the imitation) must lie inside the bounds")
+    sample, n_contexts = _context_source(contexts, n_contexts)
+    config = {
+        "task_id": str(task_id), "seed": check_int(seed, "seed", minimum=0),
+        "budget": check_int(budget, "budget", minimum=1),
+        "popsize": None if popsize is None else check_int(popsize, "popsize", minimum=2),
+        "sigma0": check_positive(sigma0, "sigma0"), "n_contexts": n_contexts,
+        "target_success": None if target_success is None else check_real(
+            target_success, "target_success"),
+        "patience": None if patience is None else check_int(patience, "patience", minimum=1),
+        "min_improvement": check_positive(min_improvement, "min_improvement", allow_zero=True),
+        "theta_size": theta_size, "lower": lower.tolist(), "upper": upper.tolist(),
+        "theta0": theta0.tolist(), "evaluator": type(evaluator).__name__}
+    checkpoint_every = check_int(checkpoint_every, "checkpoint_every", minimum=1)
+    scale = (upper - lower) / 2.0
+    checkpoint = None if checkpoint_path is None else Path(checkpoint_path)
+    if resume and checkpoint is not None and checkpoint.exists():
+        state = _resume(checkpoint, config["task_id"], config)
+    else:
+        state = _new_state(config, lower / scale, upper / scale, theta0 / scale)
+    popsize_actual = state["es"].popsize
+    per_generation = popsize_actual * n_contexts
+    if per_generation > config["budget"] and not state["history"]:
+        raise ValueError(f"`budget` ({budget}) is below one generation ({popsize_actual} "
+                         f"candidates × {n_contexts} contexts = {per_generation} episodes)")
+    started = time.monotonic()
+    from tqdm.auto import tqdm
+
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    with tqdm(total=config["budget"], initial=state["n_episodes"], unit="episode",
+              disable=not show, leave=False) as bar:
+        while state["stop_reason"] is None:
+            state["stop_reason"] = _stop_reason(state, config, per_generation)
+            if state["stop_reason"] is not None:
+                break
+            stats = _generation(evaluator, state, scale, sample, n_contexts, config)
+            if stats is None:
+                state["stop_reason"] = "all candidates failed"
+                break
+            state["history"].append(stats)
+            bar.update(per_generation)
+            bar.set_postfix(best=f"{stats.best_so_far_return:.4g}",
+                            success=f"{state['best']['success_rate']:.0%}")
+            if callback is not None:
+                callback(stats)
+            if checkpoint is not None and len(state["history"]) % checkpoint_every == 0:
+                _save(checkpoint, config["task_id"], config, state)
+    if checkpoint is not None:
+        _save(checkpoint, config["task_id"], config, state)
+    result = _result(state, scale)
+    if results_path is not None:
+        write_json(results_path, _results_document(config, result, popsize_actual,
+                                                   time.monotonic() - started))
+    if plot_path is not None:
+        from mp_gym._learning_curve import save_learning_curve
+
+        save_learning_curve(result.history, plot_path, title=config["task_id"])
+    return result
+
+
+def _result(state: dict[str, Any], scale: np.ndarray) -> OptimizeResult:
+    best = state["best"]
+    mean_theta = np.asarray(state["es"].result.xfavorite, dtype=float) * scale
+    if best is None:
+        return OptimizeResult(mean_theta.copy(), mean_theta, float("nan"), 0.0,
+                              state["n_episodes"], len(state["history"]), state["stop_reason"],
+                              list(state["history"]))
+    return OptimizeResult(np.array(best["theta"]), mean_theta, best["return"],
+                          best["success_rate"], state["n_episodes"], len(state["history"]),
+                          state["stop_reason"], list(state["history"]))
+
+
+def _results_document(config: dict[str, Any], result: OptimizeResult, popsize: int,
+                      wall_time: float) -> dict[str, Any]:
+    return {
+        "format": "mp_gym.optimize.results", "format_version": 1,
+        "config": {**config, "popsize": popsize},
+        "stop_reason": result.stop_reason, "n_episodes": result.n_episodes,
+        "n_generations": result.n_generations,
+        "best": {"theta": result.theta.tolist(), "return": result.best_return,
+                 "success_rate": result.best_success_rate},
+        "mean_theta": result.mean_theta.tolist(),
+        "history": [s._asdict() for s in result.history],
+        "wall_time_s": wall_time,
+    }

@@ -156,6 +156,10 @@ def _resume(path: Path, task_id: str, config: dict[str, Any]) -> dict[str, Any]:
                                       "since_improvement")}
     state.update(es=pickle.loads(document["es"]), rng=rng)
     state["history"] = [GenerationStats(**h) for h in state["history"]]
+    if state["stop_reason"] != "all candidates failed":
+        # re-check the stop criteria: the same settings stop at once (no random numbers are
+        # drawn before that), a larger budget continues as if it had been given from the start
+        state["stop_reason"] = None
     return state
 
 
@@ -257,10 +261,14 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     task_id : str
         Stored in checkpoints and results; a checkpoint of another task is refused.
     checkpoint_path : path, optional
-        Pickle checkpoint, written atomically every ``checkpoint_every`` generations and at
-        the end (trusted local files; see :mod:`mp_gym._checkpoint`).
+        Checkpoint written atomically (temporary file + :func:`os.replace`) every
+        ``checkpoint_every`` generations and at the end. It is a pickle holding pycma's
+        ``CMAEvolutionStrategy``, the random states, the history, the task id and a format
+        version: a trusted local file, never one to load from elsewhere.
     resume : bool
-        Continue from ``checkpoint_path`` if it exists (same settings required).
+        Continue from ``checkpoint_path`` if it exists, else start afresh. The settings that
+        shape the search (seed, popsize, sigma0, n_contexts, bounds, theta0) must match; the
+        budget and the stop criteria may change (a larger budget extends a finished run).
     results_path, plot_path : path, optional
         Results JSON (config, best θ, per-generation stats) and learning-curve PNG.
     progress : bool, optional
@@ -271,6 +279,18 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     Returns
     -------
     OptimizeResult
+
+    Examples
+    --------
+    The toy task (no MuJoCo): four sampled targets per candidate, stop at 100 % success.
+
+    >>> from mp_gym._toy_tasks import ToyReachTask
+    >>> from mp_gym.evaluators import SerialEvaluator
+    >>> task = ToyReachTask()
+    >>> result = optimize(SerialEvaluator(task), task.parameter_space(), task.sample_contexts,
+    ...                   n_contexts=4, budget=600, seed=0, target_success=1.0)
+    >>> result.stop_reason, result.best_success_rate, result.n_episodes
+    ('success', 1.0, 576)
     """
     theta_size = check_int(space.size, "space.size", minimum=1)
     lower = check_array(space.lower, "space.lower", (theta_size,))
@@ -359,7 +379,8 @@ def _results_document(config: dict[str, Any], result: OptimizeResult, popsize: i
         "config": {**config, "popsize": popsize},
         "stop_reason": result.stop_reason, "n_episodes": result.n_episodes,
         "n_generations": result.n_generations,
-        "best": {"theta": result.theta.tolist(), "return": result.best_return,
+        "best": {"theta": result.theta.tolist(),
+                 "return": result.best_return if np.isfinite(result.best_return) else None,
                  "success_rate": result.best_success_rate},
         "mean_theta": result.mean_theta.tolist(),
         "history": [s._asdict() for s in result.history],

@@ -77,6 +77,16 @@ def run_on_slots(backend: Backend, tasks: list[Task],
         Seconds an episode may run; past it the worker is killed and restarted and the
         episode fails (it is not retried: a hang usually repeats).
     """
+    try:
+        return _run(backend, tasks, finish, timeout)
+    except BaseException:  # e.g. KeyboardInterrupt: no stale result may reach the next call
+        backend.shutdown()
+        raise
+
+
+def _run(backend: Backend, tasks: list[Task],
+         finish: Callable[[Result | str, int], tuple[bool, Result | None]],
+         timeout: float | None) -> list[Result]:
     backend.ensure_started()
     queue = deque(range(len(tasks)))
     attempts = [0] * len(tasks)

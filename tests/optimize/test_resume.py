@@ -110,3 +110,12 @@ def test_foreign_corrupt_and_mismatched_checkpoints_are_refused(reference, tmp_p
     checkpoint.write_bytes(pickle.dumps({"some": "dict"}))
     with pytest.raises(PersistenceError, match="not an mp_gym optimisation checkpoint"):
         toy_run(str(checkpoint), None, resume=True)
+
+
+def test_a_larger_budget_extends_a_finished_run(tmp_path):
+    checkpoint = tmp_path / "ckpt.pkl"
+    short = toy_run(str(checkpoint), None, budget=480)
+    assert short.stop_reason == "budget" and short.n_episodes == 480
+    extended = toy_run(str(checkpoint), None, resume=True, budget=960)
+    direct = toy_run(None, None, budget=960)
+    _same(extended, direct)

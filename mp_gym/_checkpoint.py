@@ -8,6 +8,7 @@ untrusted pickle can run arbitrary code.
 from __future__ import annotations
 
 import json
+import math
 import os
 import pickle
 import tempfile
@@ -17,7 +18,7 @@ from typing import Any
 from mp_gym.errors import PersistenceError
 
 __all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "atomic_write_bytes", "load_checkpoint",
-           "save_checkpoint", "write_json"]
+           "results_document", "save_checkpoint", "write_json"]
 
 CHECKPOINT_FORMAT = "mp_gym.optimize.checkpoint"
 CHECKPOINT_VERSION = 1
@@ -46,6 +47,28 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def write_json(path: str | os.PathLike[str], document: dict[str, Any]) -> None:
     """Write a JSON document atomically (floats keep their exact ``repr``)."""
     atomic_write_bytes(path, (json.dumps(document, indent=1) + "\n").encode())
+
+
+def results_document(config: dict[str, Any], result: dict[str, Any], popsize: int,
+                     wall_time: float) -> dict[str, Any]:
+    """The results JSON of a run: config, best θ, per-generation statistics.
+
+    ``result`` is :class:`~mp_gym.optimize.OptimizeResult` as a dict; a NaN best return (no
+    candidate ever succeeded to run) becomes ``null``.
+    """
+    best_return = result["best_return"]
+    return {
+        "format": "mp_gym.optimize.results", "format_version": 1,
+        "config": {**config, "popsize": popsize},
+        "stop_reason": result["stop_reason"], "n_episodes": result["n_episodes"],
+        "n_generations": result["n_generations"],
+        "best": {"theta": result["theta"].tolist(),
+                 "return": best_return if math.isfinite(best_return) else None,
+                 "success_rate": result["best_success_rate"]},
+        "mean_theta": result["mean_theta"].tolist(),
+        "history": [stats._asdict() for stats in result["history"]],
+        "wall_time_s": wall_time,
+    }
 
 
 def save_checkpoint(path: str | os.PathLike[str], task_id: str, state: dict[str, Any]) -> None:

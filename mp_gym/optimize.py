@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checkpoint import load_checkpoint, save_checkpoint, write_json
+from mp_gym._checkpoint import load_checkpoint, results_document, save_checkpoint, write_json
 from mp_gym._checks import check_array, check_int, check_positive, check_real
 from mp_gym.errors import PersistenceError
 
@@ -37,7 +37,25 @@ _RESUME_KEYS = ("seed", "popsize", "sigma0", "n_contexts", "theta_size", "lower"
 
 
 class GenerationStats(NamedTuple):
-    """Statistics of one generation (returns are means over the candidate's contexts)."""
+    """Statistics of one generation; a candidate's return is its mean over its contexts.
+
+    Attributes
+    ----------
+    generation : int
+        0-based.
+    n_episodes : int
+        Episodes used so far, this generation included.
+    best_return, mean_return : float
+        Over the candidates that did not fail.
+    best_so_far_return : float
+        Return of the best candidate so far (by success rate, then return).
+    best_success_rate, mean_success_rate : float
+        Of this generation's best candidate, and averaged over its candidates.
+    sigma : float
+        pycma's step size after the update (normalised units).
+    n_failed : int
+        Candidates with a failed episode (ranked last).
+    """
 
     generation: int
     n_episodes: int
@@ -104,7 +122,8 @@ def _context_source(contexts: ContextSource, n_contexts: int | None
                     ) -> tuple[Callable[[np.random.Generator], np.ndarray], int]:
     if callable(contexts):
         n = 1 if n_contexts is None else check_int(n_contexts, "n_contexts", minimum=1)
-        return (lambda rng: np.asarray(contexts(rng, n), dtype=float)), n
+        return (lambda rng: check_array(contexts(rng, n), "contexts(rng, n_contexts)",
+                                        (n, None))), n
     fixed = check_array(contexts, "contexts", ndim=2, hint="(n_contexts, context_size)")
     if fixed.shape[0] == 0:
         raise ValueError("`contexts` must hold at least one context")
@@ -351,8 +370,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         _save(checkpoint, config["task_id"], config, state)
     result = _result(state, scale)
     if results_path is not None:
-        write_json(results_path, _results_document(config, result, popsize_actual,
-                                                   time.monotonic() - started))
+        write_json(results_path, results_document(config, result._asdict(), popsize_actual,
+                                                  time.monotonic() - started))
     if plot_path is not None:
         from mp_gym._learning_curve import save_learning_curve
 
@@ -371,18 +390,3 @@ def _result(state: dict[str, Any], scale: np.ndarray) -> OptimizeResult:
                           best["success_rate"], state["n_episodes"], len(state["history"]),
                           state["stop_reason"], list(state["history"]))
 
-
-def _results_document(config: dict[str, Any], result: OptimizeResult, popsize: int,
-                      wall_time: float) -> dict[str, Any]:
-    return {
-        "format": "mp_gym.optimize.results", "format_version": 1,
-        "config": {**config, "popsize": popsize},
-        "stop_reason": result.stop_reason, "n_episodes": result.n_episodes,
-        "n_generations": result.n_generations,
-        "best": {"theta": result.theta.tolist(),
-                 "return": result.best_return if np.isfinite(result.best_return) else None,
-                 "success_rate": result.best_success_rate},
-        "mean_theta": result.mean_theta.tolist(),
-        "history": [s._asdict() for s in result.history],
-        "wall_time_s": wall_time,
-    }

@@ -76,10 +76,12 @@ def test_stagnation_stops_the_run():
     assert result.stop_reason == "stagnation" and result.n_generations == 5
 
 
-def test_failed_candidates_do_not_stop_the_run():
+def test_failed_candidates_do_not_stop_the_run(tmp_path):
     broken = FaultyTask(raise_always=True)
     everything_fails = optimize(SerialEvaluator(broken, retries=0), SPACE, TASK.sample_contexts,
-                                n_contexts=2, budget=500, seed=0)
+                                n_contexts=2, budget=500, seed=0,
+                                results_path=tmp_path / "run.json")
+    assert json.loads((tmp_path / "run.json").read_text())["best"]["return"] is None
     assert everything_fails.stop_reason == "all candidates failed"
     assert everything_fails.n_generations == 0 and everything_fails.n_episodes == 24
     assert np.isnan(everything_fails.best_return)

@@ -135,3 +135,11 @@ def test_pool_arguments_are_validated():
         ProcessPoolEvaluator(TASK, n_workers=0)
     with pytest.raises(ValueError, match="timeout"):
         ProcessPoolEvaluator(TASK, timeout=-1.0)
+
+
+def test_spawn_start_method_gives_the_same_results():
+    thetas, contexts, seeds = _batch(4)
+    serial = SerialEvaluator(TASK).evaluate(thetas, contexts, seeds)
+    with ProcessPoolEvaluator(TASK, n_workers=1, start_method="spawn") as evaluator:
+        spawned = evaluator.evaluate(thetas, contexts, seeds)
+    np.testing.assert_array_equal(spawned.returns, serial.returns)

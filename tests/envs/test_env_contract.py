@@ -47,6 +47,8 @@ def test_at_least_panda_reach_is_registered() -> None:
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
+# The observation Box is unbounded by design (velocities, object poses); Gymnasium warns.
+@pytest.mark.filterwarnings("ignore:.*observation space m.* value is .*infinity")
 def test_check_env(env_id: str) -> None:
     env = gym.make(env_id)
     check_env(env.unwrapped)

@@ -239,7 +239,7 @@ def _generation(evaluator: Any, state: dict[str, Any], scale: np.ndarray,
 
 
 def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int = 1000,
-             n_contexts: int | None = None, sigma0: float = 0.3, popsize: int | None = None,
+             n_contexts: int | None = None, sigma0: float = 0.2, popsize: int | None = None,
              seed: int = 0, target_success: float | None = None, patience: int | None = 30,
              min_improvement: float = 1e-9, theta0: npt.ArrayLike | None = None,
              task_id: str = "task", checkpoint_path: str | os.PathLike[str] | None = None,
@@ -301,15 +301,15 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
 
     Examples
     --------
-    The toy task (no MuJoCo): four sampled targets per candidate, stop at 100 % success.
+    The toy task (no MuJoCo): eight sampled targets per candidate, stop at 100 % success.
 
     >>> from mp_gym._toy_tasks import ToyReachTask
     >>> from mp_gym.evaluators import SerialEvaluator
     >>> task = ToyReachTask()
     >>> result = optimize(SerialEvaluator(task), task.parameter_space(), task.sample_contexts,
-    ...                   n_contexts=4, budget=600, seed=0, target_success=1.0)
+    ...                   n_contexts=8, budget=1500, seed=0, target_success=1.0)
     >>> result.stop_reason, result.best_success_rate, result.n_episodes
-    ('success', 1.0, 576)
+    ('success', 1.0, 192)
     """
     theta_size = check_int(space.size, "space.size", minimum=1)
     lower = check_array(space.lower, "space.lower", (theta_size,))

@@ -12,6 +12,8 @@ from mp_gym.envs._controller import CartesianController, TrackResult
 from mp_gym.envs._feasibility import FeasibilityReport, check_trajectory
 from mp_gym.envs._robots import RobotConfig, panda, robot_from_mjcf, ur5e_like
 from mp_gym.envs._scene import DUAL_ARM_Y, ArmInfo, Scene, SceneBuilder
+from mp_gym.envs.dual_panda_panel_rotate import DualPandaPanelRotate
+from mp_gym.envs.panda_box_push import PandaBoxPush
 from mp_gym.envs.panda_reach import PandaReach
 
 __all__ = [
@@ -19,8 +21,10 @@ __all__ = [
     "REWARD_VARIANTS",
     "ArmInfo",
     "CartesianController",
+    "DualPandaPanelRotate",
     "FeasibilityReport",
     "MPGymEnv",
+    "PandaBoxPush",
     "PandaReach",
     "RobotConfig",
     "Scene",

@@ -13,6 +13,19 @@ Importing :mod:`mp_gym` has no side effect beyond registering the Gymnasium envi
 
 from mp_gym import _registration  # noqa: F401  (registers the Gymnasium ids)
 from mp_gym._version import __version__
-from mp_gym.errors import MPGymError, NotImitatedError, PersistenceError
+from mp_gym.errors import (
+    MPGymError,
+    NonFiniteStateError,
+    NotImitatedError,
+    PersistenceError,
+    SimulationDivergedError,
+)
 
-__all__ = ["MPGymError", "NotImitatedError", "PersistenceError", "__version__"]
+__all__ = [
+    "MPGymError",
+    "NonFiniteStateError",
+    "NotImitatedError",
+    "PersistenceError",
+    "SimulationDivergedError",
+    "__version__",
+]

@@ -131,6 +131,19 @@ class ToyReachEpisodes:
         self.dmp.execution_time_ = tau
         for _ in range(self.task.cost_factor):
             _, Y = self.dmp.open_loop(run_t=self.task.horizon)
+        return self._outcome(Y, context, seed)
+
+    def run_batch(self, thetas: np.ndarray, contexts: np.ndarray, seeds: np.ndarray
+                  ) -> list[tuple[float, dict[str, Any]]]:
+        """Several episodes in one compiled rollout (``open_loop_batch``); equals ``run``."""
+        W, G, taus = self.space.batch(thetas)
+        G = np.asarray(contexts, dtype=float) + (G - self.space.base_goal)
+        for _ in range(self.task.cost_factor):
+            _, Y = self.dmp.open_loop_batch(W, G, taus, run_t=self.task.horizon)
+        return [self._outcome(Y[i], contexts[i], int(seeds[i])) for i in range(len(seeds))]
+
+    def _outcome(self, Y: np.ndarray, context: np.ndarray, seed: int
+                 ) -> tuple[float, dict[str, Any]]:
         b, a = self._filter
         X = lfilter(b, a, Y, axis=0)  # plant starts at rest at the origin, like the DMP
         noise = np.random.default_rng(seed).normal(0.0, self.task.noise, 3)

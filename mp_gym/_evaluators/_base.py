@@ -51,6 +51,13 @@ class Episodes(Protocol):
         episode_return : float
         info : dict
             Picklable; ``info["is_success"]`` (bool) is used by the optimiser when present.
+
+        Notes
+        -----
+        An object may also define ``run_batch(thetas, contexts, seeds) -> [(return, info),
+        ...]`` (shapes (k, theta_size), (k, context_size), (k,)) that runs several episodes
+        at once (e.g. the open-loop fast path over threads); it must give the results of
+        ``run`` row by row. Evaluators use it with ``batch_size > 1``.
         """
         ...  # pragma: no cover
 
@@ -104,6 +111,9 @@ class Evaluator(abc.ABC):
     retries : int, optional
         How often an episode whose worker raised (or died) is run again before it is marked
         failed.
+    batch_size : int, optional
+        Episodes handed to a worker at once on their first attempt (through the worker's
+        ``run_batch`` when it has one); retries always run alone.
 
     Notes
     -----
@@ -115,7 +125,7 @@ class Evaluator(abc.ABC):
     def __init__(self, factory: EpisodeFactory, *, theta_size: int | None = None,
                  context_size: int | None = None,
                  context_check: Callable[[np.ndarray], Any] | None = None,
-                 retries: int = 1) -> None:
+                 retries: int = 1, batch_size: int = 1) -> None:
         if not callable(factory):
             raise ValueError(f"`factory` must be callable (it builds the per-worker episode "
                              f"object); got {type(factory).__name__}")
@@ -128,6 +138,7 @@ class Evaluator(abc.ABC):
             raise ValueError("`context_check` must be callable or None")
         self.context_check = context_check
         self.retries = check_int(retries, "retries", minimum=0)
+        self.batch_size = check_int(batch_size, "batch_size", minimum=1)
 
     # -- public ----------------------------------------------------------------------------
     def evaluate(self, thetas: npt.ArrayLike, contexts: npt.ArrayLike,
@@ -222,3 +233,23 @@ def call_episode(episodes: Episodes, theta: np.ndarray, context: np.ndarray, see
         return float(value), dict(info)
     except Exception as exc:
         return format_exception(exc)
+
+
+def call_episodes(episodes: Episodes, batch: list[tuple[int, np.ndarray, np.ndarray, int]]
+                  ) -> list[tuple[float, dict[str, Any]] | str]:
+    """Run a batch: through ``run_batch`` when the object has one, else episode by episode.
+
+    If ``run_batch`` raises, the batch runs again episode by episode, so that an error is
+    attributed to the episode that caused it.
+    """
+    run_batch = getattr(episodes, "run_batch", None)
+    if run_batch is not None and len(batch) > 1:
+        try:
+            outcomes = run_batch(np.array([t[1] for t in batch]), np.array([t[2] for t in batch]),
+                                 np.array([t[3] for t in batch]))
+            results = [(float(value), dict(info)) for value, info in outcomes]
+            if len(results) == len(batch):
+                return results
+        except Exception:
+            pass
+    return [call_episode(episodes, theta, context, seed) for _, theta, context, seed in batch]

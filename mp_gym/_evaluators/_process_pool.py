@@ -13,7 +13,7 @@ from mp_gym._checks import check_choice, check_int, check_positive
 from mp_gym._evaluators._base import (
     EpisodeFactory,
     Evaluator,
-    call_episode,
+    call_episodes,
     format_exception,
 )
 from mp_gym._evaluators._scheduler import DIED, INIT_ERROR, READY, RESULT, Backend, run_on_slots
@@ -38,13 +38,12 @@ def _worker_main(conn: Connection, factory: EpisodeFactory) -> None:
             return
         if task is None:
             return
-        _, theta, context, seed = task
-        outcome = call_episode(episodes, theta, context, seed)
+        outcomes = call_episodes(episodes, task)
         try:
-            conn.send((RESULT, outcome))
+            conn.send((RESULT, outcomes))
         except Exception as exc:  # e.g. an info dict that cannot be pickled
-            conn.send((RESULT, f"the episode's result could not be sent back: "
-                               f"{format_exception(exc)}"))
+            message = f"the episode's result could not be sent back: {format_exception(exc)}"
+            conn.send((RESULT, [message] * len(outcomes)))
 
 
 class _ProcessBackend(Backend):
@@ -149,9 +148,11 @@ class ProcessPoolEvaluator(Evaluator):
         "forkserver" (default) and "spawn" are safe with threads (MuJoCo, Ray); "fork" is
         faster to start but unsafe once threads exist.
     **kwargs
-        ``theta_size``, ``context_size``, ``context_check``, ``retries`` of
+        ``theta_size``, ``context_size``, ``context_check``, ``retries``, ``batch_size`` of
         :class:`~mp_gym.evaluators.Evaluator`. An episode whose worker raised or whose process
-        died is retried ``retries`` times (on a fresh process after a death).
+        died is retried ``retries`` times (on a fresh process after a death). Batches
+        (``batch_size > 1``) save inter-process round trips for short episodes; the episodes
+        of a batch whose process dies or hangs run again one by one to find the culprit.
 
     Notes
     -----
@@ -174,7 +175,7 @@ class ProcessPoolEvaluator(Evaluator):
              ) -> list[tuple[float, dict[str, Any]]]:
         if self._backend is None:
             self._backend = _ProcessBackend(self.factory, self.n_workers, self.start_method)
-        return run_on_slots(self._backend, tasks, self._finish, self.timeout)
+        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size)
 
     def close(self) -> None:
         """Stop the worker processes."""

@@ -10,7 +10,7 @@ from mp_gym._checks import check_int, check_positive
 from mp_gym._evaluators._base import (
     EpisodeFactory,
     Evaluator,
-    call_episode,
+    call_episodes,
     format_exception,
 )
 from mp_gym._evaluators._scheduler import DIED, INIT_ERROR, READY, RESULT, Backend, run_on_slots
@@ -46,9 +46,9 @@ class _EpisodeActor:
     def ready(self) -> tuple[str, str | None]:
         return (INIT_ERROR, self.error) if self.error else (READY, None)
 
-    def run(self, theta: np.ndarray, context: np.ndarray, seed: int
-            ) -> tuple[float, dict[str, Any]] | str:
-        return call_episode(self.episodes, theta, context, seed)
+    def run(self, batch: list[tuple[int, np.ndarray, np.ndarray, int]]
+            ) -> list[tuple[float, dict[str, Any]] | str]:
+        return call_episodes(self.episodes, batch)
 
 
 class _RayBackend(Backend):
@@ -68,8 +68,7 @@ class _RayBackend(Backend):
         self.status[slot] = "starting"
 
     def submit(self, slot: int, task: Any) -> None:
-        _, theta, context, seed = task
-        self.refs[self.actors[slot].run.remote(theta, context, seed)] = slot
+        self.refs[self.actors[slot].run.remote(task)] = slot
 
     def wait(self, timeout: float | None) -> list[tuple[int, str, Any]]:
         if not self.refs:
@@ -125,8 +124,9 @@ class RayEvaluator(Evaluator):
         Passed to ``ray.init`` when Ray is not initialised yet (default
         ``num_cpus=n_workers``). The evaluator never shuts Ray down; call ``ray.shutdown()``.
     **kwargs
-        ``theta_size``, ``context_size``, ``context_check``, ``retries`` of
-        :class:`~mp_gym.evaluators.Evaluator`.
+        ``theta_size``, ``context_size``, ``context_check``, ``retries``, ``batch_size`` of
+        :class:`~mp_gym.evaluators.Evaluator` (batches as in
+        :class:`~mp_gym.evaluators.ProcessPoolEvaluator`).
 
     Raises
     ------
@@ -158,7 +158,7 @@ class RayEvaluator(Evaluator):
         if self._backend is None:
             self._backend = _RayBackend(self._ray, self.factory, self.n_workers,
                                         {"num_cpus": self.num_cpus_per_worker})
-        return run_on_slots(self._backend, tasks, self._finish, self.timeout)
+        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size)
 
     def close(self) -> None:
         """Kill the actors (Ray itself keeps running)."""

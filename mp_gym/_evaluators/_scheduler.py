@@ -64,7 +64,7 @@ class Backend(abc.ABC):
 
 def run_on_slots(backend: Backend, tasks: list[Task],
                  finish: Callable[[Result | str, int], tuple[bool, Result | None]],
-                 timeout: float | None) -> list[Result]:
+                 timeout: float | None, batch_size: int = 1) -> list[Result]:
     """Run ``tasks`` on the backend's slots; results in task order.
 
     Parameters
@@ -74,11 +74,17 @@ def run_on_slots(backend: Backend, tasks: list[Task],
     finish : callable
         ``finish(outcome, attempts) -> (done, result)``, the evaluator's retry policy.
     timeout : float or None
-        Seconds an episode may run; past it the worker is killed and restarted and the
-        episode fails (it is not retried: a hang usually repeats).
+        Seconds an episode may run (a batch of k episodes: k times that); past it the worker
+        is killed and restarted and the episode fails (it is not retried: a hang usually
+        repeats).
+    batch_size : int
+        Episodes sent to a worker at once on their first attempt (fewer when that keeps all
+        workers busy). When a batch's worker dies or hangs, its episodes run again one by
+        one so that the fault is attributed to one episode; that first run does not count
+        as an attempt.
     """
     try:
-        return _run(backend, tasks, finish, timeout)
+        return _run(backend, tasks, finish, timeout, batch_size)
     except BaseException:  # e.g. KeyboardInterrupt: no stale result may reach the next call
         backend.shutdown()
         raise
@@ -86,12 +92,13 @@ def run_on_slots(backend: Backend, tasks: list[Task],
 
 def _run(backend: Backend, tasks: list[Task],
          finish: Callable[[Result | str, int], tuple[bool, Result | None]],
-         timeout: float | None) -> list[Result]:
+         timeout: float | None, batch_size: int) -> list[Result]:
     backend.ensure_started()
-    queue = deque(range(len(tasks)))
+    fresh = deque(range(len(tasks)))  # never attempted: may share a batch
+    solo: deque[int] = deque()  # retries and suspects: one at a time
     attempts = [0] * len(tasks)
     results: list[Result | None] = [None] * len(tasks)
-    running: dict[int, tuple[int, float]] = {}
+    running: dict[int, tuple[list[int], float]] = {}
     start_failures = 0
     remaining = len(tasks)
 
@@ -102,17 +109,42 @@ def _run(backend: Backend, tasks: list[Task],
             results[k] = result
             remaining -= 1
         else:
-            queue.appendleft(k)
+            solo.appendleft(k)
+
+    def fault(slot: int, message: str, hung: bool) -> None:
+        nonlocal remaining
+        batch, _ = running.pop(slot)
+        if len(batch) > 1:  # which episode? find out one by one
+            for k in reversed(batch):
+                attempts[k] -= 1
+                solo.appendleft(k)
+            return
+        k = batch[0]
+        what = f"episode {tasks[k][0]}"
+        if not hung:
+            settle(k, f"the worker process died ({message}) while running {what}; "
+                      "worker restarted")
+            return
+        results[k] = (float("nan"), failure_info(
+            f"{what} timed out after {timeout} s (worker hung); worker restarted",
+            attempts[k]))
+        remaining -= 1
 
     while remaining:
         for slot in range(backend.n_slots):
-            if backend.status[slot] == "idle" and queue:
-                k = queue.popleft()
+            if backend.status[slot] != "idle" or not (solo or fresh):
+                continue
+            if solo:
+                batch = [solo.popleft()]
+            else:
+                share = -(-len(fresh) // max(1, backend.n_slots))  # ceil: keep all busy
+                batch = [fresh.popleft() for _ in range(min(batch_size, share))]
+            for k in batch:
                 attempts[k] += 1
-                backend.submit(slot, tasks[k])
-                backend.status[slot] = "busy"
-                deadline = np.inf if timeout is None else time.monotonic() + timeout
-                running[slot] = (k, deadline)
+            backend.submit(slot, [tasks[k] for k in batch])
+            backend.status[slot] = "busy"
+            deadline = np.inf if timeout is None else time.monotonic() + timeout * len(batch)
+            running[slot] = (batch, deadline)
         wait = None
         if running and timeout is not None:
             wait = max(0.0, min(d for _, d in running.values()) - time.monotonic())
@@ -122,31 +154,26 @@ def _run(backend: Backend, tasks: list[Task],
                 start_failures = 0
             elif kind == RESULT:
                 backend.status[slot] = "idle"
-                k, _ = running.pop(slot)
-                settle(k, payload)
+                batch, _ = running.pop(slot)
+                for k, outcome in zip(batch, payload, strict=True):
+                    settle(k, outcome)
             elif kind == INIT_ERROR:
                 backend.shutdown()
                 raise EvaluatorError(f"the episode factory failed in a worker: {payload}")
             elif kind == DIED:
-                was = running.pop(slot, None)
-                if was is None:  # died while starting (or while idle)
+                if slot not in running:  # died while starting (or while idle)
                     start_failures += 1
                     if start_failures >= _MAX_START_FAILURES:
                         backend.shutdown()
                         raise EvaluatorError(
                             f"workers keep dying while starting ({payload}); giving up")
                 backend.start(slot)
-                if was is not None:
-                    settle(was[0], f"the worker process died ({payload}) while running "
-                                   f"episode {tasks[was[0]][0]}; worker restarted")
+                if slot in running:
+                    fault(slot, payload, hung=False)
         now = time.monotonic()
-        for slot, (k, deadline) in list(running.items()):
+        for slot, (_, deadline) in list(running.items()):
             if now >= deadline:
-                running.pop(slot)
                 backend.kill(slot)
                 backend.start(slot)
-                results[k] = (float("nan"), failure_info(
-                    f"episode {tasks[k][0]} timed out after {timeout} s (worker hung); "
-                    "worker restarted", attempts[k]))
-                remaining -= 1
+                fault(slot, "", hung=True)
     return results  # type: ignore[return-value]

@@ -6,7 +6,13 @@ from typing import Any
 
 import numpy as np
 
-from mp_gym._evaluators._base import Episodes, Evaluator, call_episode, format_exception
+from mp_gym._evaluators._base import (
+    Episodes,
+    Evaluator,
+    call_episode,
+    call_episodes,
+    format_exception,
+)
 from mp_gym.errors import EvaluatorError
 
 __all__ = ["SerialEvaluator"]
@@ -16,8 +22,10 @@ class SerialEvaluator(Evaluator):
     """Runs the episodes in the calling process with one worker object.
 
     Parameters are those of :class:`~mp_gym.evaluators.Evaluator`. An episode that raises is
-    retried ``retries`` times, then marked failed. There is no timeout: a hanging episode
-    hangs the caller (use :class:`~mp_gym.evaluators.ProcessPoolEvaluator` for that).
+    retried ``retries`` times, then marked failed. With ``batch_size > 1`` and a worker with
+    ``run_batch`` (the open-loop fast path), that many episodes run in one call. There is
+    no timeout: a hanging episode hangs the caller (use
+    :class:`~mp_gym.evaluators.ProcessPoolEvaluator` for that).
 
     Examples
     --------
@@ -45,16 +53,18 @@ class SerialEvaluator(Evaluator):
              ) -> list[tuple[float, dict[str, Any]]]:
         episodes = self._worker()
         results = []
-        for _, theta, context, seed in tasks:
-            attempts = 0
-            done, result = False, None
-            while not done:
-                attempts += 1
-                done, result = self._finish(call_episode(episodes, theta, context, seed),
-                                            attempts)
-            assert result is not None
-            results.append(result)
-        return results
+        for start in range(0, len(tasks), self.batch_size):
+            batch = tasks[start:start + self.batch_size]
+            for (_, theta, context, seed), outcome in zip(
+                    batch, call_episodes(episodes, batch), strict=True):
+                attempts = 1
+                done, result = self._finish(outcome, attempts)
+                while not done:
+                    attempts += 1
+                    done, result = self._finish(call_episode(episodes, theta, context, seed),
+                                                attempts)
+                results.append(result)
+        return results  # type: ignore[return-value]
 
     def close(self) -> None:
         """Drop the worker object."""

@@ -143,3 +143,30 @@ def test_spawn_start_method_gives_the_same_results():
     with ProcessPoolEvaluator(TASK, n_workers=1, start_method="spawn") as evaluator:
         spawned = evaluator.evaluate(thetas, contexts, seeds)
     np.testing.assert_array_equal(spawned.returns, serial.returns)
+
+
+def test_batches_give_the_results_of_single_episodes(pool):
+    thetas, contexts, seeds = _batch(10)
+    single = SerialEvaluator(TASK).evaluate(thetas, contexts, seeds)
+    batched = SerialEvaluator(TASK, batch_size=4).evaluate(thetas, contexts, seeds)
+    np.testing.assert_array_equal(batched.returns, single.returns)  # run_batch == run
+    assert batched.infos == single.infos
+    with ProcessPoolEvaluator(TASK, n_workers=2, batch_size=3) as evaluator:
+        pooled = evaluator.evaluate(thetas, contexts, seeds)
+    np.testing.assert_array_equal(pooled.returns, single.returns)
+
+
+def test_faults_inside_batches_are_attributed_to_one_episode(tmp_path):
+    faulty = FaultyTask(raise_on=frozenset({1}), crash_on=frozenset({3}), hang_on=frozenset({6}),
+                        marker_dir=str(tmp_path))
+    thetas, contexts, _ = _batch(8)
+    clean = SerialEvaluator(TASK).evaluate(thetas, contexts, np.arange(8))
+    serial = SerialEvaluator(faulty, batch_size=4).evaluate(thetas[:3], contexts[:3], [0, 1, 2])
+    assert serial.infos[1]["attempts"] == 2 and serial.returns[2] == clean.returns[2]
+    with ProcessPoolEvaluator(faulty, n_workers=2, timeout=1.0, batch_size=4) as evaluator:
+        returns, infos = evaluator.evaluate(thetas, contexts, np.arange(8))
+    assert "injected failure for seed 1" in infos[1]["error"] and infos[1]["attempts"] == 2
+    assert "died (exit code 3)" in infos[3]["error"] and infos[3]["attempts"] == 2
+    assert "timed out after 1.0 s" in infos[6]["error"] and infos[6]["attempts"] == 1
+    for i in (0, 2, 4, 5, 7):
+        assert returns[i] == clean.returns[i] and infos[i] == clean.infos[i]

@@ -335,6 +335,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     checkpoint_every = check_int(checkpoint_every, "checkpoint_every", minimum=1)
     scale = (upper - lower) / 2.0
     checkpoint = None if checkpoint_path is None else Path(checkpoint_path)
+    if resume and checkpoint is None:
+        raise ValueError("`resume=True` needs a `checkpoint_path` to resume from")
     if resume and checkpoint is not None and checkpoint.exists():
         state = _resume(checkpoint, config["task_id"], config)
     else:

@@ -100,6 +100,10 @@ def test_bad_arguments():
         optimize(serial, SPACE, np.zeros((2, 3)) + TASK.context_center, n_contexts=3)
     with pytest.raises(ValueError, match="`theta0`"):
         optimize(serial, SPACE, [TASK.context_center], theta0=SPACE.upper + 1.0)
+    with pytest.raises(ValueError, match="needs a `checkpoint_path`"):
+        optimize(serial, SPACE, [TASK.context_center], resume=True)
+    with pytest.raises(ValueError, match=r"`contexts\(rng, n_contexts\)` must have shape"):
+        optimize(serial, SPACE, lambda rng, n: np.zeros((n + 1, 3)), n_contexts=2)
     with pytest.raises(ValueError, match="`sigma0` must be > 0"):
         optimize(serial, SPACE, [TASK.context_center], sigma0=0.0)
     with pytest.raises(ValueError, match="`contexts` must contain only finite"):

@@ -77,6 +77,8 @@ class PointToPointMovement:
     def __init__(self, n_pos_dims: int, n_vel_dims: int) -> None:
         self.n_dims = n_pos_dims
         self.n_vel_dims = n_vel_dims
+        self._shape = (n_pos_dims,)  # cached for the hot paths of step()
+        self._vel_shape = (n_vel_dims,)
         self.t = 0.0
         self.last_t: float | None = None
         self._start_y = np.zeros(n_pos_dims)

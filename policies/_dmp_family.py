@@ -8,13 +8,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_int
+from mp_gym._checks import check_array, check_int
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import DMP_STEP_FUNCTIONS
 from mp_gym.policies._imitation import demo_derivatives, ridge_regression
 from mp_gym.policies._kernel_primitive import KernelPrimitive
 
 __all__ = ["DMPFamily", "quintic_goal_coefficients"]
+
+_NDARRAY = np.ndarray
+_F64 = np.dtype(np.float64)
 
 
 def quintic_goal_coefficients(
@@ -147,8 +150,20 @@ class DMPFamily(KernelPrimitive):
         y, yd : array, shape (n_dims,)
             New position and velocity (copies).
         """
-        integrator = self._integrator(step_function)
-        last_y, _ = self._checked_state(last_y, last_yd)
+        # the hot path: a few identity and shape checks, everything else in the kernel
+        integrator = self._step_functions.get(step_function or self._default_step_function)
+        if integrator is None:
+            integrator = self._integrator(step_function)  # raises, listing the valid names
+        shape = self._shape
+        if last_y.__class__ is not _NDARRAY or last_y.shape != shape or last_y.dtype is not _F64:
+            last_y = check_array(last_y, "last_y", shape)
+        if last_yd.__class__ is not _NDARRAY or last_yd.shape != shape:
+            check_array(last_yd, "last_yd", shape)
+        if not (self._weights_ready and self.initialized
+                and self.forcing_term.weights_ is self._bound_weights):
+            self._prepare()
+            if not self.initialized:
+                self.reset()
         if coupling_term is not None:
             self._check_coupling(coupling_term)
         status, y, yd = self._kernel.step(last_y, integrator, coupling_term)

@@ -210,14 +210,6 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
             self.reset()
         return last_y, last_yd
 
-    @property
-    def _shape(self) -> tuple[int]:
-        return (self.n_dims,)
-
-    @property
-    def _vel_shape(self) -> tuple[int]:
-        return (self.n_vel_dims,)
-
     def _open_loop(self, run_t: float | None, coupling_term: Any, step_function: str | None,
                    return_velocities: bool) -> tuple[np.ndarray, ...]:
         integrator = self._integrator(step_function)

@@ -344,7 +344,7 @@ cdef class DMPKernel:
         ctx[0] = <void*>adapter
         return adapter
 
-    def step(self, const double[::1] last_y, int integrator, object coupling):
+    def step(self, const double[:] last_y, int integrator, object coupling):
         """Advance by ``dt`` (p-gain on current - last_y); returns (status, y, yd copies)."""
         cdef coupling_fn fn
         cdef void* ctx

@@ -114,16 +114,15 @@ class _ProcessBackend(Backend):
         self._discard(slot)
 
     def shutdown(self) -> None:
+        idle = [slot for slot in range(self.n_slots) if self.status[slot] == "idle"]
+        for slot in idle:  # idle workers exit on their own; busy or starting ones are killed
+            try:
+                self.conns[slot].send(None)  # type: ignore[union-attr]
+            except OSError:
+                pass
+        for slot in idle:
+            self.processes[slot].join(2.0)
         for slot in range(self.n_slots):
-            if self.conns[slot] is not None:
-                try:
-                    self.conns[slot].send(None)  # type: ignore[union-attr]
-                except OSError:
-                    pass
-        for slot in range(self.n_slots):
-            process = self.processes[slot]
-            if process is not None:
-                process.join(2.0)
             self.kill(slot)
 
 
@@ -144,6 +143,9 @@ class ProcessPoolEvaluator(Evaluator):
     timeout : float or None, optional
         Seconds an episode may run. A worker past it is killed and restarted and the episode
         fails with ``info["error"]`` saying so (no retry). ``None`` waits forever.
+    start_timeout : float or None, optional
+        Seconds a worker may take to start and run ``factory()``; past it
+        :class:`~mp_gym.errors.EvaluatorError` is raised (a factory that hangs).
     start_method : {"forkserver", "spawn", "fork"}, optional
         "forkserver" (default) and "spawn" are safe with threads (MuJoCo, Ray); "fork" is
         faster to start but unsafe once threads exist.
@@ -162,12 +164,15 @@ class ProcessPoolEvaluator(Evaluator):
     """
 
     def __init__(self, factory: EpisodeFactory, n_workers: int | None = None, *,
-                 timeout: float | None = 300.0, start_method: str = "forkserver",
+                 timeout: float | None = 300.0, start_timeout: float | None = 300.0,
+                 start_method: str = "forkserver",
                  **kwargs: Any) -> None:
         super().__init__(factory, **kwargs)
         self.n_workers = check_int((os.cpu_count() or 1) if n_workers is None else n_workers,
                                    "n_workers", minimum=1)
         self.timeout = None if timeout is None else check_positive(timeout, "timeout")
+        self.start_timeout = None if start_timeout is None else check_positive(
+            start_timeout, "start_timeout")
         self.start_method = check_choice(start_method, "start_method", _START_METHODS)
         self._backend: _ProcessBackend | None = None
 
@@ -175,7 +180,8 @@ class ProcessPoolEvaluator(Evaluator):
              ) -> list[tuple[float, dict[str, Any]]]:
         if self._backend is None:
             self._backend = _ProcessBackend(self.factory, self.n_workers, self.start_method)
-        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size)
+        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size,
+                            self.start_timeout)
 
     def close(self) -> None:
         """Stop the worker processes."""

@@ -118,6 +118,9 @@ class RayEvaluator(Evaluator):
     timeout : float or None, optional
         Seconds an episode may run; past it the actor is killed and replaced and the episode
         fails (no retry).
+    start_timeout : float or None, optional
+        Seconds a worker may take to start and run ``factory()``; past it
+        :class:`~mp_gym.errors.EvaluatorError` is raised (a factory that hangs).
     num_cpus_per_worker : float, optional
         Ray resources reserved by each actor.
     init_kwargs : dict, optional
@@ -135,13 +138,16 @@ class RayEvaluator(Evaluator):
     """
 
     def __init__(self, factory: EpisodeFactory, n_workers: int | None = None, *,
-                 timeout: float | None = 300.0, num_cpus_per_worker: float = 1.0,
+                 timeout: float | None = 300.0, start_timeout: float | None = 300.0,
+                 num_cpus_per_worker: float = 1.0,
                  init_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
         super().__init__(factory, **kwargs)
         self._ray = _import_ray()
         if n_workers is not None:
             n_workers = check_int(n_workers, "n_workers", minimum=1)
         self.timeout = None if timeout is None else check_positive(timeout, "timeout")
+        self.start_timeout = None if start_timeout is None else check_positive(
+            start_timeout, "start_timeout")
         self.num_cpus_per_worker = check_positive(num_cpus_per_worker, "num_cpus_per_worker")
         if not self._ray.is_initialized():
             options = {"include_dashboard": False, "log_to_driver": False}
@@ -158,7 +164,8 @@ class RayEvaluator(Evaluator):
         if self._backend is None:
             self._backend = _RayBackend(self._ray, self.factory, self.n_workers,
                                         {"num_cpus": self.num_cpus_per_worker})
-        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size)
+        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size,
+                            self.start_timeout)
 
     def close(self) -> None:
         """Kill the actors (Ray itself keeps running)."""

@@ -64,7 +64,8 @@ class Backend(abc.ABC):
 
 def run_on_slots(backend: Backend, tasks: list[Task],
                  finish: Callable[[Result | str, int], tuple[bool, Result | None]],
-                 timeout: float | None, batch_size: int = 1) -> list[Result]:
+                 timeout: float | None, batch_size: int = 1,
+                 start_timeout: float | None = None) -> list[Result]:
     """Run ``tasks`` on the backend's slots; results in task order.
 
     Parameters
@@ -82,9 +83,12 @@ def run_on_slots(backend: Backend, tasks: list[Task],
         workers busy). When a batch's worker dies or hangs, its episodes run again one by
         one so that the fault is attributed to one episode; that first run does not count
         as an attempt.
+    start_timeout : float or None
+        Seconds a worker may take to build its episodes; past it the evaluator gives up with
+        :class:`~mp_gym.errors.EvaluatorError`.
     """
     try:
-        return _run(backend, tasks, finish, timeout, batch_size)
+        return _run(backend, tasks, finish, timeout, batch_size, start_timeout)
     except BaseException:  # e.g. KeyboardInterrupt: no stale result may reach the next call
         backend.shutdown()
         raise
@@ -92,8 +96,16 @@ def run_on_slots(backend: Backend, tasks: list[Task],
 
 def _run(backend: Backend, tasks: list[Task],
          finish: Callable[[Result | str, int], tuple[bool, Result | None]],
-         timeout: float | None, batch_size: int) -> list[Result]:
+         timeout: float | None, batch_size: int, start_timeout: float | None
+         ) -> list[Result]:
     backend.ensure_started()
+    now = time.monotonic()
+    starting = {slot: now for slot in range(backend.n_slots) if backend.status[slot] == "starting"}
+
+    def restart(slot: int) -> None:
+        backend.start(slot)
+        starting[slot] = time.monotonic()
+
     fresh = deque(range(len(tasks)))  # never attempted: may share a batch
     solo: deque[int] = deque()  # retries and suspects: one at a time
     attempts = [0] * len(tasks)
@@ -146,11 +158,15 @@ def _run(backend: Backend, tasks: list[Task],
             deadline = np.inf if timeout is None else time.monotonic() + timeout * len(batch)
             running[slot] = (batch, deadline)
         wait = None
-        if running and timeout is not None:
-            wait = max(0.0, min(d for _, d in running.values()) - time.monotonic())
+        deadlines = [d for _, d in running.values() if d < np.inf]
+        if start_timeout is not None:
+            deadlines += [t + start_timeout for t in starting.values()]
+        if deadlines:
+            wait = max(0.0, min(deadlines) - time.monotonic())
         for slot, kind, payload in backend.wait(wait):
             if kind == READY:
                 backend.status[slot] = "idle"
+                starting.pop(slot, None)
                 start_failures = 0
             elif kind == RESULT:
                 backend.status[slot] = "idle"
@@ -167,13 +183,17 @@ def _run(backend: Backend, tasks: list[Task],
                         backend.shutdown()
                         raise EvaluatorError(
                             f"workers keep dying while starting ({payload}); giving up")
-                backend.start(slot)
+                restart(slot)
                 if slot in running:
                     fault(slot, payload, hung=False)
         now = time.monotonic()
         for slot, (_, deadline) in list(running.items()):
             if now >= deadline:
                 backend.kill(slot)
-                backend.start(slot)
+                restart(slot)
                 fault(slot, "", hung=True)
+        if start_timeout is not None and any(now - t > start_timeout for t in starting.values()):
+            backend.shutdown()
+            raise EvaluatorError(f"a worker did not start within {start_timeout} s (does the "
+                                 "episode factory hang?)")
     return results  # type: ignore[return-value]

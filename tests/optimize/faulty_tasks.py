@@ -64,6 +64,11 @@ def failing_factory() -> Any:
     raise FileNotFoundError("model.xml not found")
 
 
+def hanging_factory() -> Any:
+    """A factory that never returns (e.g. a deadlock while loading)."""
+    time.sleep(3600)
+
+
 @dataclass(frozen=True)
 class FlatTask:
     """Return ``scale * theta[0]``: improvements below any sensible tolerance (stagnation)."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from optimize.faulty_tasks import FaultyTask, failing_factory
+from optimize.faulty_tasks import FaultyTask, failing_factory, hanging_factory
 
 from mp_gym._toy_tasks import ToyReachTask
 from mp_gym.errors import EvaluatorError
@@ -126,6 +126,12 @@ def test_a_factory_that_fails_raises_a_clear_error(engine):
     with pytest.raises(EvaluatorError, match=r"FileNotFoundError: model\.xml not found"):
         evaluator.evaluate(*_batch(2)[:2])
     evaluator.close()
+
+
+def test_a_factory_that_hangs_is_given_up_on():
+    with ProcessPoolEvaluator(hanging_factory, n_workers=1, start_timeout=0.5) as evaluator, \
+            pytest.raises(EvaluatorError, match=r"did not start within 0\.5 s"):
+        evaluator.evaluate(*_batch(1)[:2])
 
 
 def test_pool_arguments_are_validated():

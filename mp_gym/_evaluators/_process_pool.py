@@ -69,7 +69,10 @@ class _ProcessBackend(Backend):
         self.status[slot] = "starting"
 
     def submit(self, slot: int, task: Any) -> None:
-        self.conns[slot].send(task)  # type: ignore[union-attr]
+        try:
+            self.conns[slot].send(task)  # type: ignore[union-attr]
+        except OSError:  # the process died while idle: wait() reports it as DIED
+            pass
 
     def wait(self, timeout: float | None) -> list[tuple[int, str, Any]]:
         active = [s for s in range(self.n_slots) if self.status[s] in ("starting", "busy")]

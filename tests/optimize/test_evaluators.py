@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import signal
+
 import numpy as np
 import pytest
 from optimize.faulty_tasks import FaultyTask, failing_factory, hanging_factory
@@ -176,3 +179,14 @@ def test_faults_inside_batches_are_attributed_to_one_episode(tmp_path):
     assert "timed out after 1.0 s" in infos[6]["error"] and infos[6]["attempts"] == 1
     for i in (0, 2, 4, 5, 7):
         assert returns[i] == clean.returns[i] and infos[i] == clean.infos[i]
+
+
+def test_a_worker_killed_between_calls_is_replaced(pool):
+    thetas, contexts, seeds = _batch(4)
+    before = pool.evaluate(thetas, contexts, seeds)
+    victim = pool._backend.processes[0]
+    os.kill(victim.pid, signal.SIGKILL)
+    victim.join()
+    after = pool.evaluate(thetas, contexts, seeds)
+    np.testing.assert_array_equal(after.returns, before.returns)
+    assert pool._backend.processes[0].pid != victim.pid

@@ -22,3 +22,13 @@ def test_ci_runs_the_readme_test_command():
 def test_main_job_command_uses_the_cli():
     blocks = _bash_blocks((ROOT / "README.md").read_text())
     assert "mp-gym demo" in blocks[0]
+
+
+def test_python_examples_run(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})  # noqa: S102 - our own README

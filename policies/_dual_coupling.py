@@ -11,6 +11,7 @@ from mp_gym._checks import check_array, check_positive, check_real
 from mp_gym.errors import NotImitatedError
 from mp_gym.policies import _cartesian_kernels
 from mp_gym.policies._imitation import check_demonstration
+from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._pose import (
     _make_continuous,
     check_quaternions,
@@ -32,12 +33,34 @@ def _check_lf(lf: Any) -> np.ndarray:
     return lf
 
 
-class _DualCoupling:
+class _DualCoupling(Persistent):
     """Shared parameter handling: public attributes are validated and compiled on change."""
 
     required_n_dims = 14
     _kind = 0
     _fields: tuple[str, ...] = ()
+    _init_args: tuple[str, ...] = ()  # constructor arguments, stored as attributes
+
+    # -- persistence protocol (see mp_gym.policies._persistence) --------------------------
+    def _constructor_args(self) -> dict[str, Any]:
+        args = {}
+        for name in self._init_args:
+            value = getattr(self, name)
+            args[name] = value.tolist() if isinstance(value, np.ndarray) else value
+        return args
+
+    def _state(self) -> dict[str, Any]:
+        return {}
+
+    def _restore_state(self, state: dict[str, Any]) -> None:
+        return None
+
+    def _rollout(self) -> np.ndarray:
+        """Coupling at fixed dual states (used by the persistence round-trip test)."""
+        half = np.sqrt(0.5)
+        y = np.array([0.4, 0.2, 0.3, 1.0, 0.0, 0.0, 0.0, 0.45, -0.2, 0.25, half, 0.0, 0.0, half])
+        yd = np.linspace(-0.3, 0.3, 12)
+        return np.hstack(self.coupling(y, yd))
 
     def __setattr__(self, name: str, value: Any) -> None:
         super().__setattr__(name, value)
@@ -82,6 +105,7 @@ class _DualCoupling:
                                                          float(getattr(self, "t", 0.0)))
 
 
+@register_persistent
 class CouplingTermDualCartesianDistance(_DualCoupling):
     r"""Virtual spring on the distance between the two hands' positions (Gams et al. 2013).
 
@@ -110,6 +134,11 @@ class CouplingTermDualCartesianDistance(_DualCoupling):
 
     _kind = 10
     _fields = ("desired_distance", "lf", "k", "c1", "c2")
+    _init_args = _fields
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> CouplingTermDualCartesianDistance:
+        return cls(float(rng.uniform(0.2, 0.6)), [0.0, 1.0], k=float(rng.uniform(0.5, 2.0)))
 
     def __init__(self, desired_distance: float, lf: npt.ArrayLike, k: float = 1.0,
                  c1: float = 1.0, c2: float = 30.0) -> None:
@@ -126,6 +155,7 @@ class CouplingTermDualCartesianDistance(_DualCoupling):
                          check_real(self.c2, "c2")])
 
 
+@register_persistent
 class CouplingTermDualCartesianPose(_DualCoupling):
     r"""Virtual spring-damper on the pose of the right hand relative to the left one.
 
@@ -160,6 +190,13 @@ class CouplingTermDualCartesianPose(_DualCoupling):
     _kind = 11
     _fields = ("desired_distance", "lf", "couple_position", "couple_orientation", "k", "c1",
                "c2")
+    _init_args = (*_fields, "verbose")
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> CouplingTermDualCartesianPose:
+        desired = np.eye(4)
+        desired[1, 3] = -float(rng.uniform(0.3, 0.5))
+        return cls(desired, [0.5, 0.5], k=float(rng.uniform(0.5, 2.0)))
 
     def __init__(self, desired_distance: npt.ArrayLike, lf: npt.ArrayLike,
                  couple_position: bool = True, couple_orientation: bool = True, k: float = 1.0,
@@ -191,6 +228,7 @@ class CouplingTermDualCartesianPose(_DualCoupling):
         return np.concatenate((self._gains(), pose))
 
 
+@register_persistent
 class CouplingTermDualCartesianTrajectory(_DualCoupling):
     """Couples the relative pose of the hands to a demonstrated relative-pose trajectory.
 
@@ -221,6 +259,35 @@ class CouplingTermDualCartesianTrajectory(_DualCoupling):
 
     _kind = 12
     _fields = ("offset", "lf", "couple_position", "couple_orientation", "k", "c1", "c2")
+    _init_args = ("offset", "lf", "dt", "couple_position", "couple_orientation", "k", "c1",
+                  "c2", "verbose")
+
+    def _state(self) -> dict[str, Any]:
+        if self._trajectory is None:
+            return {}
+        T, rel = self._trajectory
+        return {"T": T.copy(), "relative_poses": rel.copy(), "t": self.t}
+
+    def _restore_state(self, state: dict[str, Any]) -> None:
+        if not state:
+            return
+        T = check_array(state["T"], "T", (None,))
+        rel = check_array(state["relative_poses"], "relative_poses", (T.shape[0], 7))
+        if T.shape[0] < 2 or np.any(np.diff(T) <= 0.0):
+            raise ValueError("`T` must be strictly increasing with at least 2 samples")
+        rel[:, 3:] = check_quaternions(rel[:, 3:], "relative_poses[:, 3:]")
+        self._trajectory = (T, rel)
+        self._params = self._compile()
+        self.t = check_real(state["t"], "t")
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> CouplingTermDualCartesianTrajectory:
+        from mp_gym.policies._pose import panel_rotation_demo
+
+        start = [0.5, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0]
+        goal = [0.5, 0.1, 0.35, np.cos(0.4), 0.0, 0.0, np.sin(0.4)]
+        T, Y = panel_rotation_demo(float(rng.uniform(0.3, 0.5)), start, goal, dt=0.05)
+        return cls([0.0, 0.01, 0.0], [0.0, 1.0], dt=0.01, verbose=0).imitate(T, Y)
 
     def __init__(self, offset: npt.ArrayLike, lf: npt.ArrayLike, dt: float,
                  couple_position: bool = True, couple_orientation: bool = True, k: float = 1.0,

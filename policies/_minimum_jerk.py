@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
-from typing import Self
+from typing import Any, Self
 
 import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.policies._base import PointToPointMovement
+from mp_gym.policies._persistence import Persistent, register_persistent
 
 __all__ = ["MinimumJerkTrajectory", "generate_minimum_jerk"]
 
@@ -49,7 +50,8 @@ def generate_minimum_jerk(
     return X, Xd, Xdd
 
 
-class MinimumJerkTrajectory(PointToPointMovement):
+@register_persistent
+class MinimumJerkTrajectory(PointToPointMovement, Persistent):
     """Minimum-jerk movement with the step/open-loop interface of the primitives.
 
     Parameters
@@ -71,6 +73,23 @@ class MinimumJerkTrajectory(PointToPointMovement):
 
     def _meta_changed(self) -> None:
         self._trajectory = None
+
+    def _constructor_args(self) -> dict[str, Any]:
+        return {"n_dims": self.n_dims, "execution_time": self.execution_time, "dt": self.dt}
+
+    def _state(self) -> dict[str, Any]:
+        return {"start_y": self._start_y.copy(), "goal_y": self._goal_y.copy()}
+
+    def _restore_state(self, state: dict[str, Any]) -> None:
+        self.configure(start_y=state["start_y"], goal_y=state["goal_y"])
+
+    def _rollout(self) -> np.ndarray:
+        return self.open_loop()[1]
+
+    @classmethod
+    def _example(cls, rng: np.random.Generator) -> MinimumJerkTrajectory:
+        mj = cls(2, execution_time=0.5, dt=0.01)
+        return mj.configure(start_y=rng.normal(size=2), goal_y=rng.normal(size=2))
 
     def reset(self) -> Self:
         """Restart from the first sample."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import abc
 from typing import Any
 
 import numpy as np
@@ -67,8 +68,9 @@ class _DualCoupling(Persistent):
         if name in self._fields and all(hasattr(self, f) for f in self._fields):
             super().__setattr__("_params", self._compile())
 
-    def _compile(self) -> np.ndarray:
-        raise NotImplementedError
+    @abc.abstractmethod
+    def _compile(self) -> np.ndarray | None:
+        """The kernel parameters of the current attributes."""
 
     def _gains(self) -> list[float]:
         # lf0, lf1, couple_position, couple_orientation, k, c1, c2 (the kernel's layout)

@@ -32,6 +32,7 @@ it over the target with :func:`os.replace`, so an interrupted save never leaves 
 
 from __future__ import annotations
 
+import abc
 import json
 import math
 import os
@@ -96,17 +97,20 @@ def registered_classes() -> dict[str, type[Persistent]]:
     return dict(_REGISTRY)
 
 
-class Persistent:
+class Persistent(abc.ABC):
     """Mixin giving ``to_dict`` / ``from_dict``; see the module docstring for the contract."""
 
+    @abc.abstractmethod
     def _constructor_args(self) -> dict[str, Any]:
-        raise NotImplementedError
+        """JSON-able keyword arguments of ``__init__``."""
 
+    @abc.abstractmethod
     def _state(self) -> dict[str, Any]:
-        raise NotImplementedError
+        """Learned values (arrays, floats, bools, lists); ``{}`` if none."""
 
+    @abc.abstractmethod
     def _restore_state(self, state: dict[str, Any]) -> None:
-        raise NotImplementedError
+        """Validate and set the learned values of :meth:`_state`."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain, JSON-able dictionary with the constructor arguments and learned state."""

@@ -94,6 +94,16 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
         self._kernel.set_scalars(self.execution_time, self.alpha_z, 0.0, False, 0)
         self._kernel.int_dt = self.int_dt
 
+    @property
+    def execution_time_(self) -> float:
+        """Duration :math:`\tau`; setting it rescales the movement in time, keeping weights."""
+        return self.execution_time
+
+    @execution_time_.setter
+    def execution_time_(self, execution_time: float) -> None:
+        self.execution_time = check_positive(execution_time, "execution_time_")
+        self._kernel.set_scalars(self.execution_time, self.alpha_z, 0.0, False, 0)
+
     def reset(self) -> Self:
         """Reset time to 0."""
         self.t = 0.0

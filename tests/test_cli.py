@@ -38,3 +38,15 @@ def test_console_script_is_installed():
     out = subprocess.run([sys.executable, "-m", "mp_gym.cli", "--version"], capture_output=True,
                          text=True, check=True).stdout
     assert out.startswith("mp_gym ")
+
+
+def test_list_shows_every_registered_id(capsys):
+    from mp_gym.commands.list_envs import registered_ids
+
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    ids = registered_ids()
+    assert "mp_gym/PandaReach-v0" in ids
+    for env_id in ids:
+        assert env_id in out
+    assert "CartesianDMP" in out

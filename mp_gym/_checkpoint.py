@@ -7,46 +7,24 @@ untrusted pickle can run arbitrary code.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import pickle
-import tempfile
-from pathlib import Path
 from typing import Any
 
+from mp_gym._files import atomic_write_bytes, atomic_write_json
 from mp_gym.errors import PersistenceError
 
-__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "atomic_write_bytes", "load_checkpoint",
-           "results_document", "save_checkpoint", "write_json"]
+__all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_VERSION", "load_checkpoint", "results_document",
+           "save_checkpoint", "write_json"]
 
 CHECKPOINT_FORMAT = "mp_gym.optimize.checkpoint"
 CHECKPOINT_VERSION = 1
 
 
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` so that a reader sees the old or the new file, never half.
-
-    The bytes go to a temporary file in the same folder, are flushed to disk and then
-    renamed over ``path`` with :func:`os.replace` (atomic on POSIX and Windows).
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as file:
-            file.write(data)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_json(path: str | os.PathLike[str], document: dict[str, Any]) -> None:
     """Write a JSON document atomically (floats keep their exact ``repr``)."""
-    atomic_write_bytes(path, (json.dumps(document, indent=1) + "\n").encode())
+    atomic_write_json(path, document)
 
 
 def results_document(config: dict[str, Any], result: dict[str, Any], popsize: int,

@@ -37,13 +37,13 @@ import json
 import math
 import os
 import pickle
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Self, TypeVar
 
 import numpy as np
 
+from mp_gym._files import atomic_write_bytes
 from mp_gym.errors import PersistenceError
 
 __all__ = [
@@ -311,17 +311,7 @@ def _check_sizes(args: dict[str, Any]) -> None:
 
 # --- files ---------------------------------------------------------------------------------
 def _atomic_write(filename: str | os.PathLike[str], payload: bytes) -> None:
-    path = Path(filename)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(payload)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_bytes(filename, payload)
 
 
 def _read_bytes(filename: str | os.PathLike[str]) -> bytes:

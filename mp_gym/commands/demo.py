@@ -9,12 +9,8 @@ and writes a plot and a results JSON.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -49,13 +45,6 @@ def demonstration(n_steps: int = 201) -> tuple[np.ndarray, np.ndarray]:
     return s, X
 
 
-def _write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as handle:
-        json.dump(payload, handle, indent=2)
-    os.replace(tmp, path)
-
-
 def _plot(path: Path, T: np.ndarray, Y: np.ndarray, rollouts: list[tuple[str, np.ndarray]],
           obstacle: np.ndarray) -> None:
     from matplotlib.figure import Figure
@@ -80,6 +69,7 @@ def _plot(path: Path, T: np.ndarray, Y: np.ndarray, rollouts: list[tuple[str, np
 def run(args: argparse.Namespace) -> int:
     """Run the demo; returns the exit code."""
     from mp_gym._checks import check_int
+    from mp_gym._files import atomic_write_json
     from mp_gym.policies import DMP, CouplingTermObstacleAvoidance3D
 
     n_weights = check_int(args.n_weights, "--n-weights", minimum=2)
@@ -113,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     }
     plot_path = output / "demo_dmp.png"
     _plot(plot_path, T, Y, rollouts, obstacle)
-    _write_json_atomic(output / "demo_results.json", results)
+    atomic_write_json(output / "demo_results.json", results, indent=2)
     print(f"imitation error {results['imitation_max_error_m'] * 1000:.2f} mm, "
           f"goal errors up to {max(results['goal_errors_m']) * 1000:.2f} mm, "
           f"obstacle clearance {results['min_obstacle_distance_m']['without_coupling']:.3f} m "

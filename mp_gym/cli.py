@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "mp_gym.commands.check_trajectory",
     "mp_gym.commands.demo",
     "mp_gym.commands.list_envs",
+    "mp_gym.commands.render",
 ]
 
 

@@ -50,3 +50,25 @@ def test_list_shows_every_registered_id(capsys):
     for env_id in ids:
         assert env_id in out
     assert "CartesianDMP" in out
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_render_writes_a_video_of_the_demonstrator(tmp_path, suffix, monkeypatch):
+    import imageio.v2 as imageio
+
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    out = tmp_path / f"reach{suffix}"
+    assert main(["render", "mp_gym/PandaReach-v0", "--output", str(out), "--size", "160", "120",
+                 "--every", "10"]) == 0
+    frames = [frame for frame in imageio.get_reader(out)]  # MP4 readers report length inf
+    assert len(frames) >= 5
+    assert frames[0].shape[:2] == ((120, 160) if suffix == ".gif" else (128, 160))  # padded
+    assert max(float(f.std()) for f in frames) > 10.0  # not a blank image
+
+
+def test_render_rejects_unknown_ids_and_suffixes(tmp_path, capsys):
+    assert main(["render", "mp_gym/Nope-v0", "--output", str(tmp_path / "x.gif")]) == 2
+    assert "no scripted demonstrator" in capsys.readouterr().err
+    assert main(["render", "mp_gym/PandaReach-v0", "--output", str(tmp_path / "x.avi"),
+                 "--every", "50"]) == 2
+    assert ".gif or .mp4" in capsys.readouterr().err

@@ -28,4 +28,14 @@ __all__ = [
     "PersistenceError",
     "SimulationDivergedError",
     "__version__",
+    "make_episodic",
 ]
+
+
+def __getattr__(name: str) -> object:
+    # lazy: the episodic env imports mujoco, ``import mp_gym`` must not
+    if name == "make_episodic":
+        from mp_gym.episodic import make_episodic
+
+        return make_episodic
+    raise AttributeError(f"module 'mp_gym' has no attribute {name!r}")

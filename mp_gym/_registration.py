@@ -18,6 +18,9 @@ ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
     "mp_gym/DualPandaPanelRotate-v0": (
         "mp_gym.envs.dual_panda_panel_rotate:DualPandaPanelRotate", {}
     ),
+    "mp_gym/PandaReach-CartesianDMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaReach", "primitive": "CartesianDMP"}
+    ),
 }
 """Environment id -> (entry point, default keyword arguments)."""
 

@@ -1,0 +1,1 @@
+"""Implementation of :mod:`mp_gym.episodic` (split by topic)."""

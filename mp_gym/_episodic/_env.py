@@ -1,0 +1,265 @@
+"""The episodic MP environment: one action = one primitive parameter vector θ = one episode."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from mp_gym._checks import check_array, check_choice, check_int
+from mp_gym._episodic._rollout import (
+    EpisodeOutcome,
+    poses_to_actions,
+    run_closed_loop,
+    run_fast,
+)
+from mp_gym._episodic._tasks import ADAPTERS, TaskAdapter
+
+__all__ = ["MODES", "PRIMITIVES", "EpisodeBatch", "EpisodicMPEnv"]
+
+PRIMITIVES = ("CartesianDMP",)
+MODES = ("per_context", "contextual")
+EXECUTIONS = ("fast", "closed_loop")
+_CACHE_SIZE = 512
+"""Imitated primitives kept per env (per-context mode), least recently used dropped."""
+_MAX_DELTA_POS = 10.0
+"""Per-step target limit (m) of the inner env: never binds, so θ alone shapes the motion."""
+
+
+class EpisodeBatch(NamedTuple):
+    """Result of :meth:`EpisodicMPEnv.evaluate`: ``returns`` (n,) and one info per episode."""
+
+    returns: np.ndarray
+    infos: list[dict[str, Any]]
+
+
+class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
+    """One ``step(θ)`` runs a whole episode of a task with a movement primitive.
+
+    Observation: the task's context vector (Box ``[context_low, context_high]`` of the task).
+    Action: θ, a Box with the finite bounds of the primitive's
+    :class:`~mp_gym.policies.ParameterSpace`; layout (parts in ``learn``, in this order):
+
+    - ``weights`` (n_weights = 6 × ``n_weights_per_dim`` per arm): forcing-term weight offsets
+      in units of the imitated weights' RMS per dimension, bound ± ``weight_bound``;
+    - ``goal`` (6 per arm): position offset (m, 3) and world-frame rotation vector (rad, 3) of
+      the goal, bound ± ``goal_bound``;
+    - ``duration`` (1): log of the execution-time scale, within ``log(duration_bounds)``.
+
+    θ = 0 reproduces the imitated primitive for the current context: in ``mode="per_context"``
+    the primitive imitates the task's scripted demonstration for that context (cached); in
+    ``mode="contextual"`` one shared primitive, imitated at the centre of the context box, gets
+    its goal from the context. θ outside the Box is **clipped** to it (``info["theta_clipped"]``
+    is then True); NaN, inf or a wrong length raise ``ValueError``.
+
+    Episode: the primitive's pose trajectory sampled at the task's control rate (50 Hz) becomes
+    the absolute target of the step-based task's Cartesian controller; the reward is the task's
+    episode return (sum of the per-step rewards of ``reward_variant``), ``terminated=True``, and
+    ``info`` holds ``is_success``, ``success_any``, the task metrics, the reward terms of the
+    last step, ``theta_clipped`` and, with ``options``/``return_trajectory=True``, the
+    ``trajectory`` (``T`` (n,), desired ``Y`` (n, n_arms, 7), measured ``tcp`` (n, n_arms, 7)).
+
+    Execution: ``"fast"`` (default) is the open-loop fast path (the primitive does not read
+    the measured state, so the whole trajectory and the joint references are computed first and
+    the physics runs without Python per physics step); ``"closed_loop"`` calls the step-based
+    env's ``step`` per control step. Both give the same returns to round-off.
+
+    Parameters
+    ----------
+    task : str
+        Task name, one of the keys of the adapters (``"PandaReach"``).
+    primitive : {"CartesianDMP"}
+    learn : sequence of {"weights", "goal", "duration"}
+    mode : {"per_context", "contextual"}
+    reward_variant : {"dense", "temporal_sparse", "sparse"}
+    execution : {"fast", "closed_loop"}
+    n_weights_per_dim : int
+    weight_bound, goal_bound : float
+    duration_bounds : (float, float)
+    env_kwargs : dict, optional
+        More options of the step-based task (e.g. ``episode_duration``).
+    """
+
+    metadata = {"render_modes": []}  # noqa: RUF012
+
+    def __init__(self, task: str = "PandaReach", primitive: str = "CartesianDMP", *,
+                 learn: Sequence[str] = ("weights", "goal", "duration"),
+                 mode: str = "per_context", reward_variant: str = "dense",
+                 execution: str = "fast", n_weights_per_dim: int = 10,
+                 weight_bound: float = 3.0, goal_bound: float = 0.1,
+                 duration_bounds: tuple[float, float] = (0.5, 2.0),
+                 env_kwargs: dict[str, Any] | None = None) -> None:
+        check_choice(task, "task", tuple(ADAPTERS))
+        self.adapter: TaskAdapter = ADAPTERS[task]()
+        self.task = task
+        self.primitive_name = check_choice(primitive, "primitive", self.adapter.primitives)
+        self.mode = check_choice(mode, "mode", MODES)
+        self.execution = check_choice(execution, "execution", EXECUTIONS)
+        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
+        self.learn = tuple(learn)
+        self._space_kwargs = {"weight_bound": weight_bound, "goal_bound": goal_bound,
+                              "duration_bounds": tuple(duration_bounds)}
+        kwargs = {"reward_variant": reward_variant, **(env_kwargs or {})}
+        kwargs.update(action_mode="absolute", max_delta_pos=_MAX_DELTA_POS,
+                      max_delta_rot=math.pi)
+        self.env = gym.make(self.adapter.env_id, **kwargs).unwrapped
+        self.reward_variant = self.env.reward_variant
+        self.context_low = np.asarray(self.env.context_low, dtype=float)
+        self.context_high = np.asarray(self.env.context_high, dtype=float)
+        self.observation_space = spaces.Box(self.context_low, self.context_high,
+                                            dtype=np.float64)
+        self._cache: OrderedDict[bytes, tuple[Any, Any]] = OrderedDict()
+        self._shared = self._shared_space = None
+        if self.mode == "contextual":
+            self._shared = self._imitate(self.adapter.reference_context(self.env))
+            self._shared_space = self._shared.parameter_space(self.learn, **self._space_kwargs)
+        _, space = self._primitive_for(self.adapter.reference_context(self.env))
+        self.theta_size = space.size
+        self.theta_names = list(space.names)
+        self.action_space = spaces.Box(space.lower.copy(), space.upper.copy(),
+                                       dtype=np.float64)
+        self._times = np.arange(self.env.episode_steps + 1) * self.env.dt
+        self.context = self.adapter.reference_context(self.env)
+
+    # ------------------------------------------------------------------ primitives
+    def _imitate(self, context: np.ndarray) -> Any:
+        from mp_gym.policies import CartesianDMP
+
+        T, Y = self.adapter.demonstration(self.env, context)
+        dmp = CartesianDMP(execution_time=float(T[-1]), dt=self.env.dt,
+                           n_weights_per_dim=self.n_weights_per_dim)
+        return dmp.imitate(T, Y)
+
+    def _primitive_for(self, context: np.ndarray) -> tuple[Any, Any]:
+        """(primitive, parameter space) whose θ = 0 is the imitation for ``context``."""
+        key = np.asarray(context, dtype=float).tobytes()
+        hit = self._cache.get(key)
+        if hit is not None:
+            self._cache.move_to_end(key)
+            return hit
+        if self._shared is None:
+            primitive = self._imitate(context)
+        else:
+            primitive = self._shared
+            self._shared_space.apply(primitive, np.zeros(self._shared_space.size))
+            primitive.configure(goal_y=self.adapter.goal(self.env, context))
+        space = primitive.parameter_space(self.learn, **self._space_kwargs)
+        self._cache[key] = (primitive, space)
+        if len(self._cache) > _CACHE_SIZE:
+            self._cache.popitem(last=False)
+        return primitive, space
+
+    def imitated_primitive(self, context: npt.ArrayLike) -> Any:
+        """The primitive that θ = 0 stands for at ``context`` (configured with θ = 0)."""
+        context = self.check_context(context)
+        primitive, space = self._primitive_for(context)
+        return space.apply(primitive, np.zeros(space.size))
+
+    def pose_trajectory(self, theta: npt.ArrayLike, context: npt.ArrayLike) -> np.ndarray:
+        """Desired TCP poses (n_steps + 1, n_arms, 7) of θ at ``context``, one per control step."""
+        theta, _ = self._check_theta(theta)
+        return self._poses(theta, self.check_context(context))
+
+    def _poses(self, theta: np.ndarray, context: np.ndarray) -> np.ndarray:
+        primitive, space = self._primitive_for(context)
+        space.apply(primitive, theta)
+        run_t = float(self._times[-1])
+        _, Y = primitive.open_loop(run_t=run_t)
+        n = self._times.size
+        if Y.shape[0] < n:  # the time grid may end one sample early
+            Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])
+        return Y[:n].reshape(n, self.env.n_arms, 7)
+
+    # ------------------------------------------------------------------ checks
+    def _check_theta(self, theta: npt.ArrayLike) -> tuple[np.ndarray, bool]:
+        theta = check_array(theta, "theta", (self.theta_size,),
+                            hint=f"(θ layout: {', '.join(self.learn)})")
+        clipped = np.clip(theta, self.action_space.low, self.action_space.high)
+        return clipped, bool(np.any(clipped != theta))
+
+    def check_context(self, context: npt.ArrayLike) -> np.ndarray:
+        """``context`` as a vector within the task's context box; ``ValueError`` otherwise."""
+        return self.check_contexts(np.atleast_2d(check_array(
+            context, "context", (self.context_low.size,))))[0]
+
+    def check_contexts(self, contexts: npt.ArrayLike) -> np.ndarray:
+        """Contexts (n, context_size) within the task's context box; ``ValueError`` otherwise."""
+        contexts = check_array(contexts, "contexts", (None, self.context_low.size),
+                               hint="(one context per row)")
+        bad = np.flatnonzero(np.any((contexts < self.context_low)
+                                    | (contexts > self.context_high), axis=1))
+        if bad.size:
+            raise ValueError(f"`contexts` rows {bad.tolist()[:10]} lie outside the context box "
+                             f"[{self.context_low}, {self.context_high}]")
+        return contexts
+
+    # ------------------------------------------------------------------ episodes
+    def run_episode(self, theta: npt.ArrayLike, context: npt.ArrayLike, *,
+                    execution: str | None = None, return_trajectory: bool = False
+                    ) -> tuple[float, dict[str, Any]]:
+        """One episode of θ at ``context``; returns ``(episode_return, info)``."""
+        theta, clipped = self._check_theta(theta)
+        context = self.check_context(context)
+        execution = self.execution if execution is None else check_choice(
+            execution, "execution", EXECUTIONS)
+        poses = self._poses(theta, context)
+        env = self.env
+        env.reset(options={"context": context})
+        actions = poses_to_actions(env, poses, self.adapter.gripper)
+        runner = run_fast if execution == "fast" else run_closed_loop
+        outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
+        info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}
+        info["theta_clipped"] = clipped
+        info.setdefault("is_success", False)
+        if return_trajectory:
+            n = outcome.tcp.shape[0]
+            info["trajectory"] = {"T": self._times[:n].copy(), "Y": poses[:n].copy(),
+                                  "tcp": outcome.tcp}
+        return float(outcome.episode_return), info
+
+    def evaluate(self, thetas: npt.ArrayLike, contexts: npt.ArrayLike,
+                 seeds: npt.ArrayLike | None = None) -> EpisodeBatch:
+        """Episodes of many θ (n, theta_size) at ``contexts`` (n, context_size).
+
+        ``seeds`` (n,) are accepted for the evaluator interface; the episodes are deterministic
+        given θ and the context, so they do not change the result. All inputs are checked
+        before the first episode runs.
+        """
+        thetas = check_array(thetas, "thetas", (None, self.theta_size), hint="(one θ per row)")
+        contexts = self.check_contexts(contexts)
+        if contexts.shape[0] != thetas.shape[0]:
+            raise ValueError(f"`contexts` must have {thetas.shape[0]} rows (one per θ); got "
+                             f"{contexts.shape[0]}")
+        results = [self.run_episode(t, c) for t, c in zip(thetas, contexts, strict=True)]
+        return EpisodeBatch(np.array([r for r, _ in results]), [i for _, i in results])
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Sample a context (or take ``options["context"]``); the observation is the context."""
+        super().reset(seed=seed)
+        options = options or {}
+        if options.get("context") is not None:
+            self.context = self.check_context(options["context"])
+        else:
+            self.env.np_random = self.np_random  # the task's own context distribution
+            self.context = np.array(self.env._sample_context(), dtype=float)
+        self._return_trajectory = bool(options.get("return_trajectory", False))
+        return self.context.copy(), {"context": self.context.copy()}
+
+    def step(self, action: npt.ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """Run the episode of θ = ``action`` at the current context."""
+        ret, info = self.run_episode(action, self.context,
+                                     return_trajectory=getattr(self, "_return_trajectory",
+                                                               False))
+        return self.context.copy(), ret, True, False, info
+
+    def close(self) -> None:
+        """Close the inner step-based env."""
+        self.env.close()

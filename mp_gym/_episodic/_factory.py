@@ -1,0 +1,135 @@
+"""``make_episodic`` and the picklable episode factory for the evaluators and the optimiser."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from mp_gym._episodic._env import EpisodicMPEnv
+
+__all__ = ["EpisodeFactory", "EpisodeRunner", "make_episodic"]
+
+
+def _task_name(env_id: str) -> str:
+    """``"mp_gym/PandaReach-v0"``, ``"PandaReach-v0"`` or ``"PandaReach"`` -> ``"PandaReach"``."""
+    name = env_id.split("/")[-1]
+    return name.split("-")[0]
+
+
+def make_episodic(env_id: str, primitive: str = "CartesianDMP", *,
+                  learn: tuple[str, ...] = ("weights", "goal", "duration"),
+                  reward_variant: str = "dense", **kwargs: Any) -> EpisodicMPEnv:
+    """The episodic MP environment of a task (see :class:`EpisodicMPEnv`).
+
+    Parameters
+    ----------
+    env_id : str
+        The step-based task's id or name, e.g. ``"mp_gym/PandaReach-v0"`` or ``"PandaReach"``.
+    primitive : {"CartesianDMP"}
+    learn : tuple of {"weights", "goal", "duration"}
+    reward_variant : {"dense", "temporal_sparse", "sparse"}
+    **kwargs
+        ``mode``, ``execution``, ``n_weights_per_dim``, ``weight_bound``, ``goal_bound``,
+        ``duration_bounds``, ``env_kwargs`` of :class:`EpisodicMPEnv`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mp_gym import make_episodic
+    >>> env = make_episodic("mp_gym/PandaReach-v0", learn=("goal",))
+    >>> context, _ = env.reset(seed=0)
+    >>> _, ret, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    >>> terminated, bool(info["is_success"])
+    (True, True)
+    """
+    return EpisodicMPEnv(_task_name(env_id), primitive, learn=learn,
+                         reward_variant=reward_variant, **kwargs)
+
+
+class EpisodeRunner:
+    """Per-worker object of :class:`EpisodeFactory`: ``run`` and ``run_batch`` episodes."""
+
+    def __init__(self, env: EpisodicMPEnv) -> None:
+        self.env = env
+
+    def run(self, theta: npt.ArrayLike, context: npt.ArrayLike, seed: int
+            ) -> tuple[float, dict[str, Any]]:
+        """One episode (deterministic: ``seed`` does not change it)."""
+        return self.env.run_episode(theta, context)
+
+    def run_batch(self, thetas: npt.ArrayLike, contexts: npt.ArrayLike, seeds: npt.ArrayLike
+                  ) -> list[tuple[float, dict[str, Any]]]:
+        """Several episodes; equals ``run`` one by one."""
+        returns, infos = self.env.evaluate(thetas, contexts, seeds)
+        return list(zip(returns.tolist(), infos, strict=True))
+
+
+@dataclass(frozen=True)
+class EpisodeFactory:
+    """Picklable recipe of an episodic env; ``factory()`` builds an :class:`EpisodeRunner`.
+
+    Parameters
+    ----------
+    env_id : str
+        As for :func:`make_episodic`.
+    primitive : str
+    kwargs : dict
+        Further arguments of :func:`make_episodic`.
+
+    Examples
+    --------
+    >>> from mp_gym.episodic import EpisodeFactory
+    >>> from mp_gym.evaluators import SerialEvaluator
+    >>> factory = EpisodeFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal",)})
+    >>> evaluator = SerialEvaluator(factory, theta_size=factory.theta_size)
+    """
+
+    env_id: str
+    primitive: str = "CartesianDMP"
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def __call__(self) -> EpisodeRunner:
+        """Build the episodic env (once per worker)."""
+        return EpisodeRunner(self.make_env())
+
+    def make_env(self) -> EpisodicMPEnv:
+        """A new episodic env of this recipe."""
+        return make_episodic(self.env_id, self.primitive, **self.kwargs)
+
+    def _probe(self) -> EpisodicMPEnv:
+        env = self.__dict__.get("_env")
+        if env is None:
+            env = self.make_env()
+            object.__setattr__(self, "_env", env)
+        return env
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if k != "_env"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    @property
+    def theta_size(self) -> int:
+        """Length of θ."""
+        return self._probe().theta_size
+
+    @property
+    def space(self) -> Any:
+        """``size``, ``lower``, ``upper`` of θ (for :func:`mp_gym.optimize.optimize`)."""
+        box = self._probe().action_space
+        return _Bounds(int(box.shape[0]), box.low.copy(), box.high.copy())
+
+    def check_contexts(self, contexts: np.ndarray) -> None:
+        """``ValueError`` for contexts outside the task's context box."""
+        self._probe().check_contexts(contexts)
+
+
+@dataclass(frozen=True)
+class _Bounds:
+    size: int
+    lower: np.ndarray
+    upper: np.ndarray

@@ -21,6 +21,10 @@ ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
     "mp_gym/PandaReach-CartesianDMP-v0": (
         "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaReach", "primitive": "CartesianDMP"}
     ),
+    "mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv",
+        {"task": "DualPandaPanelRotate", "primitive": "DualCartesianDMP"},
+    ),
 }
 """Environment id -> (entry point, default keyword arguments)."""
 

@@ -23,7 +23,7 @@ from mp_gym._episodic._tasks import ADAPTERS, TaskAdapter
 
 __all__ = ["MODES", "PRIMITIVES", "EpisodeBatch", "EpisodicMPEnv"]
 
-PRIMITIVES = ("CartesianDMP",)
+PRIMITIVES = ("CartesianDMP", "DualCartesianDMP")
 MODES = ("per_context", "contextual")
 EXECUTIONS = ("fast", "closed_loop")
 _CACHE_SIZE = 512
@@ -54,9 +54,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
 
     θ = 0 reproduces the imitated primitive for the current context: in ``mode="per_context"``
     the primitive imitates the task's scripted demonstration for that context (cached); in
-    ``mode="contextual"`` one shared primitive, imitated at the centre of the context box, gets
-    its goal from the context. θ outside the Box is **clipped** to it (``info["theta_clipped"]``
-    is then True); NaN, inf or a wrong length raise ``ValueError``.
+    ``mode="contextual"`` one shared primitive, imitated at the task's reference context, gets
+    its start and goal (and, for the panel, the coupling's relative pose) from the context.
+    θ outside the Box is **clipped** to it (``info["theta_clipped"]`` is then True); NaN, inf
+    or a wrong length raise ``ValueError``.
 
     Episode: the primitive's pose trajectory sampled at the task's control rate (50 Hz) becomes
     the absolute target of the step-based task's Cartesian controller; the reward is the task's
@@ -73,8 +74,11 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     Parameters
     ----------
     task : str
-        Task name, one of the keys of the adapters (``"PandaReach"``).
-    primitive : {"CartesianDMP"}
+        Task name: ``"PandaReach"`` or ``"DualPandaPanelRotate"``.
+    primitive : {"CartesianDMP", "DualCartesianDMP"}, optional
+        Default: the task's natural primitive (CartesianDMP for PandaReach; DualCartesianDMP
+        with :class:`~mp_gym.policies.CouplingTermDualCartesianPose`, desired relative pose
+        from the panel width, for DualPandaPanelRotate).
     learn : sequence of {"weights", "goal", "duration"}
     mode : {"per_context", "contextual"}
     reward_variant : {"dense", "temporal_sparse", "sparse"}
@@ -88,7 +92,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
 
     metadata = {"render_modes": []}  # noqa: RUF012
 
-    def __init__(self, task: str = "PandaReach", primitive: str = "CartesianDMP", *,
+    def __init__(self, task: str = "PandaReach", primitive: str | None = None, *,
                  learn: Sequence[str] = ("weights", "goal", "duration"),
                  mode: str = "per_context", reward_variant: str = "dense",
                  execution: str = "fast", n_weights_per_dim: int = 10,
@@ -98,6 +102,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         check_choice(task, "task", tuple(ADAPTERS))
         self.adapter: TaskAdapter = ADAPTERS[task]()
         self.task = task
+        primitive = self.adapter.primitives[0] if primitive is None else primitive
         self.primitive_name = check_choice(primitive, "primitive", self.adapter.primitives)
         self.mode = check_choice(mode, "mode", MODES)
         self.execution = check_choice(execution, "execution", EXECUTIONS)
@@ -119,7 +124,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.mode == "contextual":
             self._shared = self._imitate(self.adapter.reference_context(self.env))
             self._shared_space = self._shared.parameter_space(self.learn, **self._space_kwargs)
-        _, space = self._primitive_for(self.adapter.reference_context(self.env))
+        _, space, _ = self._primitive_for(self.adapter.reference_context(self.env))
         self.theta_size = space.size
         self.theta_names = list(space.names)
         self.action_space = spaces.Box(space.lower.copy(), space.upper.copy(),
@@ -129,15 +134,16 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # ------------------------------------------------------------------ primitives
     def _imitate(self, context: np.ndarray) -> Any:
-        from mp_gym.policies import CartesianDMP
+        from mp_gym import policies
 
         T, Y = self.adapter.demonstration(self.env, context)
-        dmp = CartesianDMP(execution_time=float(T[-1]), dt=self.env.dt,
-                           n_weights_per_dim=self.n_weights_per_dim)
+        cls = getattr(policies, self.primitive_name)
+        dmp = cls(execution_time=float(T[-1]), dt=self.env.dt,
+                  n_weights_per_dim=self.n_weights_per_dim)
         return dmp.imitate(T, Y)
 
-    def _primitive_for(self, context: np.ndarray) -> tuple[Any, Any]:
-        """(primitive, parameter space) whose θ = 0 is the imitation for ``context``."""
+    def _primitive_for(self, context: np.ndarray) -> tuple[Any, Any, Any]:
+        """(primitive, parameter space, coupling) whose θ = 0 is the imitation at ``context``."""
         key = np.asarray(context, dtype=float).tobytes()
         hit = self._cache.get(key)
         if hit is not None:
@@ -148,17 +154,19 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         else:
             primitive = self._shared
             self._shared_space.apply(primitive, np.zeros(self._shared_space.size))
-            primitive.configure(goal_y=self.adapter.goal(self.env, context))
+            primitive.configure(start_y=self.adapter.start(self.env, context),
+                                goal_y=self.adapter.goal(self.env, context))
         space = primitive.parameter_space(self.learn, **self._space_kwargs)
-        self._cache[key] = (primitive, space)
+        entry = (primitive, space, self.adapter.coupling(self.env, context))
+        self._cache[key] = entry
         if len(self._cache) > _CACHE_SIZE:
             self._cache.popitem(last=False)
-        return primitive, space
+        return entry
 
     def imitated_primitive(self, context: npt.ArrayLike) -> Any:
         """The primitive that θ = 0 stands for at ``context`` (configured with θ = 0)."""
         context = self.check_context(context)
-        primitive, space = self._primitive_for(context)
+        primitive, space, _ = self._primitive_for(context)
         return space.apply(primitive, np.zeros(space.size))
 
     def pose_trajectory(self, theta: npt.ArrayLike, context: npt.ArrayLike) -> np.ndarray:
@@ -167,10 +175,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._poses(theta, self.check_context(context))
 
     def _poses(self, theta: np.ndarray, context: np.ndarray) -> np.ndarray:
-        primitive, space = self._primitive_for(context)
+        primitive, space, coupling = self._primitive_for(context)
         space.apply(primitive, theta)
         run_t = float(self._times[-1])
-        _, Y = primitive.open_loop(run_t=run_t)
+        _, Y = primitive.open_loop(run_t=run_t, coupling_term=coupling)
         n = self._times.size
         if Y.shape[0] < n:  # the time grid may end one sample early
             Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])

@@ -19,7 +19,7 @@ def _task_name(env_id: str) -> str:
     return name.split("-")[0]
 
 
-def make_episodic(env_id: str, primitive: str = "CartesianDMP", *,
+def make_episodic(env_id: str, primitive: str | None = None, *,
                   learn: tuple[str, ...] = ("weights", "goal", "duration"),
                   reward_variant: str = "dense", **kwargs: Any) -> EpisodicMPEnv:
     """The episodic MP environment of a task (see :class:`EpisodicMPEnv`).
@@ -28,7 +28,8 @@ def make_episodic(env_id: str, primitive: str = "CartesianDMP", *,
     ----------
     env_id : str
         The step-based task's id or name, e.g. ``"mp_gym/PandaReach-v0"`` or ``"PandaReach"``.
-    primitive : {"CartesianDMP"}
+    primitive : {"CartesianDMP", "DualCartesianDMP"}, optional
+        Default: the task's natural primitive.
     learn : tuple of {"weights", "goal", "duration"}
     reward_variant : {"dense", "temporal_sparse", "sparse"}
     **kwargs
@@ -88,7 +89,7 @@ class EpisodeFactory:
     """
 
     env_id: str
-    primitive: str = "CartesianDMP"
+    primitive: str | None = None
     kwargs: dict[str, Any] = field(default_factory=dict)
 
     def __call__(self) -> EpisodeRunner:

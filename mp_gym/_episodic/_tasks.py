@@ -1,8 +1,9 @@
-"""Per-task knowledge of the episodic envs: the demonstration of a context and its goal.
+"""Per-task knowledge of the episodic envs: the demonstration of a context, its goal, coupling.
 
 A :class:`TaskAdapter` turns a context into the pose demonstration that the primitive imitates
-(per-context mode) and into the primitive's goal (contextual mode). Add a task with one adapter
-class and one entry in :data:`ADAPTERS`.
+(per-context mode), into the primitive's goal (contextual mode) and, for dual-arm tasks, into
+the coupling term of the rollout. Add a task with one adapter class and one entry in
+:data:`ADAPTERS`.
 """
 
 from __future__ import annotations
@@ -11,36 +12,44 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["ADAPTERS", "PandaReachAdapter", "TaskAdapter"]
+__all__ = ["ADAPTERS", "DualPandaPanelRotateAdapter", "PandaReachAdapter", "TaskAdapter"]
 
 
 class TaskAdapter:
-    """Base of the task adapters (one arm; override for more).
+    """Base of the task adapters.
 
     Attributes
     ----------
     env_id : str
         Id of the step-based task.
     primitives : tuple of str
-        Primitive names the task supports.
-    move_duration : float
-        Duration (s) of the demonstrated movement (the primitive's execution time).
+        Primitive class names of :mod:`mp_gym.policies` the task supports (first: default).
     gripper : float
         Constant gripper action (−1 closed … +1 open) of arms with a gripper.
     """
 
     env_id: ClassVar[str]
     primitives: ClassVar[tuple[str, ...]]
-    move_duration: ClassVar[float]
     gripper: ClassVar[float] = 1.0
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Times (n,) and poses (n, n_arms * 7) of the movement for ``context`` (from t = 0)."""
+        """Times (n,) from 0 and poses (n, n_arms * 7) of the movement for ``context``.
+
+        The last time is the primitive's execution time (the movement without the hold).
+        """
         raise NotImplementedError
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
         """The primitive's goal (n_arms * 7,) for ``context`` (contextual mode)."""
         raise NotImplementedError
+
+    def start(self, env: Any, context: np.ndarray) -> np.ndarray:
+        """The primitive's start (n_arms * 7,) for ``context`` (contextual mode)."""
+        return self.demonstration(env, context)[1][0]
+
+    def coupling(self, env: Any, context: np.ndarray) -> Any:
+        """Coupling term of the rollout for ``context`` (default none)."""
+        return None
 
     def reference_context(self, env: Any) -> np.ndarray:
         """The context whose demonstration the contextual primitive imitates (box centre)."""
@@ -53,17 +62,11 @@ class PandaReachAdapter(TaskAdapter):
     env_id = "mp_gym/PandaReach-v0"
     primitives = ("CartesianDMP",)
 
-    @property
-    def move_duration(self) -> float:  # type: ignore[override]
-        from mp_gym.envs.panda_reach import MOVE_DURATION
-
-        return MOVE_DURATION
-
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from mp_gym.envs.panda_reach import demonstrate
+        from mp_gym.envs.panda_reach import MOVE_DURATION, demonstrate
 
         T, Y = demonstrate(env, context)
-        n = round(self.move_duration / env.dt) + 1
+        n = round(MOVE_DURATION / env.dt) + 1
         return T[:n], Y[:n]
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
@@ -71,5 +74,68 @@ class PandaReachAdapter(TaskAdapter):
         return np.concatenate([pos, quat])
 
 
-ADAPTERS: dict[str, type[TaskAdapter]] = {"PandaReach": PandaReachAdapter}
+class DualPandaPanelRotateAdapter(TaskAdapter):
+    """DualPandaPanelRotate: the panel-frame rotation demonstrator of both grasps.
+
+    The coupling term :class:`~mp_gym.policies.CouplingTermDualCartesianPose` holds the
+    right-in-left hand pose of the panel width (both grasps are fixed in the panel frame); the
+    contextual goal is the demonstrator's final grasp pose pair for the context.
+    """
+
+    env_id = "mp_gym/DualPandaPanelRotate-v0"
+    primitives = ("DualCartesianDMP",)
+    coupling_lf = (0.5, 0.5)
+    """Leader/follower weights of the coupling (both arms share the correction)."""
+
+    def reference_context(self, env: Any) -> np.ndarray:
+        return np.array([0.40, np.deg2rad(75.0), 1.0])
+
+    def _poses(self, context: np.ndarray, times: np.ndarray) -> np.ndarray:
+        from mp_gym.envs import dual_panda_panel_rotate as task
+        from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat
+        from mp_gym.envs._panel import panel_grasp_frames, panel_rotation_trajectory
+
+        width, angle, direction = (float(v) for v in context)
+        frames, _, _ = panel_rotation_trajectory(
+            task._panel_pose0(), panel_grasp_frames(width, task.GRASP_YAW), direction * angle,
+            task.ROTATION_TIME, times)
+        out = np.zeros((len(times), 2, 7))
+        out[..., :3] = frames[..., :3, 3]
+        for i in range(len(times)):
+            for k in range(2):
+                out[i, k, 3:] = mat_to_quat(frames[i, k, :3, :3])
+        for k in range(2):
+            out[:, k, 3:] = canonical_quaternions(out[:, k, 3:])
+        return out
+
+    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from mp_gym.envs.dual_panda_panel_rotate import ROTATION_TIME
+
+        T = env.dt * np.arange(round(ROTATION_TIME / env.dt) + 1)
+        return T, self._poses(context, T).reshape(len(T), 14)
+
+    def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
+        from mp_gym.envs.dual_panda_panel_rotate import ROTATION_TIME
+
+        return self._poses(context, np.array([ROTATION_TIME]))[0].reshape(14)
+
+    def start(self, env: Any, context: np.ndarray) -> np.ndarray:
+        return self._poses(context, np.array([0.0]))[0].reshape(14)
+
+    def coupling(self, env: Any, context: np.ndarray) -> Any:
+        from mp_gym.policies import (
+            CouplingTermDualCartesianPose,
+            poses_to_transforms,
+            relative_pose,
+        )
+
+        start = self._poses(context, np.array([0.0]))[0]
+        desired = poses_to_transforms(relative_pose(start[0], start[1]))
+        return CouplingTermDualCartesianPose(desired, self.coupling_lf)
+
+
+ADAPTERS: dict[str, type[TaskAdapter]] = {
+    "PandaReach": PandaReachAdapter,
+    "DualPandaPanelRotate": DualPandaPanelRotateAdapter,
+}
 """Task name (the part of the id before the primitive) -> adapter."""

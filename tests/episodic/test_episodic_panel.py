@@ -1,0 +1,82 @@
+"""Episodic DualPandaPanelRotate with a coupled DualCartesianDMP."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from mp_gym.episodic import EpisodicMPEnv, make_episodic
+from mp_gym.policies import CouplingTermDualCartesianPose, relative_pose
+
+# NumPy vs C target interpolation: round-off only (measured < 1e-12 on the returns)
+RETURN_ATOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def env() -> EpisodicMPEnv:
+    return make_episodic("mp_gym/DualPandaPanelRotate-v0")
+
+
+def test_registered_id_passes_check_env() -> None:
+    episodic = gym.make("mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0", learn=("goal",))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
+        check_env(episodic.unwrapped, skip_render_check=True)
+    assert episodic.unwrapped.action_space.shape == (12,)
+    episodic.close()
+
+
+def test_layout_and_coupling(env: EpisodicMPEnv) -> None:
+    assert env.primitive_name == "DualCartesianDMP"
+    assert env.theta_size == 12 * 10 + 12 + 1
+    context = np.array([0.30, np.deg2rad(70.0), -1.0])
+    _, _, coupling = env._primitive_for(context)
+    assert isinstance(coupling, CouplingTermDualCartesianPose)
+    # the desired right-in-left offset spans the grasp distance of the 0.30 m panel
+    start = env.adapter.demonstration(env.env, context)[1][0]
+    np.testing.assert_allclose(coupling.desired_distance[:3, 3],
+                               relative_pose(start[:7], start[7:])[:3], atol=1e-12)
+
+
+def test_theta_zero_succeeds_and_keeps_the_relative_pose(env: EpisodicMPEnv) -> None:
+    # measured: 6/6 seeded contexts here (train widths), peak internal force < 2 N
+    zero = np.zeros(env.theta_size)
+    for seed in range(6):
+        context = env.reset(seed=300 + seed)[0]
+        _, info = env.run_episode(zero, context, return_trajectory=True)
+        assert info["is_success"], (context, info)
+        Y = info["trajectory"]["Y"]
+        rel = relative_pose(Y[:, 0], Y[:, 1])
+        assert np.abs(rel[:, :3] - rel[0, :3]).max() < 2e-3  # coupled hands: within 2 mm
+
+
+def test_fast_path_equals_closed_loop(env: EpisodicMPEnv) -> None:
+    rng = np.random.default_rng(5)
+    context = env.reset(seed=9)[0]
+    for theta in (np.zeros(env.theta_size),
+                  0.2 * rng.uniform(env.action_space.low, env.action_space.high)):
+        fast = env.run_episode(theta, context, execution="fast")
+        closed = env.run_episode(theta, context, execution="closed_loop")
+        np.testing.assert_allclose(fast[0], closed[0], rtol=0, atol=RETURN_ATOL)
+        assert fast[1]["is_success"] == closed[1]["is_success"]
+        for key in ("angle_error", "position_error", "peak_internal_force"):
+            np.testing.assert_allclose(fast[1][key], closed[1][key], rtol=0, atol=1e-9)
+
+
+def test_contextual_mode_generalises_to_test_widths() -> None:
+    # one primitive imitated at (0.40 m, 75°, ccw); start, goal and coupling follow the context.
+    # Measured at θ = 0: ccw contexts succeed at the test widths (0.35/0.45 m); cw contexts
+    # fail (the forcing term still turns ccw: angle error ~30°) and need refinement.
+    env = make_episodic("DualPandaPanelRotate", mode="contextual", learn=("goal",))
+    zero = np.zeros(env.theta_size)
+    for width, angle in ((0.35, 65.0), (0.45, 85.0)):
+        context = np.array([width, np.deg2rad(angle), 1.0])
+        _, info = env.run_episode(zero, context)
+        assert info["is_success"], info
+        goal = env.imitated_primitive(context).goal_y
+        np.testing.assert_allclose(goal, env.adapter.goal(env.env, context), atol=1e-12)
+    env.close()

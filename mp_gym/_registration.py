@@ -25,6 +25,9 @@ ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
         "mp_gym.episodic:EpisodicMPEnv",
         {"task": "DualPandaPanelRotate", "primitive": "DualCartesianDMP"},
     ),
+    "mp_gym/PandaBoxPush-CartesianDMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaBoxPush", "primitive": "CartesianDMP"}
+    ),
 }
 """Environment id -> (entry point, default keyword arguments)."""
 

@@ -74,16 +74,18 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     Parameters
     ----------
     task : str
-        Task name: ``"PandaReach"`` or ``"DualPandaPanelRotate"``.
+        Task name: ``"PandaReach"``, ``"DualPandaPanelRotate"`` or ``"PandaBoxPush"``.
     primitive : {"CartesianDMP", "DualCartesianDMP"}, optional
         Default: the task's natural primitive (CartesianDMP for PandaReach; DualCartesianDMP
         with :class:`~mp_gym.policies.CouplingTermDualCartesianPose`, desired relative pose
-        from the panel width, for DualPandaPanelRotate).
+        from the panel width, for DualPandaPanelRotate; CartesianDMP imitating the executed
+        demonstration for PandaBoxPush).
     learn : sequence of {"weights", "goal", "duration"}
     mode : {"per_context", "contextual"}
     reward_variant : {"dense", "temporal_sparse", "sparse"}
     execution : {"fast", "closed_loop"}
-    n_weights_per_dim : int
+    n_weights_per_dim : int, optional
+        Basis functions per dimension; default the task's (10; 60 for PandaBoxPush).
     weight_bound, goal_bound : float
     duration_bounds : (float, float)
     env_kwargs : dict, optional
@@ -95,7 +97,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, task: str = "PandaReach", primitive: str | None = None, *,
                  learn: Sequence[str] = ("weights", "goal", "duration"),
                  mode: str = "per_context", reward_variant: str = "dense",
-                 execution: str = "fast", n_weights_per_dim: int = 10,
+                 execution: str = "fast", n_weights_per_dim: int | None = None,
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0),
                  env_kwargs: dict[str, Any] | None = None) -> None:
@@ -106,6 +108,8 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         self.primitive_name = check_choice(primitive, "primitive", self.adapter.primitives)
         self.mode = check_choice(mode, "mode", MODES)
         self.execution = check_choice(execution, "execution", EXECUTIONS)
+        if n_weights_per_dim is None:
+            n_weights_per_dim = self.adapter.n_weights_per_dim
         self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
         self.learn = tuple(learn)
         self._space_kwargs = {"weight_bound": weight_bound, "goal_bound": goal_bound,
@@ -205,6 +209,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         if bad.size:
             raise ValueError(f"`contexts` rows {bad.tolist()[:10]} lie outside the context box "
                              f"[{self.context_low}, {self.context_high}]")
+        invalid, reason = self.adapter.invalid(contexts)
+        if np.any(invalid):
+            raise ValueError(f"`contexts` rows {np.flatnonzero(invalid).tolist()[:10]} are "
+                             f"invalid: {reason}")
         return contexts
 
     # ------------------------------------------------------------------ episodes

@@ -12,7 +12,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["ADAPTERS", "DualPandaPanelRotateAdapter", "PandaReachAdapter", "TaskAdapter"]
+__all__ = [
+    "ADAPTERS",
+    "DualPandaPanelRotateAdapter",
+    "PandaBoxPushAdapter",
+    "PandaReachAdapter",
+    "TaskAdapter",
+]
 
 
 class TaskAdapter:
@@ -26,11 +32,15 @@ class TaskAdapter:
         Primitive class names of :mod:`mp_gym.policies` the task supports (first: default).
     gripper : float
         Constant gripper action (−1 closed … +1 open) of arms with a gripper.
+    n_weights_per_dim : int
+        Default basis functions per dimension of the primitive.
     """
 
     env_id: ClassVar[str]
     primitives: ClassVar[tuple[str, ...]]
     gripper: ClassVar[float] = 1.0
+    n_weights_per_dim: ClassVar[int] = 10
+    """Default basis functions per dimension (long movements need more)."""
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Times (n,) from 0 and poses (n, n_arms * 7) of the movement for ``context``.
@@ -54,6 +64,10 @@ class TaskAdapter:
     def reference_context(self, env: Any) -> np.ndarray:
         """The context whose demonstration the contextual primitive imitates (box centre)."""
         return 0.5 * (env.context_low + env.context_high)
+
+    def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
+        """Rows (n,) of in-box ``contexts`` the task still rejects, and why (default none)."""
+        return np.zeros(len(contexts), dtype=bool), ""
 
 
 class PandaReachAdapter(TaskAdapter):
@@ -134,7 +148,58 @@ class DualPandaPanelRotateAdapter(TaskAdapter):
         return CouplingTermDualCartesianPose(desired, self.coupling_lf)
 
 
+class PandaBoxPushAdapter(TaskAdapter):
+    """PandaBoxPush: imitate the TCP trajectory that the state-feedback demonstrator executed.
+
+    The demonstrator (:class:`~mp_gym.envs.panda_box_push.BoxPushDemonstrator`) reacts to the
+    measured box pose, so it is run once per context in the step-based env and the
+    controller's TCP target after every control step (what the arm was made to follow, 0.2 mm
+    from the measured TCP) is imitated over the whole episode (14 s, 60 basis functions per
+    dimension). Contextual mode is not meaningful here (the path depends on the context in a
+    way no goal shift reproduces) but runs: the goal is the last demonstrated pose.
+    """
+
+    env_id = "mp_gym/PandaBoxPush-v0"
+    primitives = ("CartesianDMP",)
+    gripper = -1.0  # closed on the rod
+    n_weights_per_dim = 60
+
+    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from mp_gym.envs._demo_tools import canonical_quaternions
+        from mp_gym.envs.panda_box_push import BoxPushDemonstrator
+
+        # a private env (built once): the episodic env's own instance must not change here
+        demo_env = self.__dict__.get("_demo_env")
+        if demo_env is None:
+            demo_env = self._demo_env = type(env)()
+        demo_env.reset(options={"context": np.asarray(context, dtype=float)})
+        demo = BoxPushDemonstrator(demo_env)
+        demo.reset()
+        poses = [np.concatenate(demo_env.target_pose(0))]
+        for _ in range(demo_env.episode_steps):
+            _, _, _, truncated, _ = demo_env.step(demo.act())
+            poses.append(np.concatenate(demo_env.target_pose(0)))
+            if truncated:
+                break
+        Y = np.array(poses)
+        Y[:, 3:] = canonical_quaternions(Y[:, 3:])
+        return env.dt * np.arange(len(Y)), Y
+
+    def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
+        return self.demonstration(env, context)[1][-1]
+
+    def reference_context(self, env: Any) -> np.ndarray:
+        return np.array([0.45, 0.35, 0.0])  # the box centre is too close to the box start
+
+    def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
+        from mp_gym.envs.panda_box_push import BOX_START, MIN_DISTANCE
+
+        near = np.linalg.norm(contexts[:, :2] - BOX_START, axis=1) < MIN_DISTANCE
+        return near, f"the target must be at least {MIN_DISTANCE} m from the box start"
+
+
 ADAPTERS: dict[str, type[TaskAdapter]] = {
+    "PandaBoxPush": PandaBoxPushAdapter,
     "PandaReach": PandaReachAdapter,
     "DualPandaPanelRotate": DualPandaPanelRotateAdapter,
 }

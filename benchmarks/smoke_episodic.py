@@ -3,8 +3,9 @@
 1. imitation-only success (θ = 0, per-context mode) over 20 seeded held-out contexts
    (``reset(seed=5000 + i)``);
 2. ``optimize`` per context (budget ≤ 100 episodes) on up to 3 contexts that failed;
-3. episodes per second: closed loop (``env.step`` per control step), fast path, and the raw
-   physics of the same episode (episode_steps × frame_skip × ``mj_step``); medians of repeats.
+3. episodes per second: closed loop (``env.step`` per control step), fast path (one episode,
+   and ``evaluate`` batches of 16 with 1 and 2 threads), and the raw physics of the same
+   episode (episode_steps × frame_skip × ``mj_step`` on one core); medians of repeats.
 
 Run: ``python benchmarks/smoke_episodic.py [--budget 100] [--json out.json]``.
 """
@@ -66,6 +67,17 @@ def main() -> None:
             env.run_episode(zero, c, execution=execution)
             times.append(time.perf_counter() - t)
         timing[execution] = 1.0 / statistics.median(times)
+    batch = np.array(contexts[:16])
+    zeros = np.zeros((len(batch), env.theta_size))
+    threaded = factory.make_env()
+    threaded.n_threads = 2
+    for name, target in (("fast_batch_1thread", env), ("fast_batch_2threads", threaded)):
+        times = []
+        for _ in range(3):
+            t = time.perf_counter()
+            target.evaluate(zeros, batch)
+            times.append(time.perf_counter() - t)
+        timing[name] = len(batch) / statistics.median(times)
     inner = env.env
     n = inner.episode_steps * inner.frame_skip
     times = []
@@ -77,7 +89,7 @@ def main() -> None:
         times.append(time.perf_counter() - t)
     timing["raw_physics"] = 1.0 / statistics.median(times)
     for key, value in timing.items():
-        print(f"{key:12s} {value:7.1f} episodes/s  ({value / timing['raw_physics']:.2f} x raw)")
+        print(f"{key:20s} {value:7.1f} episodes/s  ({value / timing['raw_physics']:.2f} x raw)")
     out = {"imitation_success": sum(success), "n_contexts": len(success),
            "cmaes": fixes, "episodes_per_second": timing}
     if args.json:

@@ -90,6 +90,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     duration_bounds : (float, float)
     env_kwargs : dict, optional
         More options of the step-based task (e.g. ``episode_duration``).
+    n_threads : int
+        Threads of :meth:`evaluate`: each runs its own copy of the env (built on first use)
+        on a contiguous share of the episodes; the physics and the controller release the
+        GIL, so on several cores the episodes overlap. Results do not depend on it.
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012
@@ -100,7 +104,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
                  execution: str = "fast", n_weights_per_dim: int | None = None,
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0),
-                 env_kwargs: dict[str, Any] | None = None) -> None:
+                 env_kwargs: dict[str, Any] | None = None, n_threads: int = 1) -> None:
+        self._init_args = {k: v for k, v in locals().items() if k not in ("self", "n_threads")}
+        self.n_threads = check_int(n_threads, "n_threads", minimum=1)
+        self._workers: list[EpisodicMPEnv] = []
         check_choice(task, "task", tuple(ADAPTERS))
         self.adapter: TaskAdapter = ADAPTERS[task]()
         self.task = task
@@ -252,7 +259,22 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         if contexts.shape[0] != thetas.shape[0]:
             raise ValueError(f"`contexts` must have {thetas.shape[0]} rows (one per θ); got "
                              f"{contexts.shape[0]}")
-        results = [self.run_episode(t, c) for t, c in zip(thetas, contexts, strict=True)]
+        n_threads = min(self.n_threads, thetas.shape[0])
+        if n_threads <= 1:
+            results = [self.run_episode(t, c) for t, c in zip(thetas, contexts, strict=True)]
+            return EpisodeBatch(np.array([r for r, _ in results]), [i for _, i in results])
+        from concurrent.futures import ThreadPoolExecutor
+
+        while len(self._workers) < n_threads - 1:
+            self._workers.append(EpisodicMPEnv(**self._init_args))
+        envs = [self, *self._workers[:n_threads - 1]]
+        shares = np.array_split(np.arange(thetas.shape[0]), n_threads)
+
+        def run(w: int) -> list[tuple[float, dict[str, Any]]]:
+            return [envs[w].run_episode(thetas[i], contexts[i]) for i in shares[w]]
+
+        with ThreadPoolExecutor(n_threads) as pool:
+            results = [r for part in pool.map(run, range(n_threads)) for r in part]
         return EpisodeBatch(np.array([r for r, _ in results]), [i for _, i in results])
 
     # ------------------------------------------------------------------ Gymnasium API
@@ -277,5 +299,8 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         return self.context.copy(), ret, True, False, info
 
     def close(self) -> None:
-        """Close the inner step-based env."""
+        """Close the inner step-based env (and those of the evaluation threads)."""
         self.env.close()
+        for worker in self._workers:
+            worker.close()
+        self._workers = []

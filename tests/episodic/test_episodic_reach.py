@@ -206,3 +206,14 @@ def test_unknown_choices_raise() -> None:
         make_episodic("PandaReach", primitive="ProDMP")
     with pytest.raises(ValueError, match="mode"):
         make_episodic("PandaReach", mode="global")
+
+
+def test_threaded_evaluate_equals_serial(env: EpisodicMPEnv, contexts: np.ndarray) -> None:
+    threaded = make_episodic("PandaReach", n_threads=2)
+    rng = np.random.default_rng(4)
+    thetas = 0.1 * rng.uniform(env.action_space.low, env.action_space.high, (4, env.theta_size))
+    serial = env.evaluate(thetas, contexts)
+    parallel = threaded.evaluate(thetas, contexts)
+    np.testing.assert_array_equal(serial.returns, parallel.returns)  # same episodes, exactly
+    assert [i["is_success"] for i in serial.infos] == [i["is_success"] for i in parallel.infos]
+    threaded.close()

@@ -21,6 +21,9 @@ ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
     "mp_gym/PandaReach-CartesianDMP-v0": (
         "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaReach", "primitive": "CartesianDMP"}
     ),
+    "mp_gym/PandaReach-ProMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaReach", "primitive": "ProMP"}
+    ),
     "mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0": (
         "mp_gym.episodic:EpisodicMPEnv",
         {"task": "DualPandaPanelRotate", "primitive": "DualCartesianDMP"},

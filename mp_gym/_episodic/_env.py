@@ -23,7 +23,7 @@ from mp_gym._episodic._tasks import ADAPTERS, TaskAdapter
 
 __all__ = ["MODES", "PRIMITIVES", "EpisodeBatch", "EpisodicMPEnv"]
 
-PRIMITIVES = ("CartesianDMP", "DualCartesianDMP")
+PRIMITIVES = ("CartesianDMP", "DualCartesianDMP", "ProMP")
 MODES = ("per_context", "contextual")
 EXECUTIONS = ("fast", "closed_loop")
 _CACHE_SIZE = 512
@@ -46,8 +46,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     Action: θ, a Box with the finite bounds of the primitive's
     :class:`~mp_gym.policies.ParameterSpace`; layout (parts in ``learn``, in this order):
 
-    - ``weights`` (n_weights = 6 × ``n_weights_per_dim`` per arm): forcing-term weight offsets
-      in units of the imitated weights' RMS per dimension, bound ± ``weight_bound``;
+    - ``weights`` (n_weights = 6 × ``n_weights_per_dim`` per arm for the DMPs, 7 × for the
+      ProMP): weight offsets in units of the imitated weights' RMS per dimension, bound
+      ± ``weight_bound``;
     - ``goal`` (6 per arm): position offset (m, 3) and world-frame rotation vector (rad, 3) of
       the goal, bound ± ``goal_bound``;
     - ``duration`` (1): log of the execution-time scale, within ``log(duration_bounds)``.
@@ -75,8 +76,11 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     ----------
     task : str
         Task name: ``"PandaReach"``, ``"DualPandaPanelRotate"`` or ``"PandaBoxPush"``.
-    primitive : {"CartesianDMP", "DualCartesianDMP"}, optional
-        Default: the task's natural primitive (CartesianDMP for PandaReach; DualCartesianDMP
+    primitive : {"CartesianDMP", "DualCartesianDMP", "ProMP"}, optional
+        Default: the task's natural primitive (CartesianDMP for PandaReach, which also takes
+        ``"ProMP"``: the mean of a ProMP over the pose with a goal offset and a duration scale,
+        see :mod:`mp_gym._episodic._promp_pose`, whose weight layout is 7 × n per dimension
+        including the 4 quaternion components; DualCartesianDMP
         with :class:`~mp_gym.policies.CouplingTermDualCartesianPose`, desired relative pose
         from the panel width, for DualPandaPanelRotate; CartesianDMP imitating the executed
         demonstration for PandaBoxPush).
@@ -148,7 +152,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         from mp_gym import policies
 
         T, Y = self.adapter.demonstration(self.env, context)
-        cls = getattr(policies, self.primitive_name)
+        if self.primitive_name == "ProMP":
+            from mp_gym._episodic._promp_pose import PoseProMP as cls
+        else:
+            cls = getattr(policies, self.primitive_name)
         dmp = cls(execution_time=float(T[-1]), dt=self.env.dt,
                   n_weights_per_dim=self.n_weights_per_dim)
         return dmp.imitate(T, Y)

@@ -28,7 +28,7 @@ def make_episodic(env_id: str, primitive: str | None = None, *,
     ----------
     env_id : str
         The step-based task's id or name, e.g. ``"mp_gym/PandaReach-v0"`` or ``"PandaReach"``.
-    primitive : {"CartesianDMP", "DualCartesianDMP"}, optional
+    primitive : {"CartesianDMP", "DualCartesianDMP", "ProMP"}, optional
         Default: the task's natural primitive.
     learn : tuple of {"weights", "goal", "duration"}
     reward_variant : {"dense", "temporal_sparse", "sparse"}

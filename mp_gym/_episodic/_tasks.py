@@ -74,7 +74,7 @@ class PandaReachAdapter(TaskAdapter):
     """PandaReach: the minimum-jerk demonstrator; the goal is the context's goal pose."""
 
     env_id = "mp_gym/PandaReach-v0"
-    primitives = ("CartesianDMP",)
+    primitives = ("CartesianDMP", "ProMP")
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         from mp_gym.envs.panda_reach import MOVE_DURATION, demonstrate

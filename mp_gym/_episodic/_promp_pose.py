@@ -1,0 +1,178 @@
+"""A ProMP over TCP poses with the episodic env's θ interface (weights, goal, duration).
+
+:class:`~mp_gym.policies.ProMP` is a distribution over the weights of a basis-function model
+with no goal or duration parameters of its own. :class:`PoseProMP` wraps its *mean* as a
+deterministic pose primitive with the same methods the episodic env uses on a DMP
+(``imitate``, ``configure(start_y, goal_y)``, ``parameter_space``, ``open_loop``):
+
+.. math::
+
+    y(t) = \\Phi(t / \\tau)^\\top w, \\qquad
+    p(t) = y_{pos}(t) + s(t)\\, \\Delta p, \\qquad
+    q(t) = \\operatorname{Exp}(s(t)\\, \\Delta r) \\otimes \\operatorname{normalise}(y_{quat}(t))
+
+with :math:`s(t)` the minimum-jerk phase of :math:`t / \\tau` (Flash & Hogan 1985), so the
+goal offset :math:`(\\Delta p, \\Delta r)` moves the end of the movement and leaves its start;
+after :math:`\\tau` the last pose holds. θ = 0 is the imitated mean.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, Self
+
+import numpy as np
+import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_choice, check_positive
+
+__all__ = ["PoseProMP", "PoseProMPSpace"]
+
+PARTS = ("weights", "goal", "duration")
+
+
+def _min_jerk(u: np.ndarray) -> np.ndarray:
+    u = np.clip(u, 0.0, 1.0)
+    return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    a0, a1, a2, a3 = np.moveaxis(a, -1, 0)
+    b0, b1, b2, b3 = np.moveaxis(b, -1, 0)
+    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0],
+                    axis=-1)
+
+
+def _quat_exp(r: np.ndarray) -> np.ndarray:
+    angle = np.linalg.norm(r, axis=-1, keepdims=True)
+    safe = np.where(angle < 1e-12, 1.0, angle)
+    axis = np.where(angle < 1e-12, 0.5 * r, np.sin(0.5 * angle) * r / safe)
+    return np.concatenate([np.cos(0.5 * angle), axis], axis=-1)
+
+
+def _quat_log(q: np.ndarray) -> np.ndarray:
+    q = np.where(q[..., :1] < 0, -q, q)
+    n = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
+    f = np.where(n < 1e-12, 2.0, 2.0 * np.arctan2(n, q[..., :1]) / np.where(n < 1e-12, 1.0, n))
+    return f * q[..., 1:]
+
+
+class PoseProMP:
+    """The mean of a ProMP over one TCP pose (7: position, quaternion wxyz) as a primitive.
+
+    Parameters
+    ----------
+    execution_time : float
+        Duration τ (s) of the movement.
+    dt : float
+        Sample time (s) of :meth:`open_loop`.
+    n_weights_per_dim : int
+        Basis functions per dimension.
+    """
+
+    def __init__(self, execution_time: float = 1.0, dt: float = 0.01,
+                 n_weights_per_dim: int = 10) -> None:
+        self.execution_time_ = check_positive(execution_time, "execution_time")
+        self.dt = check_positive(dt, "dt")
+        self.n_weights_per_dim = n_weights_per_dim
+        self.goal_offset = np.zeros(6)
+
+    def imitate(self, T: npt.ArrayLike, Y: npt.ArrayLike) -> Self:
+        """Fit the ProMP to one demonstration (n,), (n, 7); the weights are its mean."""
+        from mp_gym.policies import ProMP
+
+        T = check_array(T, "T", (None,))
+        Y = check_array(Y, "Y", (T.size, 7))
+        self.promp = ProMP(7, self.n_weights_per_dim).imitate(T[None], Y[None])
+        self.weights = self.promp.weight_mean_.copy()
+        self.execution_time_ = float(T[-1])
+        self._end = self._mean(np.array([self.execution_time_]))[0]
+        return self
+
+    def _mean(self, times: np.ndarray) -> np.ndarray:
+        tau = self.execution_time_
+        T = np.append(np.clip(times, 0.0, tau), tau)  # the phase is t / max(T) = t / τ
+        return self.promp.trajectory_from_weights(T, self.weights)[:-1]
+
+    def configure(self, start_y: Any = None, goal_y: npt.ArrayLike | None = None) -> Self:
+        """Move the goal (7,) of the mean (the start stays the imitated one)."""
+        if goal_y is not None:
+            goal = check_array(goal_y, "goal_y", (7,))
+            end_q = self._end[3:] / np.linalg.norm(self._end[3:])
+            conj = end_q * np.array([1.0, -1.0, -1.0, -1.0])
+            self.goal_offset = np.concatenate([goal[:3] - self._end[:3],
+                                               _quat_log(_quat_mul(goal[3:], conj))])
+        return self
+
+    @property
+    def goal_y(self) -> np.ndarray:
+        """The pose the movement ends at (7,)."""
+        return self.open_loop(run_t=self.execution_time_)[1][-1]
+
+    def open_loop(self, run_t: float | None = None, coupling_term: Any = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """Times (n,) and poses (n, 7) of the mean from 0 to ``run_t`` (default τ)."""
+        run_t = self.execution_time_ if run_t is None else run_t
+        times = self.dt * np.arange(round(run_t / self.dt) + 1)
+        Y = self._mean(times)
+        s = _min_jerk(times / self.execution_time_)[:, None]
+        Y[:, :3] += s * self.goal_offset[:3]
+        q = Y[:, 3:] / np.linalg.norm(Y[:, 3:], axis=1, keepdims=True)
+        Y[:, 3:] = _quat_mul(_quat_exp(s * self.goal_offset[3:]), q)
+        return times, Y
+
+    def parameter_space(self, learn: Sequence[str] = PARTS, **kwargs: Any) -> PoseProMPSpace:
+        """θ of this primitive (θ = 0: its current weights, goal offset and duration)."""
+        return PoseProMPSpace(self, learn, **kwargs)
+
+
+class PoseProMPSpace:
+    """θ = [weight offsets / scale | goal offset (3 m + 3 rad) | log duration scale].
+
+    The weight scale is the RMS of the imitated weights of each dimension (at least 1e-3).
+    Attributes as :class:`~mp_gym.policies.ParameterSpace`: ``size``, ``lower``, ``upper``,
+    ``names``, ``learn``.
+    """
+
+    def __init__(self, primitive: PoseProMP, learn: Sequence[str] = PARTS, *,
+                 weight_bound: float = 3.0, goal_bound: float = 0.1,
+                 duration_bounds: tuple[float, float] = (0.5, 2.0)) -> None:
+        for part in learn:
+            check_choice(part, "learn", PARTS)
+        self.learn = tuple(p for p in PARTS if p in learn)
+        self.base_weights = primitive.weights.copy()
+        self.base_goal_offset = primitive.goal_offset.copy()
+        self.base_execution_time = primitive.execution_time_
+        W = self.base_weights.reshape(7, -1)
+        rms = np.maximum(np.sqrt(np.mean(W**2, axis=1)), 1e-3)
+        self.weight_scale = np.repeat(rms, W.shape[1])
+        sizes = {"weights": W.size, "goal": 6, "duration": 1}
+        lo, hi = duration_bounds
+        bounds = {"weights": (-weight_bound, weight_bound), "goal": (-goal_bound, goal_bound),
+                  "duration": (math.log(lo), math.log(hi))}
+        self.slices, lower, upper, self.names, offset = {}, [], [], [], 0
+        for part in self.learn:
+            self.slices[part] = slice(offset, offset + sizes[part])
+            offset += sizes[part]
+            lower += [bounds[part][0]] * sizes[part]
+            upper += [bounds[part][1]] * sizes[part]
+            self.names += ([f"{part}[{i}]" for i in range(sizes[part])] if part != "duration"
+                           else ["log_duration_scale"])
+        self.size = offset
+        self.lower, self.upper = np.array(lower), np.array(upper)
+
+    def apply(self, primitive: PoseProMP, theta: npt.ArrayLike) -> PoseProMP:
+        """Configure ``primitive`` with θ; returns it."""
+        theta = check_array(theta, "theta", (self.size,))
+        primitive.weights = self.base_weights.copy()
+        primitive.goal_offset = self.base_goal_offset.copy()
+        primitive.execution_time_ = self.base_execution_time
+        if "weights" in self.slices:
+            primitive.weights += self.weight_scale * theta[self.slices["weights"]]
+        if "goal" in self.slices:
+            primitive.goal_offset += theta[self.slices["goal"]]
+        if "duration" in self.slices:
+            primitive.execution_time_ *= math.exp(float(theta[self.slices["duration"]][0]))
+        return primitive

@@ -1,10 +1,14 @@
-"""Smoke measurement of the episodic PandaReach env (not a test).
+"""Smoke measurement of the episodic envs (not a test).
 
 1. imitation-only success (θ = 0, per-context mode) over 20 seeded held-out contexts
-   (``reset(seed=5000 + i)``);
-2. ``optimize`` per context (budget ≤ 100 episodes) on up to 3 contexts that failed;
-3. episodes per second: closed loop (``env.step`` per control step), fast path (one episode,
-   and ``evaluate`` batches of 16 with 1 and 2 threads), and the raw physics of the same
+   (``reset(seed=5000 + i)``) per task;
+2. ``optimize`` per context (budget ≤ 100 episodes) on up to 3 PandaReach contexts that
+   failed; when none failed, on 3 contexts started from a broken θ (duration scale
+   ``--broken-duration``, default 1.8: the DMP still converges when the 0.5 s hold is judged,
+   so θ0 fails on all 3), once over the full θ and once over goal + duration;
+   plus up to 3 failed contexts of the other tasks;
+3. PandaReach episodes per second: closed loop (``env.step`` per control step), fast path (one
+   episode, and ``evaluate`` batches of 16 with 1 and 2 threads), and the raw physics of the same
    episode (episode_steps × frame_skip × ``mj_step`` on one core); medians of repeats.
 
 Run: ``python benchmarks/smoke_episodic.py [--budget 100] [--json out.json]``.
@@ -24,65 +28,87 @@ from mp_gym.episodic import EpisodeFactory
 from mp_gym.evaluators import SerialEvaluator
 from mp_gym.optimize import optimize
 
+TASKS = ("mp_gym/PandaReach-v0", "mp_gym/DualPandaPanelRotate-v0", "mp_gym/PandaBoxPush-v0")
+
+
+def refine(factory: EpisodeFactory, context: np.ndarray, budget: int, seed: int,
+           theta0: np.ndarray | None = None) -> dict:
+    """CMA-ES on one context; the best θ re-run once."""
+    env = factory._probe()
+    with SerialEvaluator(factory, theta_size=env.theta_size) as evaluator:
+        res = optimize(evaluator, factory.space, context[None], budget=budget, seed=seed,
+                       target_success=1.0, progress=False, theta0=theta0)
+    _, info = env.run_episode(res.theta, context)
+    return {"episodes": int(res.n_episodes), "success": bool(info["is_success"]),
+            "stop": res.stop_reason}
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--budget", type=int, default=100)
     parser.add_argument("--contexts", type=int, default=20)
     parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--broken-duration", type=float, default=1.8)
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    factory = EpisodeFactory("mp_gym/PandaReach-v0")
-    env = factory.make_env()
+    out: dict = {"imitation": {}, "cmaes": []}
+    failures: dict[str, list] = {}
+    for env_id in TASKS:
+        env = EpisodeFactory(env_id).make_env()
+        zero = np.zeros(env.theta_size)
+        contexts = [env.reset(seed=5000 + i)[0] for i in range(args.contexts)]
+        ok = [bool(env.run_episode(zero, c)[1]["is_success"]) for c in contexts]
+        out["imitation"][env_id] = f"{sum(ok)}/{len(ok)}"
+        failures[env_id] = [(i, contexts[i]) for i, good in enumerate(ok) if not good][:3]
+        print(f"{env_id}: imitation success {sum(ok)}/{len(ok)}")
+        env.close()
+    reach = "mp_gym/PandaReach-v0"
+    for env_id in TASKS:
+        for i, context in failures[env_id]:
+            row = {"task": env_id, "context": i, **refine(EpisodeFactory(env_id), context,
+                                                          args.budget, seed=i)}
+            out["cmaes"].append(row)
+            print("CMA-ES:", row)
+    if not failures[reach]:
+        env = EpisodeFactory(reach).make_env()
+        contexts = [env.reset(seed=5000 + i)[0] for i in range(3)]
+        for learn in (("weights", "goal", "duration"), ("goal", "duration")):
+            factory = EpisodeFactory(reach, kwargs={"learn": learn})
+            probe = factory._probe()
+            theta0 = np.zeros(probe.theta_size)
+            theta0[-1] = np.log(args.broken_duration)
+            for i, context in enumerate(contexts):
+                broken = probe.run_episode(theta0, context)[1]["is_success"]
+                row = {"task": reach, "start": f"duration x{args.broken_duration}",
+                       "learn": "+".join(learn), "context": i, "start_success": bool(broken),
+                       **refine(factory, context, args.budget, seed=i, theta0=theta0)}
+                out["cmaes"].append(row)
+                print("CMA-ES:", row)
+    env = EpisodeFactory(reach).make_env()
     zero = np.zeros(env.theta_size)
-    contexts = [env.reset(seed=5000 + i)[0] for i in range(args.contexts)]
-    results = [env.run_episode(zero, c) for c in contexts]
-    success = [bool(info["is_success"]) for _, info in results]
-    print(f"imitation success: {sum(success)}/{len(success)}")
-    failed = [i for i, ok in enumerate(success) if not ok][:3]
-    theta0 = None
-    if not failed:  # nothing to fix: start CMA-ES from a broken θ (twice the duration)
-        failed = [0, 1, 2]
-        theta0 = zero.copy()
-        theta0[env.theta_names.index("log_duration_scale")] = env.action_space.high[-1]
-        broken = [env.run_episode(theta0, contexts[i])[1]["is_success"] for i in failed]
-        print(f"no imitation failure; CMA-ES starts from 2x duration (success {broken})")
-    fixes = []
-    with SerialEvaluator(factory, theta_size=env.theta_size) as evaluator:
-        for i in failed:
-            res = optimize(evaluator, factory.space, contexts[i][None], budget=args.budget,
-                           seed=i, target_success=1.0, progress=False,
-                           theta0=theta0)
-            _, info = env.run_episode(res.theta, contexts[i])
-            fixes.append({"context": i, "episodes": int(res.n_episodes),
-                          "success": bool(info["is_success"]),
-                          "position_error": float(info["position_error"])})
-            print("CMA-ES:", fixes[-1])
+    contexts = np.array([env.reset(seed=5000 + i)[0] for i in range(16)])
     timing = {}
-    c = contexts[0]
     for execution in ("closed_loop", "fast"):
         times = []
         for _ in range(args.repeats):
             t = time.perf_counter()
-            env.run_episode(zero, c, execution=execution)
+            env.run_episode(zero, contexts[0], execution=execution)
             times.append(time.perf_counter() - t)
         timing[execution] = 1.0 / statistics.median(times)
-    batch = np.array(contexts[:16])
-    zeros = np.zeros((len(batch), env.theta_size))
-    threaded = factory.make_env()
-    threaded.n_threads = 2
+    threaded = EpisodeFactory(reach, kwargs={"n_threads": 2}).make_env()
+    zeros = np.zeros((len(contexts), env.theta_size))
     for name, target in (("fast_batch_1thread", env), ("fast_batch_2threads", threaded)):
         times = []
         for _ in range(3):
             t = time.perf_counter()
-            target.evaluate(zeros, batch)
+            target.evaluate(zeros, contexts)
             times.append(time.perf_counter() - t)
-        timing[name] = len(batch) / statistics.median(times)
+        timing[name] = len(contexts) / statistics.median(times)
     inner = env.env
     n = inner.episode_steps * inner.frame_skip
     times = []
     for _ in range(args.repeats):
-        inner.reset(options={"context": c})
+        inner.reset(options={"context": contexts[0]})
         t = time.perf_counter()
         for _ in range(n):
             mujoco.mj_step(inner.model, inner.data)
@@ -90,8 +116,7 @@ def main() -> None:
     timing["raw_physics"] = 1.0 / statistics.median(times)
     for key, value in timing.items():
         print(f"{key:20s} {value:7.1f} episodes/s  ({value / timing['raw_physics']:.2f} x raw)")
-    out = {"imitation_success": sum(success), "n_contexts": len(success),
-           "cmaes": fixes, "episodes_per_second": timing}
+    out["episodes_per_second"] = timing
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

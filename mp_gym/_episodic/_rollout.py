@@ -179,7 +179,8 @@ def run_fast(env: Any, actions: np.ndarray, *, record: bool = False) -> EpisodeO
         data.ctrl[actuator] = width * 0.5 * (actions[0, offset] + 1.0)
     prev = np.vstack([np.zeros((1, actions.shape[1])), actions[:-1]])
     rates = np.sum((actions - prev) ** 2, axis=1)
-    ctrl = plan.ctrl
+    ctrl = np.ascontiguousarray(plan.ctrl)
+    qpos_buf = np.zeros((nsub, env.model.nq))
     obs, tcp_buf, safety = env._obs, env._tcp, env._safety
     total = 0.0
     info: dict[str, Any] = {}
@@ -188,7 +189,7 @@ def run_fast(env: Any, actions: np.ndarray, *, record: bool = False) -> EpisodeO
     time_check = env._step_time_check
     for k in range(n_steps):
         time_before = data.time
-        _, done = env.controller.play(ctrl[k * nsub:(k + 1) * nsub])
+        done = kernel.play(ctrl[k * nsub:(k + 1) * nsub], qpos_buf)  # controller.play, unchecked
         ok = done == nsub and data.time > time_before + time_check
         truncated = k + 1 >= env.episode_steps
         if not ok:

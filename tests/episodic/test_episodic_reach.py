@@ -217,3 +217,11 @@ def test_threaded_evaluate_equals_serial(env: EpisodicMPEnv, contexts: np.ndarra
     np.testing.assert_array_equal(serial.returns, parallel.returns)  # same episodes, exactly
     assert [i["is_success"] for i in serial.infos] == [i["is_success"] for i in parallel.infos]
     threaded.close()
+
+
+def test_doctests_run() -> None:
+    import doctest
+    import importlib
+
+    module = importlib.import_module("mp_gym._episodic._factory")
+    assert doctest.testmod(module).failed == 0

@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 
 from mp_gym._version import __version__
+from mp_gym.errors import MPGymError
 
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
@@ -20,6 +21,8 @@ COMMAND_MODULES = [
     "mp_gym.commands.check_trajectory",
     "mp_gym.commands.demo",
     "mp_gym.commands.list_envs",
+    "mp_gym.commands.optimize",
+    "mp_gym.commands.evaluate",
     "mp_gym.commands.render",
 ]
 
@@ -49,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, MPGymError) as exc:
         print(f"mp-gym {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -1,0 +1,78 @@
+"""``mp-gym optimize``: refine a task's imitated primitive with CMA-ES.
+
+Per-context refinement (``--context-seed S``: the context of ``reset(seed=S)``) or one
+contextual policy over contexts sampled per generation (default). Writes
+``results.json`` (config, best θ, per-generation statistics), ``learning_curve.png`` and a
+checkpoint every 5 generations to ``--output``; ``--resume`` continues a killed run and
+reaches the result of an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+NAME = "optimize"
+HELP = "Refine a task's imitated movement primitive with CMA-ES (results JSON, plot, checkpoints)."
+
+__all__ = ["HELP", "NAME", "add_arguments", "add_task_arguments", "run"]
+
+
+def add_task_arguments(parser: argparse.ArgumentParser) -> None:
+    """Task, primitive, mode and θ layout (shared by optimize and evaluate)."""
+    parser.add_argument("env_id", help="task id, e.g. mp_gym/PandaReach-v0 (see mp-gym list)")
+    parser.add_argument("--primitive", default=None,
+                        help="CartesianDMP, DualCartesianDMP or ProMP (default: the task's own)")
+    parser.add_argument("--mode", choices=("per_context", "contextual"), default=None,
+                        help="per_context: imitate each context's demonstration; contextual: "
+                        "one shared primitive whose goal follows the context")
+    parser.add_argument("--learn", nargs="+", default=["weights", "goal", "duration"],
+                        choices=("weights", "goal", "duration"), help="parts of θ")
+    parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
+                        help="run episodes in this process or in a process pool")
+    parser.add_argument("--workers", type=int, default=None, help="pool size (default: CPUs)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``mp-gym optimize``."""
+    add_task_arguments(parser)
+    parser.add_argument("--context-seed", type=int, default=None,
+                        help="refine on the context of reset(seed=S) only")
+    parser.add_argument("--contexts-per-candidate", type=int, default=4,
+                        help="contextual refinement: contexts sampled per candidate")
+    parser.add_argument("--budget", type=int, default=300, help="maximum episodes")
+    parser.add_argument("--seed", type=int, default=0, help="seed of CMA-ES and the sampler")
+    parser.add_argument("--sigma0", type=float, default=0.2,
+                        help="initial step size (θ in units of the half-width of its bounds)")
+    parser.add_argument("--target-success", type=float, default=1.0,
+                        help="stop when the best candidate reaches this success rate")
+    parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/optimize"),
+                        help="folder for results.json, learning_curve.png, checkpoint.pkl")
+    parser.add_argument("--resume", action="store_true", help="continue from the checkpoint")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the refinement and print a summary; returns the exit code."""
+    from mp_gym.pipeline import held_out_contexts, refine
+
+    mode = args.mode or ("per_context" if args.context_seed is not None else "contextual")
+    context = None
+    if args.context_seed is not None:
+        contexts, _ = held_out_contexts(args.env_id, 1, first_seed=args.context_seed,
+                                        primitive=args.primitive)
+        context = contexts[0]
+    start = time.perf_counter()
+    result = refine(args.env_id, primitive=args.primitive, mode=mode, learn=tuple(args.learn),
+                    context=context, n_contexts=args.contexts_per_candidate,
+                    budget=args.budget, seed=args.seed, target_success=args.target_success,
+                    sigma0=args.sigma0, output_dir=args.output, resume=args.resume,
+                    evaluator=args.evaluator, n_workers=args.workers,
+                    progress=False if args.no_progress else None)
+    print(f"{args.env_id} ({mode}): best success {result.best_success_rate:.2f}, "
+          f"return {result.best_return:.3f} after {result.n_episodes} episodes "
+          f"({result.n_generations} generations, stop: {result.stop_reason}, "
+          f"{time.perf_counter() - start:.1f} s)")
+    print(f"wrote {args.output / 'results.json'} and {args.output / 'learning_curve.png'}")
+    return 0

@@ -1,0 +1,183 @@
+"""The fit-then-optimize pipeline as functions: held-out evaluation and CMA-ES refinement.
+
+The episodic environments (:mod:`mp_gym.episodic`) imitate the task's demonstration when they
+are built (θ = 0 is the imitation), :func:`mp_gym.optimize.optimize` refines θ, and the
+functions here tie the two to the evaluators, seeded held-out contexts and result files:
+
+- :func:`held_out_contexts`: the contexts of ``reset(seed=s)`` for a range of seeds;
+- :func:`evaluate`: success rate and returns of one θ over held-out contexts;
+- :func:`refine`: CMA-ES on one context (per-context refinement) or on contexts sampled per
+  generation (one contextual policy), with checkpoints, a results JSON and a learning curve.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from mp_gym._checks import check_array, check_choice, check_int
+
+__all__ = ["HELD_OUT_SEED", "EvaluationReport", "evaluate", "held_out_contexts", "make_evaluator",
+           "refine"]
+
+#: First seed of the held-out contexts (training samples use the generator of ``refine``).
+HELD_OUT_SEED = 10_000
+EVALUATORS = ("serial", "pool")
+
+
+class EvaluationReport(NamedTuple):
+    """Result of :func:`evaluate`.
+
+    Attributes
+    ----------
+    success_rate : float
+    mean_return : float
+    returns : array, shape (n_contexts,)
+    successes : array of bool, shape (n_contexts,)
+    contexts : array, shape (n_contexts, context_size)
+    seeds : array of int, shape (n_contexts,)
+        ``reset(seed=...)`` seeds that produced the contexts.
+    """
+
+    success_rate: float
+    mean_return: float
+    returns: np.ndarray
+    successes: np.ndarray
+    contexts: np.ndarray
+    seeds: np.ndarray
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able summary (per-context values included)."""
+        return {"success_rate": self.success_rate, "mean_return": self.mean_return,
+                "n_contexts": int(self.returns.shape[0]), "returns": self.returns.tolist(),
+                "successes": self.successes.tolist(), "seeds": self.seeds.tolist(),
+                "contexts": self.contexts.tolist()}
+
+
+def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...]) -> Any:
+    from mp_gym.episodic import EpisodeFactory
+
+    return EpisodeFactory(env_id, primitive, {"mode": mode, "learn": tuple(learn)})
+
+
+def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None) -> Any:
+    """An evaluator of :mod:`mp_gym.evaluators` for an episode factory.
+
+    Parameters
+    ----------
+    factory : EpisodeFactory
+    evaluator : {"serial", "pool"}
+        ``"pool"``: a process pool, one environment per worker built once.
+    n_workers : int, optional
+        Pool size (default: the number of CPUs).
+    """
+    from mp_gym.evaluators import ProcessPoolEvaluator, SerialEvaluator
+
+    check_choice(evaluator, "evaluator", EVALUATORS)
+    kwargs = {"theta_size": factory.theta_size, "context_check": factory.check_contexts}
+    if evaluator == "serial":
+        return SerialEvaluator(factory, **kwargs)
+    return ProcessPoolEvaluator(factory, n_workers, **kwargs)
+
+
+def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OUT_SEED,
+                      primitive: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Contexts of ``reset(seed=first_seed + i)``, i < ``n_contexts``, of the episodic env.
+
+    Returns
+    -------
+    contexts : array, shape (n_contexts, context_size)
+    seeds : array of int, shape (n_contexts,)
+    """
+    from mp_gym.episodic import make_episodic
+
+    n_contexts = check_int(n_contexts, "n_contexts", minimum=1)
+    env = make_episodic(env_id, primitive)
+    seeds = first_seed + np.arange(n_contexts)
+    contexts = np.array([env.reset(seed=int(s))[0] for s in seeds])
+    env.close()
+    return contexts, seeds
+
+
+def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str | None = None,
+             mode: str = "per_context", learn: tuple[str, ...] = ("weights", "goal", "duration"),
+             n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
+             n_workers: int | None = None) -> EvaluationReport:
+    """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
+
+    In ``per_context`` mode θ = 0 means "the imitation of each context's demonstration"; a
+    non-zero θ is applied on top of each context's own imitation. In ``contextual`` mode one
+    θ is the shared policy whose goal (and coupling) follow the context.
+    """
+    factory = _factory(env_id, primitive, mode, learn)
+    contexts, seeds = held_out_contexts(env_id, n_contexts, first_seed=first_seed,
+                                        primitive=primitive)
+    size = factory.theta_size
+    theta = np.zeros(size) if theta is None else check_array(theta, "theta", (size,))
+    with make_evaluator(factory, evaluator, n_workers) as runner:
+        result = runner.evaluate(np.tile(theta, (n_contexts, 1)), contexts, seeds)
+    successes = np.array([bool(info.get("is_success", False)) for info in result.infos])
+    returns = np.asarray(result.returns, dtype=float)
+    return EvaluationReport(float(successes.mean()), float(np.nanmean(returns)), returns,
+                            successes, contexts, seeds)
+
+
+def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_context",
+           learn: tuple[str, ...] = ("weights", "goal", "duration"),
+           context: npt.ArrayLike | None = None, n_contexts: int = 4, budget: int = 300,
+           seed: int = 0, target_success: float | None = 1.0, sigma0: float = 0.2,
+           output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
+           evaluator: str = "serial", n_workers: int | None = None,
+           progress: bool | None = None) -> Any:
+    """Refine θ with CMA-ES, starting from the imitation (θ = 0).
+
+    Parameters
+    ----------
+    env_id : str
+        Task id, e.g. ``"mp_gym/PandaReach-v0"``.
+    primitive, mode, learn
+        As for :func:`mp_gym.make_episodic`.
+    context : array-like, shape (context_size,), optional
+        Refine on this one context (per-context refinement). Without it, every candidate is
+        scored on ``n_contexts`` contexts sampled per generation (one contextual policy).
+    budget : int
+        Maximum number of episodes.
+    target_success : float, optional
+        Stop once the best candidate's success rate reaches this.
+    output_dir : path, optional
+        Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
+        checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
+
+    Returns
+    -------
+    OptimizeResult
+    """
+    from mp_gym.optimize import optimize
+
+    factory = _factory(env_id, primitive, mode, learn)
+    probe = factory.make_env()
+    if context is not None:
+        contexts: Any = probe.check_contexts(np.atleast_2d(check_array(context, "context",
+                                                                       (None,))))
+        per_candidate = None
+    else:
+        def contexts(rng: np.random.Generator, n: int) -> np.ndarray:
+            return np.array([probe.reset(seed=int(s))[0]
+                             for s in rng.integers(0, HELD_OUT_SEED, size=n)])
+        per_candidate = check_int(n_contexts, "n_contexts", minimum=1)
+    paths: dict[str, Path | None] = {"checkpoint_path": None, "results_path": None,
+                                     "plot_path": None}
+    if output_dir is not None:
+        out = Path(output_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = {"checkpoint_path": out / "checkpoint.pkl", "results_path": out / "results.json",
+                 "plot_path": out / "learning_curve.png"}
+    task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}"
+    with make_evaluator(factory, evaluator, n_workers) as runner:
+        return optimize(runner, factory.space, contexts, budget=budget, n_contexts=per_candidate,
+                        sigma0=sigma0, seed=seed, target_success=target_success,
+                        task_id=task_id, resume=resume, progress=progress, **paths)

@@ -14,7 +14,7 @@ def test_examples_exist_and_follow_the_convention():
     assert EXAMPLES
     for path in EXAMPLES:
         text = path.read_text()
-        assert text.lstrip().startswith('"""'), f"{path.name} needs a docstring saying what it shows"
+        assert text.lstrip().startswith('"""'), f"{path.name} needs a docstring (what it shows)"
         assert 'if __name__ == "__main__":' in text, path.name
         assert "--quick" in text, f"{path.name} needs a tiny-budget --quick flag"
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from oracles import cartesian_reference as ref
 
 from mp_gym.errors import NotImitatedError
 from mp_gym.policies import (
@@ -13,7 +14,6 @@ from mp_gym.policies import (
 )
 from mp_gym.policies._pose import quaternion_conjugate, quaternion_exp, quaternion_log
 from mp_gym.policies._pose import quaternion_product as qmul
-from oracles import cartesian_reference as ref
 
 START = np.array([0.1, -0.2, 0.3, 1.0, 0.0, 0.0, 0.0])
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from oracles import cartesian_reference as ref
 
 from mp_gym.policies import (
     CouplingTermDualCartesianDistance,
@@ -14,7 +15,6 @@ from mp_gym.policies import (
     relative_pose,
 )
 from mp_gym.policies._pose import quaternion_exp
-from oracles import cartesian_reference as ref
 
 WIDTH = 0.5
 PANEL_START = np.array([0.5, 0.0, 0.4, 1.0, 0.0, 0.0, 0.0])

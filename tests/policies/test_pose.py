@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import pytransform3d.rotations as pr
 import pytransform3d.transformations as pt
+
 from mp_gym.policies._pose import (
     check_poses,
     minimum_jerk_pose_trajectory,

@@ -85,8 +85,12 @@ def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | Non
 
 
 def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OUT_SEED,
-                      primitive: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+                      primitive: str | None = None, env_kwargs: dict[str, Any] | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Contexts of ``reset(seed=first_seed + i)``, i < ``n_contexts``, of the episodic env.
+
+    ``env_kwargs`` go to the step-based task, e.g. ``{"widths": "test"}`` for the panel
+    widths never seen in training.
 
     Returns
     -------
@@ -96,7 +100,7 @@ def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OU
     from mp_gym.episodic import make_episodic
 
     n_contexts = check_int(n_contexts, "n_contexts", minimum=1)
-    env = make_episodic(env_id, primitive)
+    env = make_episodic(env_id, primitive, env_kwargs=dict(env_kwargs or {}))
     seeds = first_seed + np.arange(n_contexts)
     contexts = np.array([env.reset(seed=int(s))[0] for s in seeds])
     env.close()
@@ -106,20 +110,31 @@ def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OU
 def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str | None = None,
              mode: str = "per_context", learn: tuple[str, ...] = ("weights", "goal", "duration"),
              n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
-             n_workers: int | None = None) -> EvaluationReport:
+             n_workers: int | None = None, contexts: npt.ArrayLike | None = None
+             ) -> EvaluationReport:
     """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
+
+    The contexts are those of :func:`held_out_contexts` unless ``contexts`` (n, context_size)
+    are given (their seeds are then reported as -1).
 
     In ``per_context`` mode θ = 0 means "the imitation of each context's demonstration"; a
     non-zero θ is applied on top of each context's own imitation. In ``contextual`` mode one
     θ is the shared policy whose goal (and coupling) follow the context.
     """
     factory = _factory(env_id, primitive, mode, learn)
-    contexts, seeds = held_out_contexts(env_id, n_contexts, first_seed=first_seed,
-                                        primitive=primitive)
+    if contexts is None:
+        contexts, seeds = held_out_contexts(env_id, n_contexts, first_seed=first_seed,
+                                            primitive=primitive)
+    else:
+        contexts = check_array(contexts, "contexts", (None, None))
+        factory.check_contexts(contexts)
+        seeds = np.full(contexts.shape[0], -1)
+    n_contexts = contexts.shape[0]
     size = factory.theta_size
     theta = np.zeros(size) if theta is None else check_array(theta, "theta", (size,))
     with make_evaluator(factory, evaluator, n_workers) as runner:
-        result = runner.evaluate(np.tile(theta, (n_contexts, 1)), contexts, seeds)
+        result = runner.evaluate(np.tile(theta, (n_contexts, 1)), contexts,
+                                 np.arange(n_contexts))
     successes = np.array([bool(info.get("is_success", False)) for info in result.infos])
     returns = np.asarray(result.returns, dtype=float)
     return EvaluationReport(float(successes.mean()), float(np.nanmean(returns)), returns,

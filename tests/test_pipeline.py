@@ -61,3 +61,14 @@ def test_evaluate_refuses_a_foreign_results_file(tmp_path, capsys):
     assert main(["evaluate", REACH, "--results", str(bogus), "--n", "1",
                  "--output", str(tmp_path / "e.json")]) == 2
     assert "not a results.json of mp-gym optimize" in capsys.readouterr().err
+
+
+def test_evaluate_on_given_contexts_and_unseen_panel_widths():
+    contexts, _ = held_out_contexts("mp_gym/DualPandaPanelRotate-v0", 2,
+                                    env_kwargs={"widths": "test"})
+    assert set(np.round(contexts[:, 0], 2)) <= {0.35, 0.45}  # the widths never trained on
+    report = evaluate("mp_gym/DualPandaPanelRotate-v0", contexts=contexts)
+    np.testing.assert_array_equal(report.contexts, contexts)
+    np.testing.assert_array_equal(report.seeds, [-1, -1])
+    with pytest.raises(ValueError, match="contexts"):
+        evaluate(REACH, contexts=np.full((1, 4), 99.0))

@@ -8,6 +8,7 @@ the coupling term of the rollout. Add a task with one adapter class and one entr
 
 from __future__ import annotations
 
+import abc
 from typing import Any, ClassVar
 
 import numpy as np
@@ -21,7 +22,7 @@ __all__ = [
 ]
 
 
-class TaskAdapter:
+class TaskAdapter(abc.ABC):
     """Base of the task adapters.
 
     Attributes
@@ -42,16 +43,16 @@ class TaskAdapter:
     n_weights_per_dim: ClassVar[int] = 10
     """Default basis functions per dimension (long movements need more)."""
 
+    @abc.abstractmethod
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Times (n,) from 0 and poses (n, n_arms * 7) of the movement for ``context``.
 
         The last time is the primitive's execution time (the movement without the hold).
         """
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
         """The primitive's goal (n_arms * 7,) for ``context`` (contextual mode)."""
-        raise NotImplementedError
 
     def start(self, env: Any, context: np.ndarray) -> np.ndarray:
         """The primitive's start (n_arms * 7,) for ``context`` (contextual mode)."""

@@ -18,9 +18,36 @@ def test_help_lists_every_command(capsys):
         assert action in out
 
 
-def test_demo_writes_plot_and_results(tmp_path):
-    assert main(["demo", "--output", str(tmp_path)]) == 0
+def test_demo_runs_the_pipeline_end_to_end(tmp_path, monkeypatch, capsys):
+    import imageio.v2 as imageio
+
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    assert main(["demo", "--quick", "--output", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for stage in ("[1/5] fit", "[2/5] evaluate", "[3/5] refine", "[4/5] evaluate", "[5/5]"):
+        assert stage in out
     results = json.loads((tmp_path / "demo_results.json").read_text())
+    assert results["env_id"] == "mp_gym/PandaReach-v0"
+    assert results["fit"]["n_demos"] == 30
+    assert results["fit"]["max_position_error_m"] < 5e-3  # 10 RBFs per dim on smooth reaches
+    assert results["imitation"]["success_rate"] == 1.0  # θ = 0 reaches every held-out goal
+    assert len(results["held_out_seeds"]) == 4
+    assert 0 < results["refinement"]["n_episodes"] <= 32
+    assert 0.0 <= results["refined"]["success_rate"] <= 1.0
+    for name in ("learning_curve.png", "trajectory.png", "episode_frame.png",
+                 "refine/results.json", "refine/checkpoint.pkl", "fitted_cartesian_dmp.json"):
+        assert (tmp_path / name).stat().st_size > 1000, name
+        assert name in results["files"]
+    frames = list(imageio.get_reader(tmp_path / "episode.gif"))
+    assert len(frames) >= 10  # 150 control steps, every 10th kept
+    assert frames[0].shape[:2] == (120, 160)
+    assert max(float(f.std()) for f in frames) > 10.0  # not a blank image
+    assert not list(tmp_path.rglob("*.tmp"))  # atomic writes leave no temporary file
+
+
+def test_demo_primitives_only_writes_plot_and_results(tmp_path):
+    assert main(["demo", "--primitives-only", "--output", str(tmp_path)]) == 0
+    results = json.loads((tmp_path / "demo_dmp.json").read_text())
     assert (tmp_path / "demo_dmp.png").stat().st_size > 10_000
     assert results["imitation_max_error_m"] < 2e-3  # 20 RBFs on a smooth 1 s reach
     assert max(results["goal_errors_m"]) < 2e-3
@@ -30,8 +57,10 @@ def test_demo_writes_plot_and_results(tmp_path):
 
 
 def test_bad_option_is_a_clear_error(tmp_path, capsys):
-    assert main(["demo", "--output", str(tmp_path), "--n-weights", "1"]) == 2
+    assert main(["demo", "--primitives-only", "--output", str(tmp_path), "--n-weights", "1"]) == 2
     assert "--n-weights" in capsys.readouterr().err
+    assert main(["demo", "--output", str(tmp_path), "--budget", "0"]) == 2
+    assert "--budget" in capsys.readouterr().err
 
 
 def test_console_script_is_installed():

@@ -1,9 +1,14 @@
-"""``mp-gym demo``: the main job on a built-in default.
+"""``mp-gym demo``: the main job, end to end, on a built-in default.
 
-Until the fit-then-optimize pipeline lands, the demo shows the primitive library end to end:
-it builds a demonstration (a minimum-jerk reach with a lift over an obstacle), imitates it
-with a DMP, generalises to new goals and to a new obstacle with the compiled coupling term,
-and writes a plot and a results JSON.
+By default the fit-then-optimize pipeline on ``mp_gym/PandaReach-v0``
+(:func:`mp_gym._demo_run.run_demo`): a CartesianDMP fitted to the shipped demonstrations,
+the imitation evaluated on seeded held-out contexts, a short CMA-ES refinement, the refined θ
+evaluated again, then a results JSON, a learning curve, a trajectory plot and a GIF of one
+refined episode (rendered headless). ``--quick`` shrinks every budget (CI smoke test).
+
+``--primitives-only`` runs the primitive-library demo instead: a demonstration (a minimum-jerk
+reach with a lift over an obstacle) imitated with a DMP, generalised to new goals and around an
+obstacle with the compiled coupling term; it writes ``demo_dmp.png`` and ``demo_dmp.json``.
 """
 
 from __future__ import annotations
@@ -15,18 +20,59 @@ from pathlib import Path
 import numpy as np
 
 NAME = "demo"
-HELP = "run the built-in demo (imitation and generalisation with a DMP); writes a plot + JSON"
+HELP = ("run the built-in demo: fit, evaluate, CMA-ES refine, evaluate on PandaReach; writes "
+        "results JSON, plots and a GIF")
 
-__all__ = ["HELP", "NAME", "add_arguments", "demonstration", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "demonstration", "run", "run_primitives"]
+
+QUICK = {"n_contexts": 4, "budget": 32, "contexts_per_candidate": 1, "evaluator": "serial",
+         "render_every": 10, "size": (160, 120)}
+"""Tiny budgets of ``--quick`` (a smoke run of every stage)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``mp-gym demo``."""
+    from mp_gym._demo_run import DemoConfig
+
+    default = DemoConfig()
     parser.add_argument("--output", type=Path, default=Path("mp_gym_demo"),
-                        help="folder for the plot and the results (default: %(default)s)")
+                        help="folder for the results, plots and video (default: %(default)s)")
+    parser.add_argument("--quick", action="store_true",
+                        help="tiny budgets (4 contexts, 32 CMA-ES episodes, small GIF)")
+    parser.add_argument("--n-contexts", type=int, default=None,
+                        help=f"held-out contexts per evaluation (default {default.n_contexts})")
+    parser.add_argument("--budget", type=int, default=None,
+                        help=f"CMA-ES episodes (default {default.budget})")
+    parser.add_argument("--evaluator", choices=("serial", "pool"), default=None,
+                        help=f"episodes in this process or a 2-worker pool "
+                        f"(default {default.evaluator})")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of CMA-ES (and of the new goals with --primitives-only)")
+    parser.add_argument("--primitives-only", action="store_true",
+                        help="the primitive-library demo instead (DMP imitation, new goals, "
+                        "obstacle avoidance; no simulation)")
     parser.add_argument("--n-weights", type=int, default=20,
-                        help="basis functions per dimension (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the new goals")
+                        help="--primitives-only: basis functions per dimension "
+                        "(default: %(default)s)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo; returns the exit code."""
+    from mp_gym._checks import check_int
+    from mp_gym._demo_run import DemoConfig, run_demo
+
+    check_int(args.n_weights, "--n-weights", minimum=2)
+    if args.primitives_only:
+        return run_primitives(args)
+    config = DemoConfig(**QUICK) if args.quick else DemoConfig()
+    overrides = {"n_contexts": check_int(args.n_contexts, "--n-contexts", minimum=1)
+                 if args.n_contexts is not None else None,
+                 "budget": check_int(args.budget, "--budget", minimum=1)
+                 if args.budget is not None else None,
+                 "evaluator": args.evaluator, "seed": args.seed}
+    config = config._replace(**{k: v for k, v in overrides.items() if v is not None})
+    run_demo(args.output, config)
+    return 0
 
 
 def demonstration(n_steps: int = 201) -> tuple[np.ndarray, np.ndarray]:
@@ -66,8 +112,8 @@ def _plot(path: Path, T: np.ndarray, Y: np.ndarray, rollouts: list[tuple[str, np
     fig.savefig(path, dpi=110)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the demo; returns the exit code."""
+def run_primitives(args: argparse.Namespace) -> int:
+    """The primitive-library demo (``--primitives-only``); returns the exit code."""
     from mp_gym._checks import check_int
     from mp_gym._files import atomic_write_json
     from mp_gym.policies import DMP, CouplingTermObstacleAvoidance3D
@@ -103,10 +149,10 @@ def run(args: argparse.Namespace) -> int:
     }
     plot_path = output / "demo_dmp.png"
     _plot(plot_path, T, Y, rollouts, obstacle)
-    atomic_write_json(output / "demo_results.json", results, indent=2)
+    atomic_write_json(output / "demo_dmp.json", results, indent=2)
     print(f"imitation error {results['imitation_max_error_m'] * 1000:.2f} mm, "
           f"goal errors up to {max(results['goal_errors_m']) * 1000:.2f} mm, "
           f"obstacle clearance {results['min_obstacle_distance_m']['without_coupling']:.3f} m "
           f"-> {results['min_obstacle_distance_m']['with_coupling']:.3f} m")
-    print(f"wrote {plot_path} and {output / 'demo_results.json'} in {elapsed:.2f} s")
+    print(f"wrote {plot_path} and {output / 'demo_dmp.json'} in {elapsed:.2f} s")
     return 0

@@ -79,6 +79,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--quick", action="store_true", help="few repeats (smoke run)")
     args = parser.parse_args(argv)
     repeats, batch_repeats, n_batch = (3, 1, 4) if args.quick else (21, 5, 32)
+    load_before = os.getloadavg()[0]
     factory = EpisodeFactory(ENV_ID)
     env = factory.make_env()
     contexts, _ = held_out_contexts(ENV_ID, n_batch)
@@ -114,7 +115,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ratios = {name: rate / rates["raw_physics"] for name, rate in rates.items()}
     print(f"{ENV_ID}: {inner.episode_steps} control steps x {inner.frame_skip} = {n_physics} "
           f"mj_step per episode; raw physics {1e6 / rates['raw_physics'] / n_physics:.1f} µs per "
-          f"mj_step; {os.cpu_count()} CPUs")
+          f"mj_step; {os.cpu_count()} CPUs; load average {load_before:.2f} before, "
+          f"{os.getloadavg()[0]:.2f} after (other jobs compete for the cores)")
     print("| execution | episodes/s | × raw physics (one core) |")
     print("|---|---|---|")
     for name, rate in rates.items():
@@ -126,7 +128,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                "physics_steps_per_episode": n_physics, "episodes_per_second": rates,
                "ratio_to_raw_physics": ratios,
                "pool_scaling": rates["pool_2workers"] / rates["pool_1worker"],
-               "thread_scaling": rates["fast_batch_2threads"] / rates["fast_batch_1thread"]}
+               "thread_scaling": rates["fast_batch_2threads"] / rates["fast_batch_1thread"],
+               "load_average": {"before": load_before, "after": os.getloadavg()[0]}}
     path = write_results("bench_episodes", results)
     print(f"wrote {path}")
     return results

@@ -202,7 +202,7 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
                     n_workers=2 if config.evaluator == "pool" else None)
     log(f"      {result.n_episodes} episodes, {result.n_generations} generations "
         f"(stop: {result.stop_reason}); best candidate: success "
-        f"{result.best_success_rate:.0%}, return {result.best_return:.2f}")
+        f"{result.best_success_rate:.0%}, refinement objective {result.best_return:.2f}")
     t0 = stage("refine", t0)
 
     log(f"[4/5] evaluate the refined θ on the same {n_contexts} held-out contexts")

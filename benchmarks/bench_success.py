@@ -7,10 +7,15 @@ Two modes, as in issue 6:
   ``--per-context-budget`` episodes (default 300); reported: success before and after, and
   the mean number of episodes to success of the refined contexts;
 - one contextual policy: one primitive imitated at a reference context whose start, goal (and
-  the panel's coupling) follow the context; CMA-ES refines one shared θ on contexts sampled
-  per generation from the training distribution (at most ``--contextual-budget`` episodes,
-  default 3000, 4 contexts per candidate); the mean of the final search distribution is
-  evaluated on the held-out contexts (for the panel: the unseen widths 0.35 / 0.45 m).
+  the panel's coupling) follow the context (the panel: one reference per direction; the box
+  push: the nearest of 48 reference demonstrations moved into the target's frame, see
+  docs/episodic.md); CMA-ES refines one shared θ on contexts sampled per generation from the
+  training distribution (at most ``--contextual-budget`` episodes, default 3000, 4 contexts
+  per candidate); the mean of the final search distribution is evaluated on the held-out
+  contexts (for the panel: the unseen widths 0.35 / 0.45 m).
+
+Refinement maximises the success-aligned objective with the task's initial standard
+deviations per θ entry (``mp_gym.pipeline.refine`` defaults, docs/episodic.md).
 
     python benchmarks/bench_success.py                 # all three tasks (about 15 minutes)
     python benchmarks/bench_success.py --quick         # 10 contexts, tiny budgets

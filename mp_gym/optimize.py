@@ -1,7 +1,9 @@
 """CMA-ES refinement of a primitive's parameter vector θ (pycma's ask/tell loop).
 
 θ = 0 is the imitated primitive; CMA-ES searches in normalised units ``x = θ / s`` with
-``s = (upper - lower) / 2`` so one ``sigma0`` fits weights, goal offsets and durations. Each
+``s = (upper - lower) / 2``; the initial standard deviation of ``x`` is ``sigma0`` in every
+coordinate, or per coordinate ``theta_stdevs / s`` (pycma's ``CMA_stds``) when the task knows
+better (the episodic envs derive them from their success tolerances). Each
 candidate runs on one context or on a batch of contexts sampled per generation (the same
 contexts and seeds for every candidate of a generation) and scores its mean return.
 
@@ -33,7 +35,7 @@ __all__ = ["GenerationStats", "OptimizeResult", "optimize"]
 
 ContextSource = Callable[[np.random.Generator, int], npt.ArrayLike] | npt.ArrayLike
 _RESUME_KEYS = ("seed", "popsize", "sigma0", "n_contexts", "theta_size", "lower", "upper",
-                "theta0")
+                "theta0", "theta_stdevs")
 
 
 class GenerationStats(NamedTuple):
@@ -143,6 +145,10 @@ def _new_state(config: dict[str, Any], lower_x: np.ndarray, upper_x: np.ndarray,
                "verb_log": 0, "verb_disp": 0, "bounds": [lower_x.tolist(), upper_x.tolist()]}
     if config["popsize"] is not None:
         options["popsize"] = config["popsize"]
+    if config["theta_stdevs"] is not None:  # pycma: std of x_i = sigma0 * CMA_stds_i
+        scale = (np.asarray(config["upper"]) - np.asarray(config["lower"])) / 2.0
+        options["CMA_stds"] = (np.asarray(config["theta_stdevs"]) / scale
+                                 / config["sigma0"]).tolist()
     with _cma_random(state):
         state["es"] = cma.CMAEvolutionStrategy(x0.tolist(), config["sigma0"], options)
     state.update(rng=np.random.default_rng(config["seed"]), history=[], n_episodes=0,
@@ -242,6 +248,7 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
              n_contexts: int | None = None, sigma0: float = 0.2, popsize: int | None = None,
              seed: int = 0, target_success: float | None = None, patience: int | None = 30,
              min_improvement: float = 1e-9, theta0: npt.ArrayLike | None = None,
+             theta_stdevs: npt.ArrayLike | None = None,
              task_id: str = "task", checkpoint_path: str | os.PathLike[str] | None = None,
              checkpoint_every: int = 5, resume: bool = False,
              results_path: str | os.PathLike[str] | None = None,
@@ -265,6 +272,10 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         Contexts per candidate when ``contexts`` is callable (default 1).
     sigma0 : float
         Initial step size in normalised units (θ / half-width of the bounds).
+    theta_stdevs : array-like, shape (size,), optional
+        Initial standard deviation of every θ entry in θ units (pycma's ``CMA_stds``,
+        ``sigma0`` then only sets the reported step size: std_i = theta_stdevs_i · σ / sigma0).
+        Default: ``sigma0`` half-widths in every entry.
     popsize : int, optional
         Candidates per generation; default pycma's ``4 + floor(3 ln n)``.
     seed : int
@@ -320,6 +331,11 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
                                                                      (theta_size,))
     if np.any(theta0 < lower) or np.any(theta0 > upper):
         raise ValueError("`theta0` (default θ = 0, the imitation) must lie inside the bounds")
+    if theta_stdevs is not None:
+        theta_stdevs = check_array(theta_stdevs, "theta_stdevs", (theta_size,))
+        if np.any(theta_stdevs <= 0):
+            raise ValueError("`theta_stdevs` must be > 0 in every entry")
+        theta_stdevs = theta_stdevs.tolist()
     sample, n_contexts = _context_source(contexts, n_contexts)
     config = {
         "task_id": str(task_id), "seed": check_int(seed, "seed", minimum=0),
@@ -331,7 +347,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         "patience": None if patience is None else check_int(patience, "patience", minimum=1),
         "min_improvement": check_positive(min_improvement, "min_improvement", allow_zero=True),
         "theta_size": theta_size, "lower": lower.tolist(), "upper": upper.tolist(),
-        "theta0": theta0.tolist(), "evaluator": type(evaluator).__name__}
+        "theta0": theta0.tolist(), "theta_stdevs": theta_stdevs,
+        "evaluator": type(evaluator).__name__}
     checkpoint_every = check_int(checkpoint_every, "checkpoint_every", minimum=1)
     scale = (upper - lower) / 2.0
     checkpoint = None if checkpoint_path is None else Path(checkpoint_path)

@@ -58,10 +58,17 @@ class EvaluationReport(NamedTuple):
                 "contexts": self.contexts.tolist()}
 
 
-def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...]) -> Any:
+SEARCH_SCALES = ("task", "uniform")
+
+
+def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...],
+             objective: str = "return") -> Any:
     from mp_gym.episodic import EpisodeFactory
 
-    return EpisodeFactory(env_id, primitive, {"mode": mode, "learn": tuple(learn)})
+    kwargs: dict[str, Any] = {"mode": mode, "learn": tuple(learn)}
+    if objective != "return":
+        kwargs["objective"] = objective
+    return EpisodeFactory(env_id, primitive, kwargs)
 
 
 def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None) -> Any:
@@ -145,6 +152,7 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
            learn: tuple[str, ...] = ("weights", "goal", "duration"),
            context: npt.ArrayLike | None = None, n_contexts: int = 4, budget: int = 300,
            seed: int = 0, target_success: float | None = 1.0, sigma0: float = 0.2,
+           search_scale: str = "task", objective: str = "success",
            output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
            evaluator: str = "serial", n_workers: int | None = None,
            progress: bool | None = None) -> Any:
@@ -163,6 +171,18 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         Maximum number of episodes.
     target_success : float, optional
         Stop once the best candidate's success rate reaches this.
+    sigma0 : float
+        CMA-ES step size in half-widths of the θ bounds (``search_scale="uniform"``), else
+        only the reference of the reported step size.
+    search_scale : {"task", "uniform"}
+        ``"task"``: initial standard deviations per θ entry from the task's success
+        tolerances (``EpisodicMPEnv.search_stdevs``: goal offsets a fifth of the tolerance,
+        weights 0.05–0.1 of their RMS); ``"uniform"``: ``sigma0`` half-widths everywhere
+        (±2 cm on a 0.1 m goal bound: too coarse for a 1 cm tolerance).
+    objective : {"success", "return"}
+        What CMA-ES maximises: the success-aligned objective (success bonus minus the
+        terminal errors over their tolerances, see ``mp_gym._episodic._search``) or the
+        task's dense episode return (which can rise while success falls).
     output_dir : path, optional
         Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
         checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
@@ -173,7 +193,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     """
     from mp_gym.optimize import optimize
 
-    factory = _factory(env_id, primitive, mode, learn)
+    check_choice(search_scale, "search_scale", SEARCH_SCALES)
+    factory = _factory(env_id, primitive, mode, learn, objective)
     probe = factory.make_env()
     if context is not None:
         contexts: Any = probe.check_contexts(np.atleast_2d(check_array(context, "context",
@@ -191,8 +212,10 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         out.mkdir(parents=True, exist_ok=True)
         paths = {"checkpoint_path": out / "checkpoint.pkl", "results_path": out / "results.json",
                  "plot_path": out / "learning_curve.png"}
-    task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}"
+    task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}|{probe.objective}"
+    stdevs = probe.search_stdevs if search_scale == "task" else None
     with make_evaluator(factory, evaluator, n_workers) as runner:
         return optimize(runner, factory.space, contexts, budget=budget, n_contexts=per_candidate,
-                        sigma0=sigma0, seed=seed, target_success=target_success,
-                        task_id=task_id, resume=resume, progress=progress, **paths)
+                        sigma0=sigma0, theta_stdevs=stdevs, seed=seed,
+                        target_success=target_success, task_id=task_id, resume=resume,
+                        progress=progress, **paths)

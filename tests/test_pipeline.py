@@ -72,3 +72,15 @@ def test_evaluate_on_given_contexts_and_unseen_panel_widths():
     np.testing.assert_array_equal(report.seeds, [-1, -1])
     with pytest.raises(ValueError, match="contexts"):
         evaluate(REACH, contexts=np.full((1, 4), 99.0))
+
+
+def test_contextual_reach_refinement_keeps_success() -> None:
+    # measured failure before the task search scales and the success objective: σ0 = 0.2
+    # half-widths (±2 cm on the goal for a 1 cm tolerance) and the dense return drove the
+    # contextual policy from 100 % to 0 % success in 192 episodes
+    result = refine(REACH, mode="contextual", n_contexts=2, budget=200, target_success=None,
+                    seed=0, progress=False)
+    assert result.n_episodes <= 200
+    contexts, _ = held_out_contexts(REACH, 10)
+    report = evaluate(REACH, result.mean_theta, mode="contextual", contexts=contexts)
+    assert report.success_rate >= 0.9

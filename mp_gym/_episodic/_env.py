@@ -19,6 +19,7 @@ from mp_gym._episodic._rollout import (
     run_closed_loop,
     run_fast,
 )
+from mp_gym._episodic._search import OBJECTIVES, search_stdevs, success_objective
 from mp_gym._episodic._tasks import ADAPTERS, TaskAdapter
 
 __all__ = ["MODES", "PRIMITIVES", "EpisodeBatch", "EpisodicMPEnv"]
@@ -56,13 +57,17 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     θ = 0 reproduces the imitated primitive for the current context: in ``mode="per_context"``
     the primitive imitates the task's scripted demonstration for that context (cached); in
     ``mode="contextual"`` one shared primitive, imitated at the task's reference context, gets
-    its start and goal (and, for the panel, the coupling's relative pose) from the context.
+    its start and goal (and, for the panel, the coupling's relative pose) from the context
+    (the panel imitates one reference per rotation direction; one θ drives both).
     θ outside the Box is **clipped** to it (``info["theta_clipped"]`` is then True); NaN, inf
     or a wrong length raise ``ValueError``.
 
     Episode: the primitive's pose trajectory sampled at the task's control rate (50 Hz) becomes
     the absolute target of the step-based task's Cartesian controller; the reward is the task's
-    episode return (sum of the per-step rewards of ``reward_variant``), ``terminated=True``, and
+    episode return (sum of the per-step rewards of ``reward_variant``; with
+    ``objective="success"`` instead the success-aligned
+    :func:`~mp_gym._episodic._search.success_objective`, the task return then in
+    ``info["episode_return"]``), ``terminated=True``, and
     ``info`` holds ``is_success``, ``success_any``, the task metrics, the reward terms of the
     last step, ``theta_clipped`` and, with ``options``/``return_trajectory=True``, the
     ``trajectory`` (``T`` (n,), desired ``Y`` (n, n_arms, 7), measured ``tcp`` (n, n_arms, 7)).
@@ -87,6 +92,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     learn : sequence of {"weights", "goal", "duration"}
     mode : {"per_context", "contextual"}
     reward_variant : {"dense", "temporal_sparse", "sparse"}
+    objective : {"return", "success"}
+        The episode's reward: the task's episode return, or the success-aligned objective
+        (bonus for success minus the terminal errors in units of their tolerances) that
+        :func:`mp_gym.pipeline.refine` optimises.
     execution : {"fast", "closed_loop"}
     n_weights_per_dim : int, optional
         Basis functions per dimension; default the task's (10; 60 for PandaBoxPush).
@@ -105,7 +114,8 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(self, task: str = "PandaReach", primitive: str | None = None, *,
                  learn: Sequence[str] = ("weights", "goal", "duration"),
                  mode: str = "per_context", reward_variant: str = "dense",
-                 execution: str = "fast", n_weights_per_dim: int | None = None,
+                 objective: str = "return", execution: str = "fast",
+                 n_weights_per_dim: int | None = None,
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0),
                  env_kwargs: dict[str, Any] | None = None, n_threads: int = 1) -> None:
@@ -118,6 +128,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         primitive = self.adapter.primitives[0] if primitive is None else primitive
         self.primitive_name = check_choice(primitive, "primitive", self.adapter.primitives)
         self.mode = check_choice(mode, "mode", MODES)
+        self.objective = check_choice(objective, "objective", OBJECTIVES)
         self.execution = check_choice(execution, "execution", EXECUTIONS)
         if n_weights_per_dim is None:
             n_weights_per_dim = self.adapter.n_weights_per_dim
@@ -134,11 +145,8 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         self.context_high = np.asarray(self.env.context_high, dtype=float)
         self.observation_space = spaces.Box(self.context_low, self.context_high,
                                             dtype=np.float64)
-        self._cache: OrderedDict[bytes, tuple[Any, Any]] = OrderedDict()
-        self._shared = self._shared_space = None
-        if self.mode == "contextual":
-            self._shared = self._imitate(self.adapter.reference_context(self.env))
-            self._shared_space = self._shared.parameter_space(self.learn, **self._space_kwargs)
+        self._cache: OrderedDict[bytes, tuple[Any, Any, Any, Any]] = OrderedDict()
+        self._shared: dict[bytes, tuple[Any, Any]] = {}  # contextual: reference -> primitive
         _, space, _ = self._primitive_for(self.adapter.reference_context(self.env))
         self.theta_size = space.size
         self.theta_names = list(space.names)
@@ -148,10 +156,11 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         self.context = self.adapter.reference_context(self.env)
 
     # ------------------------------------------------------------------ primitives
-    def _imitate(self, context: np.ndarray) -> Any:
+    def _imitate(self, context: np.ndarray, demo: tuple[np.ndarray, np.ndarray] | None = None
+                 ) -> Any:
         from mp_gym import policies
 
-        T, Y = self.adapter.demonstration(self.env, context)
+        T, Y = self.adapter.demonstration(self.env, context) if demo is None else demo
         if self.primitive_name == "ProMP":
             from mp_gym._episodic._promp_pose import PoseProMP as cls
         else:
@@ -166,20 +175,39 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         hit = self._cache.get(key)
         if hit is not None:
             self._cache.move_to_end(key)
-            return hit
-        if self._shared is None:
-            primitive = self._imitate(context)
+            primitive, space, coupling, start = hit
+            if start is not None:  # a shared primitive: its start follows the context
+                primitive.configure(start_y=start)
+            return primitive, space, coupling
+        start = None
+        moved = None if self.mode == "per_context" else \
+            self.adapter.contextual_demonstration(self.env, context)
+        if self.mode == "per_context" or moved is not None:
+            primitive = self._imitate(context, moved)
         else:
-            primitive = self._shared
-            self._shared_space.apply(primitive, np.zeros(self._shared_space.size))
-            primitive.configure(start_y=self.adapter.start(self.env, context),
-                                goal_y=self.adapter.goal(self.env, context))
+            reference = self.adapter.contextual_reference(self.env, context)
+            shared = self._shared.get(reference.tobytes())
+            if shared is None:
+                imitated = self._imitate(reference)
+                shared = (imitated, imitated.parameter_space(self.learn, **self._space_kwargs))
+                self._shared[reference.tobytes()] = shared
+            primitive, shared_space = shared
+            shared_space.apply(primitive, np.zeros(shared_space.size))
+            start = self.adapter.start(self.env, context)
+            primitive.configure(start_y=start, goal_y=self.adapter.goal(self.env, context))
         space = primitive.parameter_space(self.learn, **self._space_kwargs)
-        entry = (primitive, space, self.adapter.coupling(self.env, context))
-        self._cache[key] = entry
+        coupling = self.adapter.coupling(self.env, context)
+        self._cache[key] = (primitive, space, coupling, start)
         if len(self._cache) > _CACHE_SIZE:
             self._cache.popitem(last=False)
-        return entry
+        return primitive, space, coupling
+
+    @property
+    def search_stdevs(self) -> np.ndarray:
+        """Initial CMA-ES standard deviations (theta_size,) in θ units from the task's
+        success tolerances (:func:`~mp_gym._episodic._search.search_stdevs`)."""
+        _, space, _ = self._primitive_for(self.adapter.reference_context(self.env))
+        return search_stdevs(space, self.adapter.search_scales)
 
     def imitated_primitive(self, context: npt.ArrayLike) -> Any:
         """The primitive that θ = 0 stands for at ``context`` (configured with θ = 0)."""
@@ -247,11 +275,15 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}
         info["theta_clipped"] = clipped
         info.setdefault("is_success", False)
+        episode_return = float(outcome.episode_return)
+        if self.objective == "success":
+            info["episode_return"] = episode_return
+            episode_return = success_objective(info, self.adapter.success_tolerances)
         if return_trajectory:
             n = outcome.tcp.shape[0]
             info["trajectory"] = {"T": self._times[:n].copy(), "Y": poses[:n].copy(),
                                   "tcp": outcome.tcp}
-        return float(outcome.episode_return), info
+        return episode_return, info
 
     def evaluate(self, thetas: npt.ArrayLike, contexts: npt.ArrayLike,
                  seeds: npt.ArrayLike | None = None) -> EpisodeBatch:

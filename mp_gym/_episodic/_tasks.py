@@ -35,6 +35,14 @@ class TaskAdapter(abc.ABC):
         Constant gripper action (−1 closed … +1 open) of arms with a gripper.
     n_weights_per_dim : int
         Default basis functions per dimension of the primitive.
+    success_tolerances : dict of str to float
+        Terminal metric (``info`` key) -> tolerance of the task's success criterion; the
+        terms of :func:`~mp_gym._episodic._search.success_objective`.
+    search_scales : dict of str to float
+        Initial CMA-ES standard deviations per θ part (``weights`` in RMS units,
+        ``goal_position`` m, ``goal_rotation`` rad, ``duration`` log scale), see
+        :func:`~mp_gym._episodic._search.search_stdevs`: goal offsets get about a fifth of the
+        matching success tolerance, so most of the first generation still succeeds.
     """
 
     env_id: ClassVar[str]
@@ -42,6 +50,8 @@ class TaskAdapter(abc.ABC):
     gripper: ClassVar[float] = 1.0
     n_weights_per_dim: ClassVar[int] = 10
     """Default basis functions per dimension (long movements need more)."""
+    success_tolerances: ClassVar[dict[str, float]]
+    search_scales: ClassVar[dict[str, float]] = {}
 
     @abc.abstractmethod
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -62,9 +72,22 @@ class TaskAdapter(abc.ABC):
         """Coupling term of the rollout for ``context`` (default none)."""
         return None
 
+    def contextual_demonstration(self, env: Any, context: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Contextual mode: a reference demonstration moved to ``context``, to imitate there.
+
+        Default ``None``: the contextual primitive is the reference imitation with its start
+        and goal set from the context (:meth:`start`, :meth:`goal`).
+        """
+        return None
+
     def reference_context(self, env: Any) -> np.ndarray:
         """The context whose demonstration the contextual primitive imitates (box centre)."""
         return 0.5 * (env.context_low + env.context_high)
+
+    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
+        """Reference context of the contextual primitive used at ``context`` (default: one)."""
+        return self.reference_context(env)
 
     def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
         """Rows (n,) of in-box ``contexts`` the task still rejects, and why (default none)."""
@@ -76,6 +99,11 @@ class PandaReachAdapter(TaskAdapter):
 
     env_id = "mp_gym/PandaReach-v0"
     primitives = ("CartesianDMP", "ProMP")
+    # PandaReach's defaults: 1 cm, 0.1 rad, 5 cm/s
+    success_tolerances: ClassVar[dict[str, float]] = {
+        "position_error": 0.01, "angle_error": 0.1, "tcp_speed": 0.05}
+    search_scales: ClassVar[dict[str, float]] = {
+        "goal_position": 0.002, "goal_rotation": 0.02, "weights": 0.05, "duration": 0.03}
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         from mp_gym.envs.panda_reach import MOVE_DURATION, demonstrate
@@ -101,9 +129,19 @@ class DualPandaPanelRotateAdapter(TaskAdapter):
     primitives = ("DualCartesianDMP",)
     coupling_lf = (0.5, 0.5)
     """Leader/follower weights of the coupling (both arms share the correction)."""
+    # angle 3°, centre 2 cm, peak internal force 50 N (ANGLE_TOL, CENTRE_TOL, FORCE_LIMIT)
+    success_tolerances: ClassVar[dict[str, float]] = {
+        "angle_error": float(np.deg2rad(3.0)), "position_error": 0.02,
+        "peak_internal_force": 50.0}
+    search_scales: ClassVar[dict[str, float]] = {
+        "goal_position": 0.004, "goal_rotation": 0.01, "weights": 0.05, "duration": 0.03}
 
     def reference_context(self, env: Any) -> np.ndarray:
         return np.array([0.40, np.deg2rad(75.0), 1.0])
+
+    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
+        """One imitation per direction: a ccw forcing term cannot turn the panel cw."""
+        return np.array([0.40, np.deg2rad(75.0), 1.0 if context[2] > 0 else -1.0])
 
     def _poses(self, context: np.ndarray, times: np.ndarray) -> np.ndarray:
         from mp_gym.envs import dual_panda_panel_rotate as task
@@ -156,16 +194,30 @@ class PandaBoxPushAdapter(TaskAdapter):
     measured box pose, so it is run once per context in the step-based env and the
     controller's TCP target after every control step (what the arm was made to follow, 0.2 mm
     from the measured TCP) is imitated over the whole episode (14 s, 60 basis functions per
-    dimension). Contextual mode is not meaningful here (the path depends on the context in a
-    way no goal shift reproduces) but runs: the goal is the last demonstrated pose.
+    dimension). Contextual mode: a goal shift does not move the box (a DMP goal offset of 3 cm
+    deforms the whole path and misses the box), so the contextual primitive imitates the
+    nearest of 48 reference demonstrations (2 x × 2 sides × 12 yaws) expressed in the
+    target's frame (:meth:`contextual_demonstration`).
     """
 
     env_id = "mp_gym/PandaBoxPush-v0"
     primitives = ("CartesianDMP",)
     gripper = -1.0  # closed on the rod
     n_weights_per_dim = 60
+    # fancy_gym's BoxPushing criterion: 5 cm, 0.5 rad (POS_TOL, YAW_TOL)
+    success_tolerances: ClassVar[dict[str, float]] = {"position_error": 0.05,
+                                                      "angle_error": 0.5}
+    search_scales: ClassVar[dict[str, float]] = {
+        "goal_position": 0.01, "goal_rotation": 0.05, "weights": 0.1, "duration": 0.03}
 
-    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    reference_yaws = 2.0 * np.pi * np.arange(12) / 12
+    """Yaws of the contextual references (30° apart: within 0.26 rad of every target yaw)."""
+    reference_x = (0.37, 0.53)
+    """x of the contextual references; y is ±0.36 (the side of the target)."""
+
+    def _run_demonstrator(self, env: Any, context: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Times (n,), commanded TCP poses (n, 7) and box progress (n,) in [0, 1]."""
         from mp_gym.envs._demo_tools import canonical_quaternions
         from mp_gym.envs.panda_box_push import BoxPushDemonstrator
 
@@ -177,17 +229,46 @@ class PandaBoxPushAdapter(TaskAdapter):
         demo = BoxPushDemonstrator(demo_env)
         demo.reset()
         poses = [np.concatenate(demo_env.target_pose(0))]
+        box = [demo_env.box_pose()[0].copy()]
         for _ in range(demo_env.episode_steps):
             _, _, _, truncated, _ = demo_env.step(demo.act())
             poses.append(np.concatenate(demo_env.target_pose(0)))
+            box.append(demo_env.box_pose()[0].copy())
             if truncated:
                 break
         Y = np.array(poses)
         Y[:, 3:] = canonical_quaternions(Y[:, 3:])
-        return env.dt * np.arange(len(Y)), Y
+        path = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(np.array(box), axis=0), axis=1))]
+        return env.dt * np.arange(len(Y)), Y, path / max(path[-1], 1e-12)
+
+    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._run_demonstrator(env, context)[:2]
+
+    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
+        """The reference nearest to ``context``: same side, nearer x, nearest yaw."""
+        x = min(self.reference_x, key=lambda v: abs(v - context[0]))
+        gap = np.abs((self.reference_yaws - context[2] + np.pi) % (2.0 * np.pi) - np.pi)
+        return np.array([x, 0.36 if context[1] >= 0 else -0.36,
+                         self.reference_yaws[int(np.argmin(gap))]])
+
+    def contextual_demonstration(self, env: Any, context: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+        """The reference demonstration in the target's frame: its TCP path is shifted by the
+        target's offset from the reference target in proportion to the box's progress along
+        its demonstrated path (0 while the rod picks up the box, 1 at the end), so the box is
+        dragged to the new target; the yaw comes from the nearest reference (30° grid)."""
+        reference = self.contextual_reference(env, context)
+        cache = self.__dict__.setdefault("_references", {})
+        key = reference.tobytes()
+        if key not in cache:
+            cache[key] = self._run_demonstrator(env, reference)
+        T, Y, progress = cache[key]
+        Y = Y.copy()
+        Y[:, :2] += progress[:, None] * (np.asarray(context[:2]) - reference[:2])
+        return T, Y
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
-        return self.demonstration(env, context)[1][-1]
+        return self.contextual_demonstration(env, context)[1][-1]
 
     def reference_context(self, env: Any) -> np.ndarray:
         return np.array([0.45, 0.35, 0.0])  # the box centre is too close to the box start

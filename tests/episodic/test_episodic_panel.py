@@ -68,15 +68,30 @@ def test_fast_path_equals_closed_loop(env: EpisodicMPEnv) -> None:
 
 
 def test_contextual_mode_generalises_to_test_widths() -> None:
-    # one primitive imitated at (0.40 m, 75°, ccw); start, goal and coupling follow the context.
-    # Measured at θ = 0: ccw contexts succeed at the test widths (0.35/0.45 m); cw contexts
-    # fail (the forcing term still turns ccw: angle error ~30°) and need refinement.
+    # one imitation per direction at (0.40 m, 75°, ±1); start, goal and coupling follow the
+    # context. A single ccw imitation failed every cw context (its forcing term turns ccw:
+    # angle error ~30°); with the cw reference both directions succeed at the test widths.
     env = make_episodic("DualPandaPanelRotate", mode="contextual", learn=("goal",))
     zero = np.zeros(env.theta_size)
-    for width, angle in ((0.35, 65.0), (0.45, 85.0)):
-        context = np.array([width, np.deg2rad(angle), 1.0])
+    for width, angle, direction in ((0.35, 65.0, 1.0), (0.45, 85.0, 1.0), (0.35, 70.0, -1.0),
+                                    (0.45, 62.0, -1.0)):
+        context = np.array([width, np.deg2rad(angle), direction])
         _, info = env.run_episode(zero, context)
         assert info["is_success"], info
         goal = env.imitated_primitive(context).goal_y
         np.testing.assert_allclose(goal, env.adapter.goal(env.env, context), atol=1e-12)
+    env.close()
+
+
+def test_contextual_start_follows_the_context_on_a_cache_hit() -> None:
+    # the shared primitive is reconfigured per context: a context seen before (cache hit)
+    # after another width must run from its own start, so its episode repeats exactly
+    env = make_episodic("DualPandaPanelRotate", mode="contextual", learn=("goal",))
+    zero = np.zeros(env.theta_size)
+    a = np.array([0.30, np.deg2rad(70.0), 1.0])
+    b = np.array([0.50, np.deg2rad(80.0), 1.0])
+    first, _ = env.run_episode(zero, a)
+    env.run_episode(zero, b)
+    again, info = env.run_episode(zero, a)
+    assert again == first and info["is_success"]  # deterministic: exact equality
     env.close()

@@ -1,0 +1,82 @@
+"""The success-aligned objective and the task search scales of the episodic envs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mp_gym import make_episodic
+from mp_gym._episodic._search import (
+    DEFAULT_SEARCH_SCALES,
+    SUCCESS_BONUS,
+    search_stdevs,
+    success_objective,
+)
+from mp_gym._episodic._tasks import ADAPTERS
+
+TOL = {"position_error": 0.01, "angle_error": 0.1}
+
+
+@pytest.mark.parametrize(("info", "expected"), [
+    ({"is_success": True, "position_error": 0.005, "angle_error": 0.05}, SUCCESS_BONUS - 1.0),
+    ({"is_success": False, "position_error": 0.02, "angle_error": 0.0}, -2.0),
+    ({"is_success": False, "position_error": 5.0, "angle_error": 0.0}, -10.0),  # capped
+    ({"is_success": False, "error": "diverged"}, -20.0),  # missing metrics count as the cap
+    ({"is_success": False, "position_error": float("nan"), "angle_error": 0.0}, -10.0),
+])
+def test_success_objective_values(info: dict, expected: float) -> None:
+    assert success_objective(info, TOL) == pytest.approx(expected, abs=1e-12)
+
+
+def test_any_success_scores_above_any_failure() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        e = rng.uniform(0, 1, size=2) * np.array([0.01, 0.1])  # within tolerance: success
+        good = success_objective({"is_success": True, "position_error": e[0],
+                                  "angle_error": e[1]}, TOL)
+        bad = success_objective({"is_success": False, "position_error": e[0],
+                                 "angle_error": e[1]}, TOL)
+        assert good > 0.0 >= bad
+
+
+@pytest.mark.parametrize("task", sorted(ADAPTERS))
+def test_every_adapter_declares_tolerances_of_reported_metrics(task: str) -> None:
+    adapter = ADAPTERS[task]
+    assert adapter.success_tolerances and all(v > 0 for v in adapter.success_tolerances.values())
+    assert set(adapter.search_scales) <= set(DEFAULT_SEARCH_SCALES)
+
+
+def test_search_stdevs_follow_the_layout_and_stay_inside_the_bounds() -> None:
+    env = make_episodic("mp_gym/PandaReach-v0", goal_bound=0.001)
+    stdevs = env.search_stdevs
+    names = env.theta_names
+    scales = {**DEFAULT_SEARCH_SCALES, **env.adapter.search_scales}
+    assert stdevs.shape == (env.theta_size,)
+    weights = [i for i, n in enumerate(names) if n.startswith("weights")]
+    np.testing.assert_array_equal(stdevs[weights], scales["weights"])
+    goal = [i for i, n in enumerate(names) if n.startswith("goal")]
+    np.testing.assert_array_equal(stdevs[goal[:3]], 0.001)  # capped at the 1 mm half-width
+    np.testing.assert_array_equal(stdevs[goal[3:]], 0.001)
+    assert stdevs[-1] == scales["duration"]
+    wide = search_stdevs(make_episodic("mp_gym/PandaReach-v0", learn=("goal",))
+                         .imitated_primitive(env.context).parameter_space(("goal",)), scales)
+    np.testing.assert_array_equal(wide, [scales["goal_position"]] * 3
+                                  + [scales["goal_rotation"]] * 3)
+    env.close()
+
+
+def test_success_objective_of_the_episodic_env() -> None:
+    plain = make_episodic("mp_gym/PandaReach-v0", learn=("goal",))
+    aligned = make_episodic("mp_gym/PandaReach-v0", learn=("goal",), objective="success")
+    context, _ = plain.reset(seed=3)
+    for theta in (np.zeros(6), np.array([0.03, 0, 0, 0, 0, 0])):
+        ret, info = plain.run_episode(theta, context)
+        objective, aligned_info = aligned.run_episode(theta, context)
+        assert aligned_info["episode_return"] == ret  # same episode, the task return kept
+        assert objective == success_objective(aligned_info,
+                                              aligned.adapter.success_tolerances)
+        assert (objective > 0) == bool(info["is_success"])
+    with pytest.raises(ValueError, match="objective"):
+        make_episodic("mp_gym/PandaReach-v0", objective="fast")
+    plain.close()
+    aligned.close()

@@ -176,9 +176,10 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         only the reference of the reported step size.
     search_scale : {"task", "uniform"}
         ``"task"``: initial standard deviations per θ entry from the task's success
-        tolerances (``EpisodicMPEnv.search_stdevs``: goal offsets a fifth of the tolerance,
-        weights 0.05–0.1 of their RMS); ``"uniform"``: ``sigma0`` half-widths everywhere
-        (±2 cm on a 0.1 m goal bound: too coarse for a 1 cm tolerance).
+        tolerances (``EpisodicMPEnv.search_stdevs``: goal offsets about a fifth of the
+        tolerance, weights at most as much as moves the path by that); ``"uniform"``:
+        ``sigma0`` half-widths everywhere (±2 cm on a 0.1 m goal bound: too coarse for a
+        1 cm tolerance).
     objective : {"success", "return"}
         What CMA-ES maximises: the success-aligned objective (success bonus minus the
         terminal errors over their tolerances, see ``mp_gym._episodic._search``) or the

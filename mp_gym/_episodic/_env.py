@@ -206,8 +206,35 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     def search_stdevs(self) -> np.ndarray:
         """Initial CMA-ES standard deviations (theta_size,) in θ units from the task's
         success tolerances (:func:`~mp_gym._episodic._search.search_stdevs`)."""
-        _, space, _ = self._primitive_for(self.adapter.reference_context(self.env))
-        return search_stdevs(space, self.adapter.search_scales)
+        context = self.adapter.reference_context(self.env)
+        _, space, _ = self._primitive_for(context)
+        stdevs = search_stdevs(space, self.adapter.search_scales)
+        if "weights" in space.slices:
+            stdevs[space.slices["weights"]] = np.minimum(
+                stdevs[space.slices["weights"]], self._weight_stdev_cap(space, context))
+        return stdevs
+
+    def _weight_stdev_cap(self, space: Any, context: np.ndarray) -> float:
+        """Largest weight std whose effect on the pose trajectory stays within the goal's
+        search scales (m, rad), probed with one seeded normal draw of all weights: the RMS
+        unit of the weights can be far too coarse (PandaBoxPush, 60 narrow basis functions
+        per dimension: 0.02 RMS on one weight moves the TCP 1.1 m).
+        """
+        from mp_gym._episodic._search import DEFAULT_SEARCH_SCALES
+
+        scales = {**DEFAULT_SEARCH_SCALES, **self.adapter.search_scales}
+        base = self._poses(np.zeros(space.size), context)
+        index = space.slices["weights"]
+        probe = 1e-4  # θ units: small, so the response is about linear in the weights
+        theta = np.zeros(space.size)
+        theta[index] = probe * np.random.default_rng(0).standard_normal(index.stop - index.start)
+        moved = self._poses(theta, context)
+        self._poses(np.zeros(space.size), context)  # leave the primitive at θ = 0
+        position = np.linalg.norm(moved[..., :3] - base[..., :3], axis=-1).max()
+        dot = np.abs(np.sum(moved[..., 3:] * base[..., 3:], axis=-1)).clip(max=1.0)
+        angle = (2.0 * np.arccos(dot)).max()
+        worst = max(position / scales["goal_position"], angle / scales["goal_rotation"])
+        return probe / worst if worst > 0 else float("inf")
 
     def imitated_primitive(self, context: npt.ArrayLike) -> Any:
         """The primitive that θ = 0 stands for at ``context`` (configured with θ = 0)."""

@@ -12,7 +12,8 @@ the success rate fell from 100 % at θ = 0 to 0 % while the return rose):
   goal offset (bound 0.1 m) when success needs < 1 cm, so almost every candidate of the first
   generation fails and there is nothing to select. :func:`search_stdevs` sets one initial
   standard deviation per θ entry from the task's :attr:`TaskAdapter.search_scales`, which the
-  adapters derive from their success tolerances (a fifth of the tolerance for goal offsets).
+  adapters derive from their success tolerances (about a fifth of the tolerance for goal
+  offsets); ``EpisodicMPEnv.search_stdevs`` further caps the weights by their effect on the path.
 """
 
 from __future__ import annotations

@@ -207,8 +207,10 @@ class PandaBoxPushAdapter(TaskAdapter):
     # fancy_gym's BoxPushing criterion: 5 cm, 0.5 rad (POS_TOL, YAW_TOL)
     success_tolerances: ClassVar[dict[str, float]] = {"position_error": 0.05,
                                                       "angle_error": 0.5}
+    # the rod must enter a box corner: far below the 5 cm tolerance (measured: goal noise of
+    # 1 cm + 0.05 rad together with 3 % duration noise failed 4 of 4 draws)
     search_scales: ClassVar[dict[str, float]] = {
-        "goal_position": 0.01, "goal_rotation": 0.05, "weights": 0.1, "duration": 0.03}
+        "goal_position": 0.003, "goal_rotation": 0.02, "weights": 0.1, "duration": 0.01}
 
     reference_yaws = 2.0 * np.pi * np.arange(12) / 12
     """Yaws of the contextual references (30° apart: within 0.26 rad of every target yaw)."""

@@ -53,7 +53,10 @@ def test_search_stdevs_follow_the_layout_and_stay_inside_the_bounds() -> None:
     scales = {**DEFAULT_SEARCH_SCALES, **env.adapter.search_scales}
     assert stdevs.shape == (env.theta_size,)
     weights = [i for i, n in enumerate(names) if n.startswith("weights")]
-    np.testing.assert_array_equal(stdevs[weights], scales["weights"])
+    _, space, _ = env._primitive_for(env.adapter.reference_context(env.env))
+    cap = env._weight_stdev_cap(space, env.adapter.reference_context(env.env))
+    assert 0 < cap < scales["weights"]  # the trajectory-effect cap binds (measured 0.009)
+    np.testing.assert_array_equal(stdevs[weights], cap)
     goal = [i for i, n in enumerate(names) if n.startswith("goal")]
     np.testing.assert_array_equal(stdevs[goal[:3]], 0.001)  # capped at the 1 mm half-width
     np.testing.assert_array_equal(stdevs[goal[3:]], 0.001)
@@ -80,3 +83,19 @@ def test_success_objective_of_the_episodic_env() -> None:
         make_episodic("mp_gym/PandaReach-v0", objective="fast")
     plain.close()
     aligned.close()
+
+
+def test_weight_cap_keeps_a_random_draw_within_the_goal_scale() -> None:
+    # one seeded draw of all weights at the capped std moves the TCP by about the goal's
+    # search scale (the response is linear in the weights for the position; 10 % margin for
+    # the orientation part and the draw)
+    env = make_episodic("mp_gym/PandaReach-v0", learn=("weights",))
+    scales = {**DEFAULT_SEARCH_SCALES, **env.adapter.search_scales}
+    context = env.adapter.reference_context(env.env)
+    stdevs = env.search_stdevs
+    base = env.pose_trajectory(np.zeros(env.theta_size), context)
+    draw = stdevs * np.random.default_rng(0).standard_normal(env.theta_size)
+    moved = env.pose_trajectory(draw, context)
+    shift = np.linalg.norm(moved[..., :3] - base[..., :3], axis=-1).max()
+    assert shift <= 1.1 * scales["goal_position"]
+    env.close()

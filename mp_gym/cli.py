@@ -20,6 +20,7 @@ __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 COMMAND_MODULES = [
     "mp_gym.commands.check_trajectory",
     "mp_gym.commands.demo",
+    "mp_gym.commands.fit",
     "mp_gym.commands.list_envs",
     "mp_gym.commands.optimize",
     "mp_gym.commands.evaluate",

@@ -21,8 +21,8 @@ import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_choice, check_int
 
-__all__ = ["HELD_OUT_SEED", "EvaluationReport", "evaluate", "held_out_contexts", "make_evaluator",
-           "refine"]
+__all__ = ["HELD_OUT_SEED", "EvaluationReport", "FitReport", "evaluate", "fit",
+           "held_out_contexts", "make_evaluator", "refine"]
 
 #: First seed of the held-out contexts (training samples use the generator of ``refine``).
 HELD_OUT_SEED = 10_000
@@ -59,6 +59,65 @@ class EvaluationReport(NamedTuple):
 
 
 SEARCH_SCALES = ("task", "uniform")
+
+
+class FitReport(NamedTuple):
+    """Result of :func:`fit`: the primitive and how well it reproduces its demonstration."""
+
+    primitive: Any
+    demo_index: int
+    context: np.ndarray
+    max_position_error_m: float
+    max_rotation_error_rad: float
+
+
+_DEMO_FILES = {"mp_gym/PandaReach-v0": "panda_reach.npz",
+               "mp_gym/PandaBoxPush-v0": "panda_box_push.npz",
+               "mp_gym/DualPandaPanelRotate-v0": "dual_panda_panel_rotate.npz"}
+#: Basis functions per dimension by default (the 14 s box push needs many more).
+_DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60}
+
+
+def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = None,
+        output: str | os.PathLike[str] | None = None) -> FitReport:
+    """Imitate one shipped demonstration of a task with its natural primitive.
+
+    Single-arm tasks get a :class:`~mp_gym.policies.CartesianDMP`, the dual-arm panel a
+    :class:`~mp_gym.policies.DualCartesianDMP` (state ``[pose_left, pose_right]``). With
+    ``output`` the primitive is saved as JSON (:func:`mp_gym.policies.write_json`, atomic).
+
+    Returns
+    -------
+    FitReport
+        The primitive, the demonstration's context and the open-loop reproduction errors.
+    """
+    from mp_gym.assets import asset_path
+    from mp_gym.policies import CartesianDMP, DualCartesianDMP, write_json
+
+    check_choice(env_id, "env_id", tuple(_DEMO_FILES))
+    with np.load(asset_path("demos", _DEMO_FILES[env_id]), allow_pickle=False) as data:
+        T, Y, contexts = data["T"], data["Y"], data["contexts"]
+        index = data["context_index"]
+    demo_index = check_int(demo_index, "demo_index", minimum=0)
+    if demo_index >= Y.shape[0]:
+        raise ValueError(f"`demo_index` must be < {Y.shape[0]} (demonstrations shipped for "
+                         f"{env_id}); got {demo_index}")
+    demo = Y[demo_index].reshape(Y.shape[1], -1)
+    if n_weights_per_dim is None:
+        n_weights_per_dim = _DEFAULT_WEIGHTS.get(env_id, 10)
+    cls = DualCartesianDMP if demo.shape[1] == 14 else CartesianDMP
+    dmp = cls(execution_time=float(T[-1] - T[0]), dt=float(T[1] - T[0]),
+              n_weights_per_dim=n_weights_per_dim).imitate(T - T[0], demo)
+    _, R = dmp.open_loop()
+    n = min(len(R), len(demo))
+    pos = [slice(7 * a, 7 * a + 3) for a in range(demo.shape[1] // 7)]
+    rot = [slice(7 * a + 3, 7 * a + 7) for a in range(demo.shape[1] // 7)]
+    pos_err = max(float(np.abs(R[:n, p] - demo[:n, p]).max()) for p in pos)
+    rot_err = max(float((2.0 * np.arccos(np.abs(np.sum(R[:n, q] * demo[:n, q], axis=1))
+                                         .clip(max=1.0))).max()) for q in rot)
+    if output is not None:
+        write_json(output, dmp)
+    return FitReport(dmp, demo_index, contexts[index[demo_index]], pos_err, rot_err)
 
 
 def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...],

@@ -84,3 +84,27 @@ def test_contextual_reach_refinement_keeps_success() -> None:
     contexts, _ = held_out_contexts(REACH, 10)
     report = evaluate(REACH, result.mean_theta, mode="contextual", contexts=contexts)
     assert report.success_rate >= 0.9
+
+
+@pytest.mark.parametrize(("env_id", "cls", "tolerance_m"), [
+    ("mp_gym/PandaReach-v0", "CartesianDMP", 2e-3),            # measured 0.6 mm
+    ("mp_gym/DualPandaPanelRotate-v0", "DualCartesianDMP", 2e-3),  # measured 0.2 mm
+])
+def test_fit_imitates_a_shipped_demonstration_and_saves_it(env_id, cls, tolerance_m, tmp_path):
+    from mp_gym.pipeline import fit
+    from mp_gym.policies import read_json
+
+    path = tmp_path / "fit.json"
+    report = fit(env_id, output=path)
+    assert type(report.primitive).__name__ == cls
+    assert report.max_position_error_m < tolerance_m
+    restored = read_json(path)
+    np.testing.assert_array_equal(restored.open_loop()[1], report.primitive.open_loop()[1])
+    with pytest.raises(ValueError, match="demo_index"):
+        fit(env_id, demo_index=10_000)
+
+
+def test_fit_command(tmp_path, capsys):
+    out = tmp_path / "reach.json"
+    assert main(["fit", REACH, "--output", str(out)]) == 0
+    assert out.exists() and "CartesianDMP fitted" in capsys.readouterr().out

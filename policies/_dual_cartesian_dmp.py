@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym.policies._persistence import register_persistent
-from mp_gym.policies._pose_dmp import PoseDMPBase
+from mp_gym.policies._pose_dmp import PoseDMPBase, _advance_clock
 
 __all__ = ["DualCartesianDMP"]
 
@@ -168,8 +168,7 @@ class DualCartesianDMP(PoseDMPBase):
             Only with ``return_velocities``.
         """
         result = self._open_loop(run_t, coupling_term, step_function, return_velocities)
-        if coupling_term is not None and hasattr(coupling_term, "_follow_time"):
-            coupling_term._follow_time(float(result[0][-1]))
+        _advance_clock(coupling_term, float(result[0][-1]))
         return result
 
     def imitate(

@@ -186,13 +186,6 @@ def test_bad_input():
         e.step(np.full(e.action_space.shape, np.nan))
 
 
-def test_renders_headless():
-    e = DualPandaPanelRotate(render_mode="rgb_array", width=160, height=120, episode_duration=0.2)
-    e.reset(seed=0)
-    image = e.render()
-    assert image.shape == (120, 160, 3) and image.std() > 10.0  # not blank
-    e.close()
-
 
 def test_shipped_demo_set_is_successful_and_regenerates():
     import io

@@ -1,0 +1,1 @@
+"""Reinforcement-learning refinement with stable-baselines3 (internals of :mod:`mp_gym.rl`)."""

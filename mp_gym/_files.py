@@ -14,6 +14,12 @@ from typing import Any
 __all__ = ["atomic_write_bytes", "atomic_write_json"]
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
                        make_parents: bool = False) -> None:
     """Write ``data`` to ``path`` so that a reader sees the old or the new file, never half.
@@ -36,6 +42,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
         path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; results are ordinary files
         with os.fdopen(fd, "wb") as file:
             file.write(data)
             file.flush()

@@ -121,12 +121,14 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
 
 
 def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...],
-             objective: str = "return") -> Any:
+             objective: str = "return", env_kwargs: dict[str, Any] | None = None) -> Any:
     from mp_gym.episodic import EpisodeFactory
 
     kwargs: dict[str, Any] = {"mode": mode, "learn": tuple(learn)}
     if objective != "return":
         kwargs["objective"] = objective
+    if env_kwargs:
+        kwargs["env_kwargs"] = dict(env_kwargs)
     return EpisodeFactory(env_id, primitive, kwargs)
 
 
@@ -176,31 +178,38 @@ def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OU
 def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str | None = None,
              mode: str = "per_context", learn: tuple[str, ...] = ("weights", "goal", "duration"),
              n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
-             n_workers: int | None = None, contexts: npt.ArrayLike | None = None
-             ) -> EvaluationReport:
+             n_workers: int | None = None, contexts: npt.ArrayLike | None = None,
+             env_kwargs: dict[str, Any] | None = None) -> EvaluationReport:
     """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
 
     The contexts are those of :func:`held_out_contexts` unless ``contexts`` (n, context_size)
-    are given (their seeds are then reported as -1).
+    are given (their seeds are then reported as -1). ``theta`` is one θ (theta_size,) for
+    every context or one per context (n_contexts, theta_size), e.g. a contextual policy's.
+    ``env_kwargs`` go to the step-based task (e.g. ``{"episode_duration": 2.0}``).
 
     In ``per_context`` mode θ = 0 means "the imitation of each context's demonstration"; a
     non-zero θ is applied on top of each context's own imitation. In ``contextual`` mode one
     θ is the shared policy whose goal (and coupling) follow the context.
     """
-    factory = _factory(env_id, primitive, mode, learn)
+    factory = _factory(env_id, primitive, mode, learn, env_kwargs=env_kwargs)
     if contexts is None:
         contexts, seeds = held_out_contexts(env_id, n_contexts, first_seed=first_seed,
-                                            primitive=primitive)
+                                            primitive=primitive, env_kwargs=env_kwargs)
     else:
         contexts = check_array(contexts, "contexts", (None, None))
         factory.check_contexts(contexts)
         seeds = np.full(contexts.shape[0], -1)
     n_contexts = contexts.shape[0]
     size = factory.theta_size
-    theta = np.zeros(size) if theta is None else check_array(theta, "theta", (size,))
+    if theta is None:
+        thetas = np.zeros((n_contexts, size))
+    elif np.ndim(theta) == 2:
+        thetas = check_array(theta, "theta", (n_contexts, size),
+                             hint="(one θ per context, or one θ for all)")
+    else:
+        thetas = np.tile(check_array(theta, "theta", (size,)), (n_contexts, 1))
     with make_evaluator(factory, evaluator, n_workers) as runner:
-        result = runner.evaluate(np.tile(theta, (n_contexts, 1)), contexts,
-                                 np.arange(n_contexts))
+        result = runner.evaluate(thetas, contexts, np.arange(n_contexts))
     successes = np.array([bool(info.get("is_success", False)) for info in result.infos])
     returns = np.asarray(result.returns, dtype=float)
     return EvaluationReport(float(successes.mean()), float(np.nanmean(returns)), returns,
@@ -214,7 +223,7 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
            search_scale: str = "task", objective: str = "success",
            output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
            evaluator: str = "serial", n_workers: int | None = None,
-           progress: bool | None = None) -> Any:
+           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None) -> Any:
     """Refine θ with CMA-ES, starting from the imitation (θ = 0).
 
     Parameters
@@ -246,6 +255,9 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     output_dir : path, optional
         Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
         checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
+    env_kwargs : dict, optional
+        Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
+        demonstrated speed misses).
 
     Returns
     -------
@@ -254,7 +266,7 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     from mp_gym.optimize import optimize
 
     check_choice(search_scale, "search_scale", SEARCH_SCALES)
-    factory = _factory(env_id, primitive, mode, learn, objective)
+    factory = _factory(env_id, primitive, mode, learn, objective, env_kwargs)
     probe = factory.make_env()
     if context is not None:
         contexts: Any = probe.check_contexts(np.atleast_2d(check_array(context, "context",
@@ -273,6 +285,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         paths = {"checkpoint_path": out / "checkpoint.pkl", "results_path": out / "results.json",
                  "plot_path": out / "learning_curve.png"}
     task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}|{probe.objective}"
+    if env_kwargs:
+        task_id += f"|{sorted(env_kwargs.items())}"
     stdevs = probe.search_stdevs if search_scale == "task" else None
     with make_evaluator(factory, evaluator, n_workers) as runner:
         return optimize(runner, factory.space, contexts, budget=budget, n_contexts=per_candidate,

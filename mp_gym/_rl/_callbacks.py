@@ -19,9 +19,9 @@ TRAIN_WINDOW = 100
 class RunMonitor(BaseCallback):
     """Logs training episodes, evaluates the deterministic policy, writes checkpoints.
 
-    Every ``eval_every`` environment steps (and before the first step, which scores the
-    imitation start, and after the last) ``evaluate(model)`` runs on the held-out contexts and a
-    row is appended to ``history``::
+    Every ``eval_every`` environment steps (after the update that follows them; before the
+    first step, which scores the imitation start; after the last) ``evaluate(model)`` runs
+    on the held-out contexts and a row is appended to ``history``::
 
         {"timesteps", "episodes", "success_rate", "mean_return", "mean_task_return",
          "train_success_rate", "train_mean_return", "wall_time_s"}
@@ -63,6 +63,7 @@ class RunMonitor(BaseCallback):
         self.window: deque[tuple[float, bool]] = deque(
             (tuple(x) for x in state.get("window", [])), maxlen=TRAIN_WINDOW)
         self._progress = progress
+        self._due_eval = self._due_checkpoint = False
         self._bar: Any = None
         self._running: np.ndarray | None = None
 
@@ -107,19 +108,33 @@ class RunMonitor(BaseCallback):
                 self._bar.set_postfix(success=f"{self.history[-1]['success_rate']:.2f}",
                                       episodes=self.episodes, refresh=False)
         if self.num_timesteps >= self._next_eval:
-            self._row()
+            self._due_eval = True
             self._next_eval += self.eval_every * max(
                 1, (self.num_timesteps - self._next_eval) // self.eval_every + 1)
         if self._next_checkpoint is not None and self.num_timesteps >= self._next_checkpoint:
-            self.save_checkpoint()
+            self._due_checkpoint = True
             self._next_checkpoint += self.checkpoint_every * max(
                 1, (self.num_timesteps - self._next_checkpoint) // self.checkpoint_every + 1)
         return True
 
+    def _on_rollout_start(self) -> None:
+        # due rows and checkpoints wait for the update that follows the rollout (PPO trains
+        # after collecting, SAC after each step): a row then scores the model as trained
+        self._run_due()
+
+    def _run_due(self) -> None:
+        if self._due_eval:
+            self._due_eval = False
+            self._row()
+        if self._due_checkpoint:
+            self._due_checkpoint = False
+            self.save_checkpoint()
+
     def _on_training_end(self) -> None:
         self.num_timesteps = self.model.num_timesteps
-        if not self.history or self.history[-1]["timesteps"] != self.num_timesteps:
-            self._row()
+        self._due_checkpoint = False  # the caller writes the final checkpoint and model
+        self._due_eval = not self.history or self.history[-1]["timesteps"] != self.num_timesteps
+        self._run_due()
         if self._bar is not None:
             self._bar.close()
             self._bar = None

@@ -29,12 +29,17 @@ DEFAULT_HYPERPARAMETERS: dict[tuple[str, str], dict[str, Any]] = {
                           "learning_rate": 3e-4, "gamma": 0.99, "gae_lambda": 1.0,
                           "clip_range": 0.2, "ent_coef": 0.0,
                           "policy_kwargs": {"net_arch": [64, 64], "log_std_init": 0.0}},
+    # SAC squashes its Gaussian into the Box (θ bounds / search scale: up to ±60 units), so the
+    # initial noise must be small there; supported, but not tuned like episodic PPO
     ("episodic", "sac"): {"learning_starts": 64, "batch_size": 64, "gamma": 0.0,
-                          "policy_kwargs": {"net_arch": [64, 64]}},
+                          "buffer_size": 100_000,
+                          "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -3.0}},
     ("residual", "ppo"): {"n_steps": 1024, "batch_size": 64, "n_epochs": 10,
                           "learning_rate": 3e-4, "gamma": 0.98, "gae_lambda": 0.95,
                           "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0}},
+    # buffer: 100k transitions (~70 MB for PandaReach; a checkpoint pickles all of it)
     ("residual", "sac"): {"learning_starts": 300, "batch_size": 256, "gamma": 0.98,
+                          "buffer_size": 100_000,
                           "learning_rate": 3e-4, "tau": 0.01,
                           "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}},
 }
@@ -203,7 +208,6 @@ def build_model(config: RLConfig, vec_env: Any, *, verbose: int = 0) -> Any:
     if config.algo == "sac":
         policy_kwargs = params.setdefault("policy_kwargs", {})
         log_std_init = policy_kwargs.pop("log_std_init", None)
-        params.setdefault("buffer_size", 1_000_000)
         model = sb3.SAC("MlpPolicy", vec_env, seed=config.seed, verbose=verbose,
                         device="cpu", **params)
         if log_std_init is not None:

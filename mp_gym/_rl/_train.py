@@ -163,7 +163,6 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
     vec_env = make_vec_env(lambda: make_env(config), n_envs=n_envs, seed=seed,
                            vec_env_cls=vec_cls)
-    params = config.hyperparameters()
     history: list[dict[str, Any]] = []
     state: dict[str, Any] = {}
     if resume:
@@ -172,9 +171,6 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         state = checkpoint.get("monitor", {})
         vec_env.seed(seed + int(model.num_timesteps))  # fresh training contexts after resume
     else:
-        if algo == "sac" and "buffer_size" not in params:
-            config_kwargs = {**config.algo_kwargs, "buffer_size": min(budget, 1_000_000)}
-            config = RLConfig(**{**config.to_json(), "algo_kwargs": config_kwargs})
         model = build_model(config, vec_env, verbose=verbose)
 
     def on_row(rows: list[dict[str, Any]]) -> None:

@@ -8,7 +8,11 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+
+try:
+    from stable_baselines3.common.callbacks import BaseCallback
+except ImportError:  # importable without the 'rl' extra; train_rl names the install first
+    BaseCallback = object  # type: ignore[assignment,misc]
 
 __all__ = ["TRAIN_WINDOW", "RunMonitor"]
 

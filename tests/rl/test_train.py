@@ -186,3 +186,11 @@ def test_loading_foreign_or_damaged_files_raises(ppo_run, tmp_path):
     (tmp_path / "model.json").write_text(json.dumps(sidecar))
     with pytest.raises(PersistenceError, match="format version"):
         load_rl_model(tmp_path)
+
+
+def test_module_example_runs():
+    import doctest
+
+    import mp_gym.rl
+
+    assert doctest.testmod(mp_gym.rl, verbose=False).failed == 0

@@ -3,6 +3,10 @@
 Each sub-command lives in its own module under :mod:`mp_gym.commands` and provides
 ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``. Adding a command means
 adding its module name to :data:`COMMAND_MODULES`.
+
+Errors a user can fix (bad values, missing or foreign files, a missing optional dependency,
+whose message names the install command) end the command with ``mp-gym <command>: error:
+...`` on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ COMMAND_MODULES = [
     "mp_gym.commands.optimize",
     "mp_gym.commands.evaluate",
     "mp_gym.commands.render",
+    "mp_gym.commands.train_rl",
 ]
 
 
@@ -54,6 +59,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except (ValueError, FileNotFoundError, MPGymError) as exc:
+        print(f"mp-gym {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        if "pip install" not in str(exc):  # a bug, not a missing optional dependency
+            raise
         print(f"mp-gym {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

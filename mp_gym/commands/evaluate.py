@@ -1,29 +1,47 @@
-"""``mp-gym evaluate``: success rate of a task's primitive over seeded held-out contexts.
+"""``mp-gym evaluate``: success rate of a task's policy over seeded held-out contexts.
 
-Evaluates the imitation (θ = 0) or the best θ of an ``mp-gym optimize`` run (``--results``)
-on the contexts of ``reset(seed=10000 + i)``; writes ``evaluation.json``.
+Evaluates the imitation (θ = 0), the best θ of an ``mp-gym optimize`` run (``--results``) or
+the deterministic policy of an ``mp-gym train-rl`` model (``--model``) on the contexts of
+``reset(seed=10000 + i)``; writes ``evaluation.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import time
 from pathlib import Path
+from typing import Any
 
-from mp_gym.commands.optimize import add_task_arguments
+from mp_gym.commands.optimize import add_task_arguments, episode_env_kwargs
 
 NAME = "evaluate"
-HELP = "Success rate of a task's primitive (imitation or refined θ) over held-out contexts."
+HELP = ("Success rate of a task's primitive (imitation, CMA-ES θ or RL model) over held-out "
+        "contexts.")
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "check_same_env", "load_model_for", "results_task",
+           "run", "theta_from_results"]
+
+EPILOG = """\
+examples:
+  mp-gym evaluate mp_gym/PandaReach-v0                    the imitation, θ = 0
+  mp-gym evaluate mp_gym/PandaReach-v0 --results mp_gym_runs/optimize/results.json
+  mp-gym evaluate mp_gym/PandaReach-v0 --model mp_gym_runs/train_rl
+"""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``mp-gym evaluate``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = EPILOG
     add_task_arguments(parser)
-    parser.add_argument("--results", type=Path, default=None,
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--results", type=Path, default=None,
                         help="results.json of mp-gym optimize (default: θ = 0, the imitation)")
+    source.add_argument("--model", type=Path, default=None,
+                        help="RL model of mp-gym train-rl: model.zip, model.json or the run "
+                        "folder (its saved config fixes primitive, mode and task options)")
     parser.add_argument("--n", type=int, default=100, help="held-out contexts (default 100)")
     parser.add_argument("--first-seed", type=int, default=10_000,
                         help="seed of the first held-out context (default 10000)")
@@ -31,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="evaluation JSON (default: %(default)s)")
 
 
-def _theta_from_results(path: Path) -> tuple[list[float], dict]:
+def theta_from_results(path: Path) -> tuple[list[float], dict]:
+    """Best θ and config of an ``mp-gym optimize`` results.json (PersistenceError if not)."""
     from mp_gym.errors import PersistenceError
 
     try:
@@ -45,23 +64,85 @@ def _theta_from_results(path: Path) -> tuple[list[float], dict]:
     return theta, config
 
 
+def results_task(config: dict[str, Any]) -> dict[str, Any]:
+    """The task of an optimize run from its ``task_id``
+    (``env_id|primitive|mode|learn|objective[|env_kwargs]``): keyword arguments of
+    :func:`~mp_gym.episodic.make_episodic` plus ``env_id``."""
+    from mp_gym.errors import PersistenceError
+
+    parts = str(config.get("task_id", "")).split("|", 5)
+    try:
+        env_id, primitive, mode, learn, objective = parts[:5]
+        env_kwargs = dict(ast.literal_eval(parts[5])) if len(parts) > 5 else {}
+    except (ValueError, TypeError, SyntaxError) as exc:
+        raise PersistenceError(f"results.json has an unreadable task_id "
+                               f"{config.get('task_id')!r}: {exc}") from exc
+    return {"env_id": env_id, "primitive": primitive, "mode": mode,
+            "learn": tuple(learn.split(",")), "objective": objective, "env_kwargs": env_kwargs}
+
+
+def check_same_env(env_id: str, saved: str, path: Path) -> None:
+    """``ValueError`` when the command's task is not the one ``path`` was trained on."""
+    if env_id != saved:
+        raise ValueError(f"{path} belongs to task {saved!r}, not to {env_id!r}; pass {saved}")
+
+
+def load_model_for(env_id: str, path: Path) -> tuple[Any, Any]:
+    """``(model, config)`` of a saved RL model; ``ValueError`` if it belongs to another task."""
+    from mp_gym.rl import load_rl_model
+
+    model, config = load_rl_model(path)
+    check_same_env(env_id, config.env_id, path)
+    return model, config
+
+
+def _evaluate_model(args: argparse.Namespace) -> int:
+    from mp_gym._checks import check_int
+    from mp_gym._files import atomic_write_json
+    from mp_gym.rl import evaluate_rl
+
+    given = [name for name in ("primitive", "mode", "episode_duration")
+             if getattr(args, name) is not None]
+    if given:
+        raise ValueError(f"--model: the model's saved config fixes the task; drop "
+                         f"{', '.join('--' + n.replace('_', '-') for n in given)}")
+    n = check_int(args.n, "--n", minimum=1)
+    _, config = load_model_for(args.env_id, args.model)
+    start = time.perf_counter()
+    report = evaluate_rl(args.model, n_contexts=n, first_seed=args.first_seed,
+                         evaluator=args.evaluator, n_workers=args.workers)
+    atomic_write_json(args.output, {"env_id": args.env_id, "model": str(args.model),
+                                    "config": config.to_json(), "n_contexts": n,
+                                    "first_seed": args.first_seed, **report}, indent=2)
+    print(f"{args.env_id} ({config.mode} {config.algo.upper()} model): success "
+          f"{100 * report['success_rate']:.1f} % over {n} held-out contexts, mean task return "
+          f"{report['mean_task_return']:.3f} ({time.perf_counter() - start:.1f} s); "
+          f"wrote {args.output}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Evaluate and print the success rate; returns the exit code."""
     from mp_gym._files import atomic_write_json
     from mp_gym.pipeline import evaluate
 
+    if args.model is not None:
+        return _evaluate_model(args)
     theta, mode = None, args.mode or "per_context"
     if args.results is not None:
-        theta, config = _theta_from_results(args.results)
+        theta, config = theta_from_results(args.results)
         task_mode = str(config.get("task_id", "")).split("|")
         if args.mode is None and len(task_mode) > 2:
             mode = task_mode[2]
+    env_kwargs = episode_env_kwargs(args)
     start = time.perf_counter()
     report = evaluate(args.env_id, theta, primitive=args.primitive, mode=mode,
                       learn=tuple(args.learn), n_contexts=args.n, first_seed=args.first_seed,
-                      evaluator=args.evaluator, n_workers=args.workers)
+                      evaluator=args.evaluator, n_workers=args.workers,
+                      env_kwargs=env_kwargs)
     atomic_write_json(args.output, {"env_id": args.env_id, "primitive": args.primitive,
                                     "mode": mode, "theta_from": str(args.results),
+                                    **({"env_kwargs": env_kwargs} if env_kwargs else {}),
                                     **report.to_json()}, indent=2)
     print(f"{args.env_id} ({mode}): success {100 * report.success_rate:.1f} % over {args.n} "
           f"held-out contexts, mean return {report.mean_return:.3f} "

@@ -16,7 +16,7 @@ from pathlib import Path
 NAME = "optimize"
 HELP = "Refine a task's imitated movement primitive with CMA-ES (results JSON, plot, checkpoints)."
 
-__all__ = ["HELP", "NAME", "add_arguments", "add_task_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "add_task_arguments", "episode_env_kwargs", "run"]
 
 
 def add_task_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,9 +29,18 @@ def add_task_arguments(parser: argparse.ArgumentParser) -> None:
                         "one shared primitive whose goal follows the context")
     parser.add_argument("--learn", nargs="+", default=["weights", "goal", "duration"],
                         choices=("weights", "goal", "duration"), help="parts of θ")
+    parser.add_argument("--episode-duration", type=float, default=None,
+                        help="episode length of the step-based task, s (default: the task's)")
     parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
                         help="run episodes in this process or in a process pool")
     parser.add_argument("--workers", type=int, default=None, help="pool size (default: CPUs)")
+
+
+def episode_env_kwargs(args: argparse.Namespace) -> dict[str, float] | None:
+    """``env_kwargs`` of the step-based task from the options (None: the task's defaults)."""
+    if args.episode_duration is None:
+        return None
+    return {"episode_duration": args.episode_duration}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -58,10 +67,11 @@ def run(args: argparse.Namespace) -> int:
     from mp_gym.pipeline import held_out_contexts, refine
 
     mode = args.mode or ("per_context" if args.context_seed is not None else "contextual")
+    env_kwargs = episode_env_kwargs(args)
     context = None
     if args.context_seed is not None:
         contexts, _ = held_out_contexts(args.env_id, 1, first_seed=args.context_seed,
-                                        primitive=args.primitive)
+                                        primitive=args.primitive, env_kwargs=env_kwargs)
         context = contexts[0]
     start = time.perf_counter()
     result = refine(args.env_id, primitive=args.primitive, mode=mode, learn=tuple(args.learn),
@@ -69,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
                     budget=args.budget, seed=args.seed, target_success=args.target_success,
                     sigma0=args.sigma0, output_dir=args.output, resume=args.resume,
                     evaluator=args.evaluator, n_workers=args.workers,
-                    progress=False if args.no_progress else None)
+                    progress=False if args.no_progress else None, env_kwargs=env_kwargs)
     print(f"{args.env_id} ({mode}): best success {result.best_success_rate:.2f}, "
           f"return {result.best_return:.3f} after {result.n_episodes} episodes "
           f"({result.n_generations} generations, stop: {result.stop_reason}, "

@@ -1,0 +1,137 @@
+"""``mp-gym train-rl``: refine a task's imitated primitive with stable-baselines3 PPO or SAC.
+
+Episodic RL (``--mode episodic``, PPO by default: one step = one episode, the policy maps the
+context to θ) or residual step-based RL (``--mode residual``, SAC by default: a bounded
+residual on the primitive's set-points at every control step). Both start from the imitation.
+Writes ``results.json``, ``learning_curve.png``, checkpoints and ``model.zip`` + ``model.json``
+to ``--output``; ``mp-gym evaluate --model`` and ``mp-gym render --model`` read the model.
+Needs the ``rl`` extra (stable-baselines3 and torch).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+NAME = "train-rl"
+HELP = "Refine a task's imitated primitive with RL (episodic PPO or residual SAC)."
+
+__all__ = ["DEFAULT_ALGO", "HELP", "NAME", "add_arguments", "run"]
+
+#: Algorithm used when ``--algo`` is not given.
+DEFAULT_ALGO = {"episodic": "ppo", "residual": "sac"}
+
+DESCRIPTION = """\
+Refine a task's imitated primitive with stable-baselines3, starting from the imitation:
+  episodic RL (--mode episodic, PPO by default): one step = one episode; the policy maps
+      the context to θ of the primitive (in CMA-ES search units);
+  residual RL (--mode residual, SAC by default): the primitive runs as the base policy and
+      the agent adds a bounded residual to its set-points at every control step.
+Writes results.json, learning_curve.png, checkpoint/ and model.zip + model.json to --output.
+"""
+
+EPILOG = """\
+examples:
+  mp-gym train-rl mp_gym/PandaReach-v0 --budget 2000
+      episodic PPO (context -> θ of the whole episode), 2000 episodes
+  mp-gym train-rl mp_gym/PandaReach-v0 --mode residual --budget 50000
+      residual SAC on the primitive's set-points, 50000 control steps
+  mp-gym train-rl mp_gym/PandaReach-v0 --budget 4000 --resume
+      continue the run in mp_gym_runs/train_rl up to 4000 episodes
+  mp-gym evaluate mp_gym/PandaReach-v0 --model mp_gym_runs/train_rl
+  mp-gym render mp_gym/PandaReach-v0 --model mp_gym_runs/train_rl --seed 10000
+
+The held-out evaluation uses the contexts of reset(seed=10000 + i), as mp-gym evaluate does.
+Needs the rl extra: pip install torch==2.13.0 (CPU build), then pip install "mp_gym[rl]".
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``mp-gym train-rl``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = DESCRIPTION
+    parser.epilog = EPILOG
+    parser.add_argument("env_id", help="task id, e.g. mp_gym/PandaReach-v0 (see mp-gym list)")
+    parser.add_argument("--mode", choices=("episodic", "residual"), default="episodic",
+                        help="episodic: one action = θ of an episode, from the context; "
+                        "residual: a residual on the set-points per control step "
+                        "(default: episodic)")
+    parser.add_argument("--algo", choices=("ppo", "sac"), default=None,
+                        help="default: ppo for --mode episodic, sac for --mode residual")
+    parser.add_argument("--budget", type=int, required=True,
+                        help="environment steps to train (required): episodes in episodic "
+                        "mode, control steps in residual mode (PPO rounds up to whole rollouts "
+                        "of n_steps: 64 episodic, 1024 residual)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of torch, the algorithm and the training contexts")
+    parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/train_rl"),
+                        help="folder for results.json, learning_curve.png, checkpoint/, "
+                        "model.zip and model.json (default: %(default)s)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from the checkpoint in --output (same options)")
+    parser.add_argument("--eval-every", type=int, default=None,
+                        help="steps between held-out evaluations (default: budget / 10)")
+    parser.add_argument("--eval-contexts", type=int, default=20,
+                        help="held-out contexts per evaluation (default 20)")
+    parser.add_argument("--checkpoint-every", type=int, default=None,
+                        help="steps between checkpoints (default: every evaluation)")
+    parser.add_argument("--n-envs", type=int, default=1,
+                        help="parallel training envs (subprocesses above 1; default 1)")
+    parser.add_argument("--primitive", default=None,
+                        help="CartesianDMP, DualCartesianDMP or ProMP (default: the task's own)")
+    parser.add_argument("--context-mode", choices=("contextual", "per_context"),
+                        default="contextual",
+                        help="θ = 0 is one shared imitation whose goal follows the context "
+                        "(contextual, default) or each context's own imitation (per_context)")
+    parser.add_argument("--objective", choices=("success", "return"), default="success",
+                        help="success: the success-aligned objective CMA-ES optimises "
+                        "(residual: added on the last step); return: the dense task return")
+    parser.add_argument("--residual-position", type=float, default=0.01,
+                        help="residual mode: position residual per step and axis, m "
+                        "(default 0.01)")
+    parser.add_argument("--residual-rotation", type=float, default=0.05,
+                        help="residual mode: rotation residual per step and axis, rad "
+                        "(default 0.05)")
+    parser.add_argument("--episode-duration", type=float, default=None,
+                        help="episode length of the step-based task, s (default: the task's)")
+    parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
+                        help="episodic mode: run the evaluation episodes in this process or "
+                        "in a process pool")
+    parser.add_argument("--workers", type=int, default=None, help="pool size (default: CPUs)")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="torch threads (default 1: small networks run slower with more)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Train, then print the held-out success before and after; returns the exit code."""
+    from mp_gym._checks import check_int
+    from mp_gym.commands.optimize import episode_env_kwargs
+    from mp_gym.rl import train_rl
+
+    budget = check_int(args.budget, "--budget", minimum=1)
+    algo = args.algo or DEFAULT_ALGO[args.mode]
+    env_kwargs = episode_env_kwargs(args)
+    start = time.perf_counter()
+    result = train_rl(args.env_id, algo=algo, mode=args.mode, budget=budget, seed=args.seed,
+                      primitive=args.primitive, context_mode=args.context_mode,
+                      objective=args.objective, residual_position=args.residual_position,
+                      residual_rotation=args.residual_rotation, env_kwargs=env_kwargs,
+                      n_envs=args.n_envs, eval_every=args.eval_every,
+                      n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
+                      n_workers=args.workers, output_dir=args.output,
+                      checkpoint_every=args.checkpoint_every, resume=args.resume,
+                      torch_threads=args.torch_threads,
+                      progress=False if args.no_progress else None)
+    first, last = result.history[0], result.history[-1]
+    print(f"{args.env_id} ({args.mode} {algo.upper()}, seed {args.seed}): held-out success "
+          f"{first['success_rate']:.2f} at step {first['timesteps']} -> "
+          f"{last['success_rate']:.2f} at step {last['timesteps']} "
+          f"({args.eval_contexts} contexts); {result.timesteps} steps, {result.episodes} "
+          f"episodes, {time.perf_counter() - start:.1f} s")
+    files = [args.output / name for name in ("results.json", "learning_curve.png")]
+    if result.model_path is not None:
+        files += [result.model_path, result.model_path.with_suffix(".json")]
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0

@@ -69,6 +69,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
              first_eval_seed: int | None = None, evaluator: str = "serial",
              n_workers: int | None = None, output_dir: str | os.PathLike[str] | None = None,
              checkpoint_every: int | None = None, resume: bool = False,
+             overwrite: bool = False,
              torch_threads: int | None = 1, progress: bool | None = None,
              verbose: int = 0) -> RLResult:
     """Refine a task's imitated primitive with stable-baselines3 PPO or SAC.
@@ -150,6 +151,11 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     if resume and output_dir is None:
         raise ValueError("`resume=True` needs the `output_dir` of the run to continue")
     out = None if output_dir is None else Path(output_dir)
+    if out is not None and not resume and not overwrite and (
+            (out / "results.json").exists() or (out / "checkpoint" / "checkpoint.json").exists()):
+        raise ValueError(f"{os.fspath(out)!r} already holds a training run (results.json or a "
+                         "checkpoint); pass resume=True (--resume) to continue it, "
+                         "overwrite=True (--overwrite) to replace it, or another output folder")
     if checkpoint_every is None and out is not None:
         checkpoint_every = eval_every
     elif checkpoint_every is not None:

@@ -70,6 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "model.zip and model.json (default: %(default)s)")
     parser.add_argument("--resume", action="store_true",
                         help="continue from the checkpoint in --output (same options)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="start afresh in an --output that already holds a run (its "
+                        "results and checkpoint are replaced)")
     parser.add_argument("--eval-every", type=int, default=None,
                         help="steps between held-out evaluations (default: budget / 10)")
     parser.add_argument("--eval-contexts", type=int, default=20,
@@ -122,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
                       n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
                       n_workers=args.workers, output_dir=args.output,
                       checkpoint_every=args.checkpoint_every, resume=args.resume,
+                      overwrite=args.overwrite,
                       torch_threads=args.torch_threads,
                       progress=False if args.no_progress else None)
     first, last = result.history[0], result.history[-1]

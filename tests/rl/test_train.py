@@ -118,6 +118,22 @@ def test_resume_after_interruption_continues_the_learning_curve(tmp_path, monkey
     assert resumed.timesteps == 48 and resumed.episodes == 48
 
 
+def test_an_existing_run_is_never_replaced_by_mistake(ppo_run, tmp_path):
+    out, _ = ppo_run
+    before = (out / "results.json").read_bytes()
+    with pytest.raises(ValueError, match="already holds a training run"):
+        train_rl(REACH, budget=16, output_dir=out, n_eval_contexts=2, algo_kwargs=TINY_PPO)
+    assert (out / "results.json").read_bytes() == before
+    fresh = tmp_path / "copy"
+    import shutil
+
+    shutil.copytree(out, fresh)
+    again = train_rl(REACH, budget=16, output_dir=fresh, overwrite=True, n_eval_contexts=2,
+                     algo_kwargs=TINY_PPO)
+    assert json.loads((fresh / "results.json").read_text())["history"][-1]["timesteps"] == \
+        again.timesteps
+
+
 def test_resume_refuses_another_run_or_a_missing_checkpoint(ppo_run, tmp_path):
     out, _ = ppo_run
     with pytest.raises(PersistenceError, match="belongs to run"):

@@ -101,3 +101,21 @@ def test_render_rejects_unknown_ids_and_suffixes(tmp_path, capsys):
     assert main(["render", "mp_gym/PandaReach-v0", "--output", str(tmp_path / "x.avi"),
                  "--every", "50"]) == 2
     assert ".gif or .mp4" in capsys.readouterr().err
+
+
+def test_render_the_best_theta_of_an_optimize_run(tmp_path, capsys):
+    import imageio.v2 as imageio
+
+    reach = "mp_gym/PandaReach-v0"
+    out = tmp_path / "optimize"
+    assert main(["optimize", reach, "--context-seed", "3", "--learn", "goal", "--budget", "9",
+                 "--episode-duration", "2.5", "--output", str(out), "--no-progress"]) == 0
+    video = tmp_path / "best.gif"
+    assert main(["render", reach, "--results", str(out / "results.json"), "--seed", "3",
+                 "--output", str(video), "--size", "64", "48", "--every", "10"]) == 0
+    assert "best θ of" in capsys.readouterr().out
+    # 2.5 s at 50 Hz = 125 control steps, every 10th kept: the env options came back
+    assert len(list(imageio.get_reader(video))) == 13
+    assert main(["render", "mp_gym/PandaBoxPush-v0", "--results", str(out / "results.json"),
+                 "--output", str(video)]) == 2
+    assert f"belongs to task {reach!r}" in capsys.readouterr().err

@@ -131,18 +131,3 @@ def test_evaluate_model_refuses_task_options(episodic_run, tmp_path, capsys):
     assert main(["evaluate", REACH, "--model", str(episodic_run), "--primitive", "ProMP",
                  "--output", str(tmp_path / "e.json")]) == 2
     assert "--primitive" in capsys.readouterr().err
-
-
-def test_render_the_best_theta_of_an_optimize_run(tmp_path, capsys):
-    # (needs no RL; here with the other --model/--results render tests)
-    out = tmp_path / "optimize"
-    assert main(["optimize", REACH, "--context-seed", "3", "--learn", "goal", "--budget", "9",
-                 "--episode-duration", "2.5", "--output", str(out), "--no-progress"]) == 0
-    video = tmp_path / "best.gif"
-    assert main(["render", REACH, "--results", str(out / "results.json"), "--seed", "3",
-                 "--output", str(video), *FAST_RENDER]) == 0
-    assert "best θ of" in capsys.readouterr().out
-    assert len(_frames(video)) == 13  # 2.5 s at 50 Hz = 125 control steps, every 10th kept
-    assert main(["render", "mp_gym/PandaBoxPush-v0", "--results", str(out / "results.json"),
-                 "--output", str(video)]) == 2
-    assert f"belongs to task {REACH!r}" in capsys.readouterr().err

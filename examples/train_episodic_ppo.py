@@ -45,7 +45,8 @@ def run(quick: bool = False, output_dir: Path = Path("."), deadline: bool = Fals
     output_dir.mkdir(parents=True, exist_ok=True)
     result = train_rl(ENV_ID, algo="ppo", mode="episodic", budget=budget, seed=seed,
                       eval_every=32 if quick else 200, n_eval_contexts=n_eval,
-                      env_kwargs=env_kwargs, algo_kwargs=algo_kwargs, output_dir=output_dir)
+                      env_kwargs=env_kwargs, algo_kwargs=algo_kwargs, output_dir=output_dir,
+                      overwrite=True)  # the example owns its output folder
     before, after = result.history[0], result.history[-1]
     print(f"held-out success ({n_eval} contexts): imitation {before['success_rate']:.0%}, "
           f"after {result.episodes} PPO episodes {after['success_rate']:.0%} "

@@ -52,7 +52,8 @@ def run(quick: bool = False, output_dir: Path = Path("."), deadline: bool = Fals
     output_dir.mkdir(parents=True, exist_ok=True)
     result = train_rl(ENV_ID, algo="sac", mode="residual", budget=episodes * steps, seed=seed,
                       residual_position=residual_position, eval_every=every * steps,
-                      n_eval_contexts=n_eval, env_kwargs=env_kwargs, output_dir=output_dir)
+                      n_eval_contexts=n_eval, env_kwargs=env_kwargs, output_dir=output_dir,
+                      overwrite=True)  # the example owns its output folder
     before, after = result.history[0], result.history[-1]
     print(f"held-out success ({n_eval} contexts): imitation {before['success_rate']:.0%}, "
           f"after {result.episodes} SAC episodes ({result.timesteps} steps) "

@@ -69,7 +69,11 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
     ``objective="success"`` the step that ends the episode also gets the success-aligned
     :func:`~mp_gym._episodic._search.success_objective` of its info (bonus for success minus
     the terminal errors in units of the task's success tolerances), so the episode return is
-    the task return plus the objective the episodic refinement optimises. ``info`` is the
+    the task return plus the objective the episodic refinement optimises. With
+    ``residual_cost`` > 0 every step also pays ``-residual_cost · mean(r²)``
+    (``info["reward_residual"]``): the residual then stays at zero unless moving away from the
+    primitive earns more (residual RL: Silver et al. 2018, "Residual Policy Learning";
+    Johannink et al., ICRA 2019). ``info`` is the
     inner env's (``is_success``, ``success_any``, the metrics, ``reward_<term>``,
     ``action_clipped``) plus ``residual_clipped`` (and ``success_objective`` on the last step
     with ``objective="success"``). Episodes end with ``truncated=True`` after
@@ -95,6 +99,8 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         ``camera``, ``render_quality``).
     render_mode : {"rgb_array", "depth_array"}, optional
         Passed to the step-based env; :meth:`render` returns its image.
+    residual_cost : float
+        Weight of the per-step residual penalty (≥ 0; default 0: none).
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 50}  # noqa: RUF012
@@ -103,7 +109,10 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
                  mode: str = "contextual", residual_position: float = 0.01,
                  residual_rotation: float = 0.05, objective: str = "return",
                  reward_variant: str = "dense", env_kwargs: dict[str, Any] | None = None,
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, residual_cost: float = 0.0) -> None:
+        self.residual_cost = check_positive(residual_cost, "residual_cost", allow_zero=True)
+        if not np.isfinite(self.residual_cost):
+            raise ValueError(f"`residual_cost` must be finite; got {residual_cost}")
         self.residual_position = check_positive(residual_position, "residual_position")
         self.residual_rotation = check_positive(residual_rotation, "residual_rotation")
         self.objective = check_choice(objective, "objective", OBJECTIVES)
@@ -190,6 +199,9 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         self._k += 1
         info["residual_clipped"] = bool(np.any(clipped != residual))
         reward = float(reward)
+        if self.residual_cost:
+            info["reward_residual"] = -self.residual_cost * float(np.mean(clipped * clipped))
+            reward += info["reward_residual"]
         if terminated or truncated:
             self._done = True
             if self.objective == "success":

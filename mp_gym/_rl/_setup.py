@@ -79,6 +79,9 @@ class RLConfig:
         success-aligned terminal objective to the dense reward of the last step.
     residual_position, residual_rotation : float
         Residual bounds (m, rad) per control step and axis (residual mode).
+    residual_cost : float
+        Per-step penalty weight of the residual, ``-residual_cost · mean(r²)`` (residual
+        mode, see :class:`~mp_gym._rl._residual.ResidualMPEnv`).
     seed : int
         Seeds the algorithm (torch, action noise) and the training contexts.
     algo_kwargs : dict
@@ -95,6 +98,7 @@ class RLConfig:
     objective: str = "success"
     residual_position: float = 0.01
     residual_rotation: float = 0.05
+    residual_cost: float = 0.0
     seed: int = 0
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -112,6 +116,9 @@ class RLConfig:
             value = check_positive(getattr(self, name), name)
             if not math.isfinite(value):
                 raise ValueError(f"`{name}` must be finite; got {value}")
+        cost = check_positive(self.residual_cost, "residual_cost", allow_zero=True)
+        if not math.isfinite(cost):
+            raise ValueError(f"`residual_cost` must be finite; got {cost}")
         check_int(self.seed, "seed", minimum=0)
         for name in ("algo_kwargs", "env_kwargs"):
             if not isinstance(getattr(self, name), dict):
@@ -123,6 +130,7 @@ class RLConfig:
         return "|".join(str(v) for v in (self.env_id, self.algo, self.mode, self.primitive,
                                          self.context_mode, self.objective,
                                          self.residual_position, self.residual_rotation,
+                                         self.residual_cost,
                                          self.seed, sorted(self.algo_kwargs.items()),
                                          sorted(self.env_kwargs.items())))
 
@@ -174,6 +182,7 @@ def make_env(config: RLConfig, *, render_mode: str | None = None,
     return ResidualMPEnv(_task_name(config.env_id), config.primitive, mode=config.context_mode,
                          residual_position=config.residual_position,
                          residual_rotation=config.residual_rotation,
+                         residual_cost=config.residual_cost,
                          objective=config.objective, env_kwargs=env_kwargs,
                          render_mode=render_mode)
 
@@ -192,10 +201,11 @@ def zero_mean_action(model: Any) -> None:
         if hasattr(policy, "action_net"):  # PPO (ActorCriticPolicy)
             policy.action_net.weight.zero_()
             policy.action_net.bias.zero_()
-        else:  # SAC: Actor with mu and log_std layers
+        else:  # SAC: Actor with mu (gSDE: Linear + Hardtanh) and log_std layers
             actor = policy.actor
-            actor.mu.weight.zero_()
-            actor.mu.bias.zero_()
+            mu = actor.mu[0] if isinstance(actor.mu, torch.nn.Sequential) else actor.mu
+            mu.weight.zero_()
+            mu.bias.zero_()
             if isinstance(actor.log_std, torch.nn.Linear):
                 actor.log_std.weight.zero_()
                 actor.log_std.bias.fill_(float(getattr(actor, "log_std_init", 0.0)))
@@ -205,6 +215,8 @@ def build_model(config: RLConfig, vec_env: Any, *, verbose: int = 0) -> Any:
     """A new stable-baselines3 model of ``config`` on ``vec_env`` (mean action zeroed)."""
     sb3 = require_sb3()
     params = config.hyperparameters()
+    if isinstance(params.get("train_freq"), list):  # (n, "episode") after a JSON round trip
+        params["train_freq"] = tuple(params["train_freq"])
     if config.algo == "sac":
         policy_kwargs = params.setdefault("policy_kwargs", {})
         log_std_init = policy_kwargs.pop("log_std_init", None)

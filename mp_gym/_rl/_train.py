@@ -63,7 +63,8 @@ def _jsonable(value: Any) -> Any:
 def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: int = 2000,
              seed: int = 0, primitive: str | None = None, context_mode: str = "contextual",
              objective: str = "success", residual_position: float = 0.01,
-             residual_rotation: float = 0.05, algo_kwargs: dict[str, Any] | None = None,
+             residual_rotation: float = 0.05, residual_cost: float = 0.0,
+             algo_kwargs: dict[str, Any] | None = None,
              env_kwargs: dict[str, Any] | None = None, n_envs: int = 1,
              eval_every: int | None = None, n_eval_contexts: int = 20,
              first_eval_seed: int | None = None, evaluator: str = "serial",
@@ -93,8 +94,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     seed : int
         Seeds torch, the algorithm and the training contexts; a seeded run repeats exactly on
         the same machine and library versions (single torch thread).
-    primitive, context_mode, objective, residual_position, residual_rotation, algo_kwargs,
-    env_kwargs
+    primitive, context_mode, objective, residual_position, residual_rotation, residual_cost,
+    algo_kwargs, env_kwargs
         See :class:`~mp_gym._rl._setup.RLConfig`.
     n_envs : int
         Parallel training envs (a ``SubprocVecEnv`` above 1).
@@ -139,6 +140,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     config = RLConfig(env_id, algo=algo, mode=mode, primitive=primitive,
                       context_mode=context_mode, objective=objective,
                       residual_position=residual_position, residual_rotation=residual_rotation,
+                      residual_cost=residual_cost,
                       seed=seed, algo_kwargs=dict(algo_kwargs or {}),
                       env_kwargs=dict(env_kwargs or {}))
     budget = check_int(budget, "budget", minimum=1)

@@ -174,6 +174,8 @@ def test_step_after_episode_end_raises(reach):
     ({"residual_rotation": float("inf")}, r"`residual_rotation` must be finite"),
     ({"residual_rotation": 0}, r"`residual_rotation` must be > 0"),
     ({"objective": "foo"}, r"`objective` must be one of 'return', 'success'; got 'foo'"),
+    ({"residual_cost": -1.0}, r"`residual_cost` must be >= 0"),
+    ({"residual_cost": float("inf")}, r"`residual_cost` must be finite"),
 ])
 def test_bad_constructor_arguments(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -194,6 +196,24 @@ def test_success_objective_added_on_last_step():
     assert "success_objective" not in info_r
     ret_env.close()
     suc_env.close()
+
+
+def test_residual_cost_is_the_mean_square_residual_per_step():
+    free = ResidualMPEnv("PandaReach")
+    costly = ResidualMPEnv("PandaReach", residual_cost=0.5)
+    context = free.episodic.reset(seed=32)[0]
+    action = np.array([0.3, -0.2, 0.1, 0.0, 0.4, -1.0])
+    _, _, _, rewards_free = _episode(free, action, context=context)
+    _, info, _, rewards_costly = _episode(costly, action, context=context)
+    penalty = -0.5 * float(np.mean(action**2))
+    # same physics, so the difference is the penalty alone (to round-off of the sum)
+    np.testing.assert_allclose(np.subtract(rewards_costly, rewards_free), penalty, rtol=1e-12)
+    assert info["reward_residual"] == penalty
+    _, _, _, rewards_zero = _episode(costly, np.zeros(6), context=context)
+    _, _, _, rewards_zero_free = _episode(free, np.zeros(6), context=context)
+    assert rewards_zero == rewards_zero_free  # no residual, no cost
+    free.close()
+    costly.close()
 
 
 def test_render_mode_reaches_inner_env():

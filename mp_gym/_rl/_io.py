@@ -31,10 +31,9 @@ FORMAT_VERSION = 1
 
 
 def _algo_class(algo: str) -> Any:
-    from mp_gym._rl._setup import require_sb3
+    from mp_gym._rl._algorithms import algorithm_class
 
-    sb3 = require_sb3()
-    return {"ppo": sb3.PPO, "sac": sb3.SAC}[algo]
+    return algorithm_class(algo)
 
 
 def _save_zip(model: Any, path: Path) -> None:

@@ -37,11 +37,16 @@ DEFAULT_HYPERPARAMETERS: dict[tuple[str, str], dict[str, Any]] = {
     ("residual", "ppo"): {"n_steps": 1024, "batch_size": 64, "n_epochs": 10,
                           "learning_rate": 3e-4, "gamma": 0.98, "gae_lambda": 0.95,
                           "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0}},
-    # buffer: 100k transitions (~70 MB for PandaReach; a checkpoint pickles all of it)
-    ("residual", "sac"): {"learning_starts": 300, "batch_size": 256, "gamma": 0.98,
+    # buffer: 100k transitions (~70 MB for PandaReach; a checkpoint pickles all of it).
+    # The actor waits 3000 steps (20 PandaReach episodes) while the critic learns the value
+    # of the primitive, and then learns slowly: measured on PandaReach (imitation 100 %),
+    # plain SAC (300 uniform random steps, lr 3e-4) fell to 42 % held-out success after 64
+    # episodes and 0 % after 128; with the burn-in, lr 1e-4 and the residual cost it stayed
+    # at 100 % over 60 episodes. Noise std e^-2 (1.4 mm on a 1 cm bound) per step.
+    ("residual", "sac"): {"learning_starts": 0, "actor_burn_in": 3000, "batch_size": 256,
+                          "gamma": 0.98, "learning_rate": 1e-4, "tau": 0.01,
                           "buffer_size": 100_000,
-                          "learning_rate": 3e-4, "tau": 0.01,
-                          "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.5}},
+                          "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -2.0}},
 }
 
 
@@ -81,7 +86,8 @@ class RLConfig:
         Residual bounds (m, rad) per control step and axis (residual mode).
     residual_cost : float
         Per-step penalty weight of the residual, ``-residual_cost · mean(r²)`` (residual
-        mode, see :class:`~mp_gym._rl._residual.ResidualMPEnv`).
+        mode, see :class:`~mp_gym._rl._residual.ResidualMPEnv`; 0.5: a full residual costs
+        about a third of PandaReach's best per-step reward of 1.5).
     seed : int
         Seeds the algorithm (torch, action noise) and the training contexts.
     algo_kwargs : dict
@@ -98,7 +104,7 @@ class RLConfig:
     objective: str = "success"
     residual_position: float = 0.01
     residual_rotation: float = 0.05
-    residual_cost: float = 0.0
+    residual_cost: float = 0.5
     seed: int = 0
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -218,11 +224,16 @@ def build_model(config: RLConfig, vec_env: Any, *, verbose: int = 0) -> Any:
     if isinstance(params.get("train_freq"), list):  # (n, "episode") after a JSON round trip
         params["train_freq"] = tuple(params["train_freq"])
     if config.algo == "sac":
+        from mp_gym._rl._algorithms import algorithm_class
+
         policy_kwargs = params.setdefault("policy_kwargs", {})
-        log_std_init = policy_kwargs.pop("log_std_init", None)
-        model = sb3.SAC("MlpPolicy", vec_env, seed=config.seed, verbose=verbose,
-                        device="cpu", **params)
-        if log_std_init is not None:
+        if not params.get("use_sde", False):  # gSDE takes log_std_init itself
+            log_std_init = policy_kwargs.pop("log_std_init", None)
+        burn_in = check_int(params.pop("actor_burn_in", 0), "actor_burn_in", minimum=0)
+        model = algorithm_class("sac")("MlpPolicy", vec_env, seed=config.seed,
+                                       verbose=verbose, device="cpu", **params)
+        model.actor_burn_in = burn_in
+        if not params.get("use_sde", False) and log_std_init is not None:
             model.policy.actor.log_std_init = float(log_std_init)
     else:
         model = sb3.PPO("MlpPolicy", vec_env, seed=config.seed, verbose=verbose, device="cpu",

@@ -63,7 +63,7 @@ def _jsonable(value: Any) -> Any:
 def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: int = 2000,
              seed: int = 0, primitive: str | None = None, context_mode: str = "contextual",
              objective: str = "success", residual_position: float = 0.01,
-             residual_rotation: float = 0.05, residual_cost: float = 0.0,
+             residual_rotation: float = 0.05, residual_cost: float = 0.5,
              algo_kwargs: dict[str, Any] | None = None,
              env_kwargs: dict[str, Any] | None = None, n_envs: int = 1,
              eval_every: int | None = None, n_eval_contexts: int = 20,

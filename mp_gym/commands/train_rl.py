@@ -96,6 +96,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--residual-rotation", type=float, default=0.05,
                         help="residual mode: rotation residual per step and axis, rad "
                         "(default 0.05)")
+    parser.add_argument("--residual-cost", type=float, default=0.5,
+                        help="residual mode: per-step penalty c·mean(r²) of the residual, "
+                        "so it stays at zero unless that pays (default 0.5)")
     parser.add_argument("--episode-duration", type=float, default=None,
                         help="episode length of the step-based task, s (default: the task's)")
     parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
@@ -120,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
     result = train_rl(args.env_id, algo=algo, mode=args.mode, budget=budget, seed=args.seed,
                       primitive=args.primitive, context_mode=args.context_mode,
                       objective=args.objective, residual_position=args.residual_position,
-                      residual_rotation=args.residual_rotation, env_kwargs=env_kwargs,
+                      residual_rotation=args.residual_rotation,
+                      residual_cost=args.residual_cost, env_kwargs=env_kwargs,
                       n_envs=args.n_envs, eval_every=args.eval_every,
                       n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
                       n_workers=args.workers, output_dir=args.output,

@@ -210,3 +210,17 @@ def test_module_example_runs():
     import mp_gym.rl
 
     assert doctest.testmod(mp_gym.rl, verbose=False).failed == 0
+
+
+def test_sac_actor_waits_for_the_critic_burn_in():
+    kwargs = {"algo": "sac", "mode": "residual", "budget": 120, "eval_every": 120,
+              "n_eval_contexts": 1}
+    frozen = train_rl(REACH, algo_kwargs={"actor_burn_in": 1000, "batch_size": 32}, **kwargs)
+    actor = frozen.model.actor
+    # the zeroed mean layer is still zero: 120 steps of critic updates left the actor alone
+    assert not actor.mu.weight.detach().any() and not actor.mu.bias.detach().any()
+    # ... while the critic learnt (the Polyak-averaged target starts equal and now lags)
+    critic, target = frozen.model.critic.state_dict(), frozen.model.critic_target.state_dict()
+    assert not np.array_equal(critic["qf0.0.weight"].numpy(), target["qf0.0.weight"].numpy())
+    moving = train_rl(REACH, algo_kwargs={"actor_burn_in": 0, "batch_size": 32}, **kwargs)
+    assert moving.model.actor.mu.weight.detach().abs().sum() > 0

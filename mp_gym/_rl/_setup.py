@@ -25,8 +25,11 @@ CONTEXT_MODES = ("contextual", "per_context")
 #: Residual: 150 (PandaReach) to 225 (panel) control steps per episode, γ = 0.98 (a horizon of
 #: about 50 steps = 1 s); small initial noise, since the residual's scale is already a bound.
 DEFAULT_HYPERPARAMETERS: dict[tuple[str, str], dict[str, Any]] = {
-    ("episodic", "ppo"): {"n_steps": 64, "batch_size": 32, "n_epochs": 10,
-                          "learning_rate": 3e-4, "gamma": 0.99, "gae_lambda": 1.0,
+    # measured on PandaReach with a 2 s deadline (imitation 0 %): 64 episodes per rollout at
+    # lr 3e-4 reached 100 % held-out success only at 2048 episodes, 32 at lr 1e-3 at 512
+    # (and kept 100 % on the default task over 1024)
+    ("episodic", "ppo"): {"n_steps": 32, "batch_size": 16, "n_epochs": 10,
+                          "learning_rate": 1e-3, "gamma": 0.99, "gae_lambda": 1.0,
                           "clip_range": 0.2, "ent_coef": 0.0,
                           "policy_kwargs": {"net_arch": [64, 64], "log_std_init": 0.0}},
     # SAC squashes its Gaussian into the Box (θ bounds / search scale: up to ±60 units), so the

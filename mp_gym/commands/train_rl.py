@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--budget", type=int, required=True,
                         help="environment steps to train (required): episodes in episodic "
                         "mode, control steps in residual mode (PPO rounds up to whole rollouts "
-                        "of n_steps: 64 episodic, 1024 residual)")
+                        "of n_steps: 32 episodic, 1024 residual PPO)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of torch, the algorithm and the training contexts")
     parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/train_rl"),

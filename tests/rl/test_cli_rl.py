@@ -22,7 +22,7 @@ def _frames(path):
 
 @pytest.fixture(scope="module")
 def episodic_run(tmp_path_factory):
-    """A tiny episodic PPO run (one PPO rollout of 64 episodes: n_steps rounds the budget up)."""
+    """A tiny episodic PPO run (one PPO rollout of 32 episodes)."""
     out = tmp_path_factory.mktemp("episodic") / "run"
     assert main(["train-rl", REACH, "--budget", "32", "--eval-contexts", "2", "--eval-every",
                  "16", "--output", str(out), "--no-progress"]) == 0

@@ -26,7 +26,8 @@ demonstrated speed misses: the imitation succeeds 0 %; a duration scale of 0.8 w
 
 Wall times include the held-out evaluations (CMA-ES: two per budget point; PPO and SAC: one
 per history row); ``train_s`` of CMA-ES excludes them. "episodes to 90 %" is the first
-evaluated budget point at ≥ 90 % held-out success (so its resolution is the point spacing).
+evaluation at ≥ 90 % held-out success: for CMA-ES among the budget points, for PPO and SAC
+among all their history rows (PPO every 128 episodes, SAC every 64).
 
     python benchmarks/bench_rl.py                                    # everything, one process
     python benchmarks/bench_rl.py --methods cmaes ppo --output a.json &  # or two processes
@@ -58,6 +59,14 @@ FULL = {"episodic_points": [0, 128, 256, 512, 1024, 2048], "sac_points": [0, 64,
         "n_eval": 50}
 QUICK = {"episodic_points": [0, 128], "sac_points": [0, 3], "n_eval": 5}
 SUCCESS_THRESHOLD = 0.9
+NOTES = """\
+Columns are nominal budgets in training episodes; a cell is the evaluation at the end of the
+last CMA-ES generation within the budget (PandaReach 64 episodes per generation, the panel
+72: its "2048" is 2016 episodes) and the first PPO/SAC evaluation at or after it (PPO
+evaluates at the end of a 64-episode rollout). Exact episodes per cell are in the JSON.
+"Episodes to ≥ 90 %": 0 means the imitation start already succeeds (it does not mean the
+method kept it: read the row). Residual SAC: 200-odd episodes is what fits its ~7-12 ms per
+control step; blank cells lie beyond its cap."""
 
 
 def _short(env_id: str) -> str:
@@ -117,6 +126,9 @@ def run_rl(env_id: str, env_kwargs: dict, seed: int, points: list[int], n_eval: 
         row = next((r for r in result.history if r["timesteps"] >= s), None)
         rows.append({"budget": budget, **(row or {"success_rate": None})})
     return {"rows": rows, "history": result.history, "timesteps": result.timesteps,
+            "hyperparameters": json.loads(json.dumps(result.config.hyperparameters(),
+                                                     default=repr)),
+            "config": json.loads(json.dumps(result.config.to_json(), default=repr)),
             "episodes": result.episodes, "episode_steps": episode_steps,
             "wall_time_s": time.perf_counter() - start}
 
@@ -146,7 +158,7 @@ def first_at(rows: list[dict[str, Any]], key: str = "success_rate") -> int | Non
     for row in rows:
         value = row.get(key)
         if value is not None and value >= SUCCESS_THRESHOLD:
-            return int(row.get("episodes", row["budget"]))
+            return int(row["episodes"] if "episodes" in row else row["budget"])
     return None
 
 
@@ -216,7 +228,8 @@ def table(runs: list[dict[str, Any]]) -> str:
                       "success_rate")])
         for name, key in variants:
             cells = [_pct(by_budget[p].get(key)) if p in by_budget else "" for p in points]
-            first = first_at(run["rows"], key)
+            # PPO and SAC: every history row (PPO: every 128 episodes); CMA-ES: the points
+            first = first_at(run.get("history") or run["rows"], key)
             rows.append([_short(run["task"]), run["setting"], name, run["seed"], *cells,
                          "—" if first is None else first, f"{run['wall_time_s']:.0f} s"])
     return markdown_table(header, rows)
@@ -232,7 +245,7 @@ def write(runs: list[dict[str, Any]], meta: dict[str, Any], output: Path,
     if markdown is not None:
         markdown.write_text(
             "# Held-out success rate vs training episodes (bench_rl.py)\n\n"
-            f"{meta.get('description', '')}\n\n{text}\n")
+            f"{meta.get('description', '')}\n\n{text}\n\n{NOTES}\n")
         print(f"table written to {markdown}")
 
 
@@ -247,8 +260,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="tiny budgets (smoke run)")
     parser.add_argument("--output", type=Path, default=None,
                         help="results JSON (default results/rl_comparison[_quick].json)")
-    parser.add_argument("--merge", nargs="*", type=Path, default=None,
-                        help="merge these result files into --output and its table")
+    parser.add_argument("--merge", nargs="*", default=None,
+                        help="merge these result files (FILE or FILE:method,method) into "
+                             "--output and its table")
     args = parser.parse_args()
     name = "rl_comparison" + ("_quick" if args.quick else "")
     output = args.output or RESULTS_DIR / f"{name}.json"
@@ -259,14 +273,20 @@ def main() -> None:
                    "control steps); CMA-ES: 4 contexts per candidate, seeded run extended "
                    "by resume; wall time includes the held-out evaluations.")
     if args.merge is not None:
-        docs = [json.loads(p.read_text()) for p in args.merge]
-        runs = [run for doc in docs for run in doc["runs"]]
+        docs, runs = [], []
+        for item in args.merge:  # "file.json" or "file.json:cmaes,ppo" (only those methods)
+            path, _, only = str(item).partition(":")
+            doc = json.loads(Path(path).read_text())
+            docs.append(doc)
+            keep = set(only.split(",")) if only else set(METHODS)
+            runs += [{**run, "source": Path(path).name} for run in doc["runs"]
+                     if run["method"].split()[0] in keep]
         order = {(t, s): i for i, (t, s) in enumerate(
             (t, s) for t in TASKS for s in ("default", "deadline"))}
         runs.sort(key=lambda r: (order[(r["task"], r["setting"])], r["seed"],
                                  METHODS.index(r["method"].split()[0])))
         meta = {k: v for k, v in docs[0].items() if k not in ("runs", "machine")}
-        meta["merged_from"] = [p.name for p in args.merge]
+        meta["merged_from"] = [str(p) for p in args.merge]
         meta["methods"] = [m for d in docs for m in d.get("methods", [])]
         meta["status"] = ("finished" if all(d.get("status") == "finished" for d in docs)
                           else "partial")

@@ -12,10 +12,15 @@ and after training, writes ``results.json``, ``learning_curve.png`` and ``model.
 
 ``--deadline`` shortens the episode to 2 s (100 steps), a deadline the demonstrated speed
 misses (the imitation succeeds 0 %); a residual on the set-points can only pull the arm ahead
-of the primitive, so a larger ``--residual-position`` (e.g. 0.03) may be needed there.
+of the primitive, so a larger ``--residual-position`` (e.g. 0.03) may be needed there
+(benchmarks/bench_rl.py: within 256 episodes neither bound fixed the deadline, which CMA-ES
+and episodic PPO do by shortening the duration; see benchmarks/results/rl_comparison.md).
 
-SAC updates its networks after every step once ``learning_starts`` = 300 steps (two
-episodes) are collected, about 7 ms per step on one core: 300 episodes take about 5 minutes.
+With the default hyper-parameters (``mp_gym.rl.DEFAULT_HYPERPARAMETERS``) SAC updates its
+critic from the first step and its actor after a burn-in of 3000 steps (20 episodes), about
+7-10 ms per step on one core: 300 episodes take 5-8 minutes. Its exploration noise moves the
+set-points every step, so noisy training episodes end with the hand still moving (PandaReach's
+success needs < 5 cm/s) and rarely succeed even where the deterministic policy does.
 
 Needs the ``rl`` extra (stable-baselines3 and the CPU build of torch)::
 

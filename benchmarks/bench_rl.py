@@ -63,7 +63,7 @@ NOTES = """\
 Columns are nominal budgets in training episodes; a cell is the evaluation at the end of the
 last CMA-ES generation within the budget (PandaReach 64 episodes per generation, the panel
 72: its "2048" is 2016 episodes) and the first PPO/SAC evaluation at or after it (PPO
-evaluates at the end of a 64-episode rollout). Exact episodes per cell are in the JSON.
+evaluates at the end of a rollout: n_steps episodes). Exact episodes per cell are in the JSON.
 "Episodes to ≥ 90 %": 0 means the imitation start already succeeds (it does not mean the
 method kept it: read the row). Residual SAC: 200-odd episodes is what fits its ~7-12 ms per
 control step; blank cells lie beyond its cap."""
@@ -258,6 +258,8 @@ def main() -> None:
     parser.add_argument("--seeds", nargs="*", type=int, default=[0])
     parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial")
     parser.add_argument("--quick", action="store_true", help="tiny budgets (smoke run)")
+    parser.add_argument("--sac-points", nargs="*", type=int, default=None,
+                        help="residual SAC budget points in episodes (default 0 64 128 256)")
     parser.add_argument("--output", type=Path, default=None,
                         help="results JSON (default results/rl_comparison[_quick].json)")
     parser.add_argument("--merge", nargs="*", default=None,
@@ -267,7 +269,9 @@ def main() -> None:
     name = "rl_comparison" + ("_quick" if args.quick else "")
     output = args.output or RESULTS_DIR / f"{name}.json"
     markdown = output.with_suffix(".md")
-    budgets = QUICK if args.quick else FULL
+    budgets = dict(QUICK if args.quick else FULL)
+    if args.sac_points:
+        budgets["sac_points"] = sorted({0, *args.sac_points})
     description = (f"Held-out contexts: seeds {HELD_OUT_SEED}.. ({budgets['n_eval']}); "
                    "one contextual policy; budgets in training episodes (SAC: episodes × "
                    "control steps); CMA-ES: 4 contexts per candidate, seeded run extended "
@@ -287,10 +291,12 @@ def main() -> None:
                                  METHODS.index(r["method"].split()[0])))
         meta = {k: v for k, v in docs[0].items() if k not in ("runs", "machine")}
         meta["merged_from"] = [str(p) for p in args.merge]
-        meta["methods"] = [m for d in docs for m in d.get("methods", [])]
-        meta["status"] = ("finished" if all(d.get("status") == "finished" for d in docs)
-                          else "partial")
-        meta["total_wall_time_s"] = sum(d.get("total_wall_time_s", 0.0) for d in docs)
+        meta["methods"] = sorted({r["method"].split()[0] for r in runs}, key=METHODS.index)
+        meta["status"] = "merged"  # the finished runs of each file (a stopped file's too)
+        meta["sources_status"] = {str(p): d.get("status") for p, d in zip(args.merge, docs,
+                                                                         strict=True)}
+        meta["seeds"] = sorted({r["seed"] for r in runs})
+        meta["total_wall_time_s"] = sum(r["wall_time_s"] for r in runs)
         write(runs, meta, output, markdown)
         return
     start = time.perf_counter()

@@ -23,9 +23,11 @@ TRAIN_WINDOW = 100
 class RunMonitor(BaseCallback):
     """Logs training episodes, evaluates the deterministic policy, writes checkpoints.
 
-    Every ``eval_every`` environment steps (after the update that follows them; before the
-    first step, which scores the imitation start; after the last) ``evaluate(model)`` runs
-    on the held-out contexts and a row is appended to ``history``::
+    Once ``eval_every`` environment steps have passed, ``evaluate(model)`` runs on the
+    held-out contexts at the start of the next rollout, i.e. after the update that follows
+    those steps (PPO: at a multiple of ``n_steps``; SAC: the next step), and a row is
+    appended to ``history`` (also before the first step, which scores the imitation start,
+    and after the last)::
 
         {"timesteps", "episodes", "success_rate", "mean_return", "mean_task_return",
          "train_success_rate", "train_mean_return", "wall_time_s"}

@@ -42,14 +42,16 @@ DEFAULT_HYPERPARAMETERS: dict[tuple[str, str], dict[str, Any]] = {
                           "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0}},
     # buffer: 100k transitions (~70 MB for PandaReach; a checkpoint pickles all of it).
     # The actor waits 3000 steps (20 PandaReach episodes) while the critic learns the value
-    # of the primitive, and then learns slowly: measured on PandaReach (imitation 100 %),
-    # plain SAC (300 uniform random steps, lr 3e-4) fell to 42 % held-out success after 64
-    # episodes and 0 % after 128; with the burn-in, lr 1e-4 and the residual cost it stayed
-    # at 100 % over 60 episodes. Noise std e^-2 (1.4 mm on a 1 cm bound) per step.
+    # of the primitive, then learns slowly, with noise e^-4 (1.8 % of the bound: random
+    # residuals of 2 % kept 10/10 PandaReach episodes successful, 5 % none, the hand still
+    # moving at the end). Measured on PandaReach (imitation 100 %), held-out success after
+    # 64/128/192/256 episodes: plain SAC (300 uniform random steps, lr 3e-4, e^-1.5)
+    # 42/0/0/0 %; burn-in, lr 1e-4, e^-2, residual cost: 100/100/76/4 %; lr 1e-4, e^-4:
+    # 100/100/100/10 %; lr 3e-5, e^-4: 100/100/100/100 % (return 185.6 -> 183.5).
     ("residual", "sac"): {"learning_starts": 0, "actor_burn_in": 3000, "batch_size": 256,
-                          "gamma": 0.98, "learning_rate": 1e-4, "tau": 0.01,
+                          "gamma": 0.98, "learning_rate": 3e-5, "tau": 0.01,
                           "buffer_size": 100_000,
-                          "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -2.0}},
+                          "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -4.0}},
 }
 
 

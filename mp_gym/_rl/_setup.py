@@ -46,8 +46,8 @@ DEFAULT_HYPERPARAMETERS: dict[tuple[str, str], dict[str, Any]] = {
     # residuals of 2 % kept 10/10 PandaReach episodes successful, 5 % none, the hand still
     # moving at the end). Measured on PandaReach (imitation 100 %), held-out success after
     # 64/128/192/256 episodes: plain SAC (300 uniform random steps, lr 3e-4, e^-1.5)
-    # 42/0/-/0 %; burn-in, lr 1e-4, e^-2, residual cost: 100/100/76/4 %; lr 1e-4, e^-4:
-    # 100/100/100/10 %; lr 3e-5, e^-4: 100/100/100/100 % (return 185.6 -> 183.5).
+    # 42/0/0/0 %; burn-in, lr 1e-4, e^-2, residual cost: 100/100/76/4 %; lr 1e-4, e^-4:
+    # 100/100/100/10 % (10 contexts); lr 3e-5, e^-4: 100/100/100/100 %.
     ("residual", "sac"): {"learning_starts": 0, "actor_burn_in": 3000, "batch_size": 256,
                           "gamma": 0.98, "learning_rate": 3e-5, "tau": 0.01,
                           "buffer_size": 100_000,

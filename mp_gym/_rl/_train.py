@@ -128,7 +128,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     from mp_gym._rl._setup import RLConfig, build_model, make_env, require_sb3
     from mp_gym.pipeline import HELD_OUT_SEED
 
-    sb3 = require_sb3()
+    require_sb3()
     import torch
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -225,6 +225,5 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         atomic_write_json(out / "results.json", {**_results_document(
             config, history, budget, n_eval_contexts, first_eval_seed, "finished"),
             "model": model_path.name}, indent=2)
-    del sb3
     return RLResult(model, config, history, int(model.num_timesteps), monitor.episodes,
                     model_path)

@@ -224,3 +224,14 @@ def test_sac_actor_waits_for_the_critic_burn_in():
     assert not np.array_equal(critic["qf0.0.weight"].numpy(), target["qf0.0.weight"].numpy())
     moving = train_rl(REACH, algo_kwargs={"actor_burn_in": 0, "batch_size": 32}, **kwargs)
     assert moving.model.actor.mu.weight.detach().abs().sum() > 0
+
+
+def test_seeded_residual_sac_runs_repeat_exactly():
+    kwargs = {"algo": "sac", "mode": "residual", "budget": 150, "seed": 2, "eval_every": 75,
+              "n_eval_contexts": 1, "algo_kwargs": {"actor_burn_in": 50, "batch_size": 32}}
+    first, again = train_rl(REACH, **kwargs), train_rl(REACH, **kwargs)
+    assert _curve(first.history) == _curve(again.history)
+    for name, value in _params(first.model).items():
+        np.testing.assert_array_equal(_params(again.model)[name], value)
+    # the actor did learn after its burn-in, so the equality is not that of two frozen actors
+    assert first.model.actor.mu.weight.detach().abs().sum() > 0

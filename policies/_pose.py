@@ -11,6 +11,13 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_positive
+from mp_gym.policies._rotations import (
+    minimum_jerk,
+    quaternion_conjugate,
+    quaternion_exp,
+    quaternion_log,
+    quaternion_product,
+)
 from mp_gym.policies._time_grid import time_grid
 
 __all__ = [
@@ -68,53 +75,6 @@ def check_poses(poses: npt.ArrayLike, name: str, *, ndim: int | None = None) -> 
         raise ValueError(f"`{name}` must have shape {expected} {_POSE_HINT}; got {array.shape}")
     array[..., 3:] = check_quaternions(array[..., 3:], f"{name}[..., 3:]")
     return array
-
-
-# --- quaternion algebra (batched NumPy; the kernels have their own C versions) ---------------
-
-
-def quaternion_product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product ``p ⊗ q`` of w-first quaternions, shape (..., 4)."""
-    pw, pv = p[..., :1], p[..., 1:]
-    qw, qv = q[..., :1], q[..., 1:]
-    w = pw * qw - np.sum(pv * qv, axis=-1, keepdims=True)
-    v = pw * qv + qw * pv + np.cross(pv, qv)
-    return np.concatenate((w, v), axis=-1)
-
-
-def quaternion_conjugate(q: np.ndarray) -> np.ndarray:
-    """Conjugate (inverse of a unit quaternion), shape (..., 4)."""
-    return q * np.array([1.0, -1.0, -1.0, -1.0])
-
-
-def quaternion_log(q: np.ndarray) -> np.ndarray:
-    r"""Rotation vector of unit quaternions, shape (..., 4) → (..., 3), taking the short way.
-
-    .. math:: \operatorname{Log}(q) = 2 \operatorname{atan2}(\|v\|, |w|)\,
-              \operatorname{sign}(w)\, v / \|v\|
-
-    so the angle lies in [0, π] (``q`` and ``-q`` give the same vector).
-    """
-    w = q[..., 0]
-    v = q[..., 1:]
-    s = np.linalg.norm(v, axis=-1)
-    sign = np.where(w < 0.0, -1.0, 1.0)
-    angle = 2.0 * np.arctan2(s, np.abs(w))
-    # angle / s -> 2 / |w| as s -> 0 (first-order series, exact to rounding below 1e-8)
-    safe = s > 1e-8
-    scale = np.where(safe, angle / np.where(safe, s, 1.0), 2.0 / np.maximum(np.abs(w), 1e-300))
-    return (sign * scale)[..., None] * v
-
-
-def quaternion_exp(r: np.ndarray) -> np.ndarray:
-    """Unit quaternion of rotation vectors, shape (..., 3) → (..., 4) (inverse of the log)."""
-    angle = np.linalg.norm(r, axis=-1)
-    half = 0.5 * angle
-    # sin(a/2)/a -> 1/2 - a^2/48 for small a
-    small = angle < 1e-8
-    scale = np.where(small, 0.5 - angle**2 / 48.0,
-                     np.sin(half) / np.where(small, 1.0, angle))
-    return np.concatenate((np.cos(half)[..., None], scale[..., None] * r), axis=-1)
 
 
 def _make_continuous(q: np.ndarray) -> np.ndarray:
@@ -273,10 +233,8 @@ def minimum_jerk_phase(T: npt.ArrayLike, execution_time: float) -> tuple[np.ndar
     s, sd : ndarray, shape like ``T``
     """
     tau = check_positive(execution_time, "execution_time")
-    u = np.clip(np.asarray(T, dtype=float) / tau, 0.0, 1.0)
-    s = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
-    sd = 30.0 * u**2 * (1.0 - u) ** 2 / tau
-    return s, sd
+    s, ds, _ = minimum_jerk(np.asarray(T, dtype=float) / tau)
+    return s, ds / tau
 
 
 def minimum_jerk_pose_trajectory(

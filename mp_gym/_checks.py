@@ -70,6 +70,10 @@ def check_choice(value: Any, name: str, choices: Sequence[Any]) -> Any:
     return value
 
 
+#: dtype kinds accepted as real numbers: float, signed and unsigned integers
+_REAL_KINDS = frozenset("fiu")
+
+
 def _shape_text(shape: tuple[int | None, ...]) -> str:
     inner = ", ".join("n" if s is None else str(s) for s in shape)
     return f"({inner},)" if len(shape) == 1 else f"({inner})"
@@ -90,7 +94,8 @@ def check_array(
     Parameters
     ----------
     value : array-like
-        Input from the user.
+        Input from the user: real numbers (booleans, complex numbers, strings and
+        objects are rejected, never coerced).
     name : str
         Argument name used in the error message.
     shape : tuple of int or None, optional
@@ -105,10 +110,15 @@ def check_array(
         Text appended to the expected shape, e.g. the meaning of the columns.
     """
     try:
-        array = np.array(value, dtype=np.float64, copy=copy or None)
+        raw = value if isinstance(value, np.ndarray) else np.asarray(value)
+        if raw.dtype.kind not in _REAL_KINDS:
+            # bool, complex, str, bytes, object...: never coerced silently
+            raise TypeError(raw.dtype)
+        array = np.array(raw, dtype=np.float64, copy=copy or None)
     except (TypeError, ValueError) as exc:
         raise ValueError(
-            f"`{name}` must be an array of real numbers; got {_describe(value)}"
+            f"`{name}` must be an array of real numbers (not bool, complex or str); "
+            f"got {_describe(value)}"
         ) from exc
     if shape is not None:
         ok = array.ndim == len(shape) and all(

@@ -164,12 +164,12 @@ class PointToPointMovement:
 class WeightsMixin:
     """Access to the forcing-term weights for optimisation (black-box search, RL).
 
-    The weights are learned state: before :meth:`imitate` or :meth:`set_weights` the
-    primitive has none, and using them raises :class:`~mp_gym.errors.NotImitatedError`.
-    ``set_weights(np.zeros(n_weights))`` turns a primitive into a plain spring-damper.
+    A new primitive has zero weights, as in ``movement_primitives``: before :meth:`imitate`
+    or :meth:`set_weights` it is a plain spring-damper towards its goal (configure start and
+    goal, then ``step`` or ``open_loop``).
     """
 
-    _weights_ready: bool = False
+    _weights_ready: bool = True
 
     def _weights_array(self) -> np.ndarray:
         return self.forcing_term.weights_
@@ -196,10 +196,7 @@ class WeightsMixin:
     def get_weights(self) -> np.ndarray:
         """Flat copy of the weights, shape (n_weights,).
 
-        Raises
-        ------
-        NotImitatedError
-            Before :meth:`imitate` or :meth:`set_weights`.
+        Zeros before :meth:`imitate` or :meth:`set_weights`.
         """
         self._require_weights()
         return self._weights_array().ravel().copy()

@@ -7,12 +7,60 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_choice
+from mp_gym._checks import check_choice, check_positive
+from mp_gym.policies._base import check_gains
+from mp_gym.policies._canonical_system import phase
 from mp_gym.policies._forcing_term import ForcingTerm
+from mp_gym.policies._imitation import check_demonstration, ridge_regression
 from mp_gym.policies._persistence import register_persistent
-from mp_gym.policies._pose_dmp import _QUATERNION_STEP_FUNCTIONS, PoseDMPBase
+from mp_gym.policies._pose import check_quaternions
+from mp_gym.policies._pose_dmp import _QUATERNION_STEP_FUNCTIONS, PoseDMPBase, quaternion_forces
 
-__all__ = ["CartesianDMP"]
+__all__ = ["CartesianDMP", "dmp_quaternion_imitation"]
+
+
+def dmp_quaternion_imitation(
+    T: npt.ArrayLike, Y: npt.ArrayLike, n_weights_per_dim: int,
+    regularization_coefficient: float, alpha_y: Any, beta_y: Any, overlap: float,
+    alpha_z: float, allow_final_velocity: bool, smooth_scaling: bool = False,
+) -> tuple[np.ndarray, ...]:
+    """Weights and meta-parameters of a quaternion DMP fitted to one orientation trajectory.
+
+    The orientation half of :meth:`CartesianDMP.imitate` as a function, with the
+    signature of ``movement_primitives.dmp._cartesian_dmp.dmp_quaternion_imitation``.
+
+    Parameters
+    ----------
+    T : array-like, shape (n_steps,)
+        Strictly increasing times.
+    Y : array-like, shape (n_steps, 4)
+        Unit quaternions (w, x, y, z).
+    n_weights_per_dim : int
+    regularization_coefficient : float
+        Ridge coefficient >= 0.
+    alpha_y, beta_y : float or array-like, shape (3,)
+    overlap, alpha_z : float
+        Of the forcing term (see :class:`ForcingTerm`).
+    allow_final_velocity, smooth_scaling : bool
+
+    Returns
+    -------
+    weights : array, shape (3, n_weights_per_dim)
+    start_y : array, shape (4,)
+    start_yd, start_ydd : array, shape (3,)
+    goal_y : array, shape (4,)
+    goal_yd, goal_ydd : array, shape (3,)
+    """
+    regularization_coefficient = check_positive(
+        regularization_coefficient, "regularization_coefficient", allow_zero=True)
+    T, Q = check_demonstration(T, Y, 4, hint="(qw, qx, qy, qz)")
+    Q = check_quaternions(Q, "Y")
+    alpha, beta = check_gains(alpha_y, 3, "alpha_y"), check_gains(beta_y, 3, "beta_y")
+    forcing_term = ForcingTerm(3, n_weights_per_dim, T[-1], T[0], overlap, alpha_z)
+    z = phase(T, forcing_term.alpha_z, T[-1], T[0])[:, np.newaxis]
+    F, Qd, Qdd = quaternion_forces(T, Q, alpha, beta, z, allow_final_velocity, smooth_scaling)
+    weights = ridge_regression(forcing_term.design_matrix(T), F, regularization_coefficient)
+    return weights, Q[0].copy(), Qd[0], Qdd[0], Q[-1].copy(), Qd[-1], Qdd[-1]
 
 
 @register_persistent

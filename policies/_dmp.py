@@ -12,7 +12,46 @@ from mp_gym.policies._dmp_family import DMPFamily
 from mp_gym.policies._imitation import check_demonstration
 from mp_gym.policies._persistence import register_persistent
 
-__all__ = ["DMP"]
+__all__ = ["DMP", "dmp_transformation_system"]
+
+
+def dmp_transformation_system(
+    Y: npt.ArrayLike, V: npt.ArrayLike, alpha_y: Any, beta_y: Any, goal_y: npt.ArrayLike,
+    goal_yd: npt.ArrayLike, goal_ydd: npt.ArrayLike, start_y: npt.ArrayLike, z: Any,
+    execution_time: float,
+) -> np.ndarray:
+    r"""Acceleration of the DMP transformation system without the forcing term.
+
+    .. math::
+
+        \ddot y = \alpha_y \left(\beta_y (g - y) + \tau (\dot g - \dot y)
+        - \beta_y (g - y_0) z\right) / \tau^2 + \ddot g
+
+    (Ijspeert et al. 2013, eq. 2.1, with Pastor et al. 2009's scaling term and a moving goal),
+    the signature of ``movement_primitives.dmp.dmp_transformation_system``.
+
+    Parameters
+    ----------
+    Y, V : array-like, shape (..., n_dims)
+        Positions and velocities (any leading shape, e.g. a grid).
+    alpha_y, beta_y : float or array-like, shape (n_dims,)
+    goal_y, goal_yd, goal_ydd, start_y : array-like, shape (n_dims,)
+    z : float
+        Phase.
+    execution_time : float
+        :math:`\tau` > 0.
+
+    Returns
+    -------
+    Ydd : array, shape like ``Y``
+    """
+    Y = np.asarray(Y, dtype=np.float64)
+    V = np.asarray(V, dtype=np.float64)
+    tau = float(execution_time)
+    goal_y = np.asarray(goal_y, dtype=np.float64)
+    return (np.asarray(alpha_y) * (np.asarray(beta_y) * (goal_y - Y) + tau * (goal_yd - V)
+                                   - np.asarray(beta_y) * (goal_y - start_y) * z)
+            / tau**2 + goal_ydd)
 
 
 @register_persistent

@@ -329,5 +329,5 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         self.t = 0.0
         self.forcing_term.weights_[...] = check_array(
             state["weights"], "weights", self.forcing_term.shape)
-        self._weights_ready = bool(state["weights_ready"])
+        self._weights_ready = True  # files of older versions may say False: zero weights
         self._weights_changed()

@@ -20,7 +20,7 @@ from mp_gym.policies._pose import (
     quaternion_product,
 )
 
-__all__ = ["CARTESIAN_STEP_FUNCTIONS", "PoseDMPBase"]
+__all__ = ["CARTESIAN_STEP_FUNCTIONS", "PoseDMPBase", "quaternion_forces"]
 
 #: Step-function names of the Cartesian DMPs and the compiled integrator of the position part
 #: each selects (0 semi-implicit Euler, 1 RK4). The orientation always uses Euler sub-steps
@@ -157,19 +157,12 @@ class PoseDMPBase(KernelPrimitive):
             alpha, beta = self.alpha_y[v:v + 6], self.beta_y[v:v + 6]
             P, Q = Y[:, p:p + 3], Y[:, p + 3:p + 7]
             Pd, Pdd = demo_derivatives(T, P, allow_final_velocity)
-            Qd = angular_velocities(T, Q)
-            if not allow_final_velocity:
-                Qd[-1] = 0.0
-            Qdd = np.gradient(Qd, T, axis=0)
-            Qdd[-1] = 0.0
-            error = quaternion_log(quaternion_product(Q[-1], quaternion_conjugate(Q)))
             inner_p = beta[:3] * (P[-1] - P) - tau * Pd
-            inner_q = beta[3:] * error - tau * Qd
             if self.smooth_scaling:
                 inner_p = inner_p - beta[:3] * (P[-1] - P[0]) * z
-                inner_q = inner_q - beta[3:] * error[0] * z
             F[:, v:v + 3] = tau**2 * Pdd - alpha[:3] * inner_p
-            F[:, v + 3:v + 6] = tau**2 * Qdd - alpha[3:] * inner_q
+            F[:, v + 3:v + 6] = quaternion_forces(T, Q, alpha[3:], beta[3:], z,
+                                                  allow_final_velocity, self.smooth_scaling)[0]
         X = self.forcing_term.design_matrix(T)
         self.configure(start_y=Y[0], goal_y=Y[-1])
         self._set_fitted_weights(ridge_regression(X, F, regularization_coefficient))
@@ -181,6 +174,43 @@ class PoseDMPBase(KernelPrimitive):
 
     def _rollout(self) -> np.ndarray:
         return self.open_loop()[1]
+
+
+def quaternion_forces(T: np.ndarray, Q: np.ndarray, alpha: np.ndarray, beta: np.ndarray,
+                      z: np.ndarray, allow_final_velocity: bool, smooth_scaling: bool
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Target forces of a quaternion DMP for one demonstrated orientation trajectory.
+
+    :math:`f_t = \tau^2 \dot\omega_t - \alpha_y (\beta_y \operatorname{Log}(g \otimes
+    \bar q_t) - \tau \omega_t - \underline{\beta_y \operatorname{Log}(g \otimes \bar q_0)
+    z_t})` (Ude et al. 2014, smooth scaling underlined).
+
+    Parameters
+    ----------
+    T : array, shape (n_steps,)
+    Q : array, shape (n_steps, 4)
+        Unit quaternions (w, x, y, z).
+    alpha, beta : array, shape (3,)
+    z : array, shape (n_steps, 1)
+        Phase at ``T``.
+
+    Returns
+    -------
+    F, Qd, Qdd : array, shape (n_steps, 3)
+        Forces, angular velocities and accelerations (final acceleration zeroed, final
+        velocity too unless ``allow_final_velocity``).
+    """
+    tau = T[-1] - T[0]
+    Qd = angular_velocities(T, Q)
+    if not allow_final_velocity:
+        Qd[-1] = 0.0
+    Qdd = np.gradient(Qd, T, axis=0)
+    Qdd[-1] = 0.0
+    error = quaternion_log(quaternion_product(Q[-1], quaternion_conjugate(Q)))
+    inner_q = beta * error - tau * Qd
+    if smooth_scaling:
+        inner_q = inner_q - beta * error[0] * z
+    return tau**2 * Qdd - alpha * inner_q, Qd, Qdd
 
 
 def _advance_clock(coupling_term: Any, t: float) -> None:

@@ -8,7 +8,7 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_array, check_int, check_positive
+from mp_gym._checks import check_array, check_int, check_positive, check_real
 from mp_gym.errors import NonFiniteStateError
 from mp_gym.policies import _kernels
 from mp_gym.policies._base import PointToPointMovement, WeightsMixin, check_dt_pair, check_gains
@@ -18,23 +18,46 @@ from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ri
 from mp_gym.policies._persistence import Persistent, register_persistent
 from mp_gym.policies._time_grid import time_grid
 
-__all__ = ["StateFollowingDMP"]
+__all__ = ["StateFollowingDMP", "StateFollowingForcingTerm"]
 
 _OVERLAP = 0.1
 
 
-class _ViaPoints:
-    """Via-points ``viapoints`` (n_viapoints, n_dims) and their phase RBFs (overlap 0.1).
+class StateFollowingForcingTerm:
+    r"""Via-points ``viapoints`` (n_viapoints, n_dims) and their normalised phase RBFs.
 
-    The RBF centres are the phases of the times :math:`i \tau / n` (i < n), as in the old
-    library.
+    The RBF centres are the phases of the times :math:`i \tau / n` (i < n), the widths are
+    chosen so that neighbours overlap at ``overlap`` (the layout of
+    ``movement_primitives.dmp._state_following_dmp.StateFollowingForcingTerm``).
+
+    Parameters
+    ----------
+    n_dims : int
+    n_viapoints : int
+        >= 2.
+    goal_t, start_t : float
+        End and start of the movement.
+    overlap : float
+        In (0, 1); the DMP uses 0.1.
+    alpha_z : float
+        Canonical-system constant.
     """
 
-    def __init__(self, n_dims: int, n_viapoints: int, alpha_z: float) -> None:
-        self.centers, self.widths = rbf_centers_and_widths(n_viapoints, alpha_z, _OVERLAP,
-                                                           last_at_end=False)
+    def __init__(self, n_dims: int, n_viapoints: int, goal_t: float, start_t: float,
+                 overlap: float, alpha_z: float) -> None:
+        n_dims = check_int(n_dims, "n_dims", minimum=1)
+        self.n_viapoints = check_int(n_viapoints, "n_viapoints", minimum=2)
+        self.goal_t, self.start_t = check_real(goal_t, "goal_t"), check_real(start_t, "start_t")
+        if self.start_t >= self.goal_t:
+            raise ValueError(f"Goal must be chronologically after start: goal_t={goal_t}, "
+                             f"start_t={start_t}")
+        self.overlap = check_positive(overlap, "overlap")
+        self.alpha_z = check_positive(alpha_z, "alpha_z")
+        self.execution_time = self.goal_t - self.start_t
+        self.centers, self.widths = rbf_centers_and_widths(self.n_viapoints, self.alpha_z,
+                                                           self.overlap, last_at_end=False)
         # stored transposed, (n_dims, n_viapoints), the layout of forcing-term weights
-        self.weights_ = np.zeros((n_dims, n_viapoints))
+        self.weights_ = np.zeros((n_dims, self.n_viapoints))
 
     @property
     def viapoints(self) -> np.ndarray:
@@ -44,6 +67,16 @@ class _ViaPoints:
     @property
     def shape(self) -> tuple[int, int]:
         return self.weights_.shape
+
+    def __call__(self, t: npt.ArrayLike, int_dt: float = 0.001) -> np.ndarray:
+        """Normalised activations at time(s) ``t``, shape (n_steps, n_viapoints).
+
+        ``int_dt`` is accepted for compatibility and not used.
+        """
+        z = np.atleast_1d(phase(t, self.alpha_z, self.goal_t, self.start_t))
+        psi = np.exp(-self.widths[:, np.newaxis] * (z[np.newaxis] - self.centers[:, np.newaxis])
+                     ** 2)
+        return (psi / psi.sum(axis=0)).T
 
 
 @register_persistent
@@ -85,7 +118,9 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
         self.alpha_y = check_gains(alpha_y, n_dims, "alpha_y")
         self.beta_y = check_gains(beta_y, n_dims, "beta_y")
         self.alpha_z = canonical_system_alpha(0.01, self.execution_time, 0.0)
-        self.forcing_term = _ViaPoints(n_dims, self.n_viapoints, self.alpha_z)
+        self.forcing_term = StateFollowingForcingTerm(n_dims, self.n_viapoints,
+                                                      self.execution_time, 0.0, _OVERLAP,
+                                                      self.alpha_z)
         self._kernel = _kernels.DMPKernel(n_dims, self.n_viapoints)
         self._kernel.bind(alpha_y=self.alpha_y, beta_y=self.beta_y,
                           centers=self.forcing_term.centers, widths=self.forcing_term.widths,
@@ -189,7 +224,7 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
         self.configure(start_y=state["start_y"], goal_y=state["goal_y"])
         self.forcing_term.weights_[...] = check_array(state["weights"], "weights",
                                                       self.forcing_term.shape)
-        self._weights_ready = bool(state["weights_ready"])
+        self._weights_ready = True  # files of older versions may say False: zero weights
 
     def _rollout(self) -> np.ndarray:
         return self.open_loop()[1]

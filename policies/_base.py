@@ -8,7 +8,8 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_array, check_positive, check_real
+from mp_gym._checks import check_array, check_int, check_positive, check_real
+from mp_gym.policies._compat_utils import length_message
 from mp_gym.errors import NotImitatedError
 
 __all__ = [
@@ -31,7 +32,19 @@ def resolve_step_function(name: Any, valid: Mapping[str, int] = DMP_STEP_FUNCTIO
         return valid[name]
     except (KeyError, TypeError):
         names = ", ".join(repr(k) for k in valid)
-        raise ValueError(f"`step_function` must be one of {names}; got {name!r}") from None
+        raise ValueError(
+            f"Step function must be in [{names}]; `step_function` got {name!r}") from None
+
+
+def check_meta_array(value: Any, name: str, length: int) -> np.ndarray:
+    """A meta-parameter vector; a wrong length opens with the peer's "Expected NAME with N
+    element(s), got M." and goes on with mp_gym's detail."""
+    try:
+        return check_array(value, name, (length,))
+    except ValueError as exc:
+        if np.ndim(value) == 1 and len(value) != length:
+            raise ValueError(f"{length_message(name, length, len(value))} {exc}") from None
+        raise
 
 
 def _meta_property(name: str, length_attr: str) -> property:
@@ -43,7 +56,7 @@ def _meta_property(name: str, length_attr: str) -> property:
 
     def setter(self: Any, value: npt.ArrayLike) -> None:
         array = getattr(self, private)
-        array[...] = check_array(value, name, (getattr(self, length_attr),))
+        array[...] = check_meta_array(value, name, getattr(self, length_attr))
         self._meta_changed()
 
     return property(getter, setter, doc=f"Meta-parameter ``{name}`` (copied in place).")
@@ -130,7 +143,7 @@ class PointToPointMovement:
             "goal_ydd": (goal_ydd, self.n_vel_dims),
         }
         checked = {
-            name: self._check_meta(name, check_array(value, name, (length,)))
+            name: self._check_meta(name, check_meta_array(value, name, length))
             for name, (value, length) in values.items()
             if value is not None
         }
@@ -142,6 +155,19 @@ class PointToPointMovement:
         if checked:
             self._meta_changed()
         return self
+
+    def n_steps_open_loop(self, last_y: npt.ArrayLike, last_yd: npt.ArrayLike, n_steps: int
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """Call :meth:`step` ``n_steps`` times, feeding each result back; the last state.
+
+        Returns
+        -------
+        y, yd : array
+            State after the last step (``last_y``, ``last_yd`` for ``n_steps == 0``).
+        """
+        for _ in range(check_int(n_steps, "n_steps", minimum=0)):
+            last_y, last_yd = self.step(last_y, last_yd)
+        return np.asarray(last_y), np.asarray(last_yd)
 
     def _check_meta(self, name: str, value: np.ndarray) -> np.ndarray:
         """Extra validation of one meta-parameter (e.g. unit quaternions); returns it."""

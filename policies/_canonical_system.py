@@ -42,10 +42,11 @@ def canonical_system_alpha(goal_z: float, goal_t: float, start_t: float) -> floa
     goal_t = check_real(goal_t, "goal_t")
     start_t = check_real(start_t, "start_t")
     if goal_z <= 0.0:
-        raise ValueError(f"`goal_z` must be > 0; got {goal_z}")
+        raise ValueError(f"Final phase must be > 0! `goal_z` got {goal_z}")
     if start_t >= goal_t:
         raise ValueError(
-            f"`goal_t` must be after `start_t`; got goal_t={goal_t}, start_t={start_t}"
+            f"Goal must be chronologically after start! `goal_t` must be after `start_t`; "
+            f"got goal_t={goal_t}, start_t={start_t}"
         )
     return float(-math.log(goal_z))
 

@@ -7,8 +7,8 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_choice, check_positive
-from mp_gym.policies._base import check_gains
+from mp_gym._checks import check_real
+from mp_gym.policies._base import check_gains, resolve_step_function
 from mp_gym.policies._canonical_system import phase
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._imitation import check_demonstration, ridge_regression
@@ -51,8 +51,11 @@ def dmp_quaternion_imitation(
     goal_y : array, shape (4,)
     goal_yd, goal_ydd : array, shape (3,)
     """
-    regularization_coefficient = check_positive(
-        regularization_coefficient, "regularization_coefficient", allow_zero=True)
+    regularization_coefficient = check_real(regularization_coefficient,
+                                            "regularization_coefficient")
+    if regularization_coefficient < 0.0:  # the peer's words first
+        raise ValueError("Regularization coefficient must be >= 0! "
+                         f"`regularization_coefficient` got {regularization_coefficient}")
     T, Q = check_demonstration(T, Y, 4, hint="(qw, qx, qy, qz)")
     Q = check_quaternions(Q, "Y")
     alpha, beta = check_gains(alpha_y, 3, "alpha_y"), check_gains(beta_y, 3, "beta_y")
@@ -190,8 +193,8 @@ class CartesianDMP(PoseDMPBase):
         yd : ndarray, shape (6,)
         """
         if quaternion_step_function is not None:
-            check_choice(quaternion_step_function, "quaternion_step_function",
-                         _QUATERNION_STEP_FUNCTIONS)
+            resolve_step_function(quaternion_step_function,
+                                  _QUATERNION_STEP_FUNCTIONS)
         return self._step(last_y, last_yd, coupling_term, step_function)
 
     def open_loop(
@@ -223,8 +226,8 @@ class CartesianDMP(PoseDMPBase):
             Only with ``return_velocities``.
         """
         if quaternion_step_function is not None:
-            check_choice(quaternion_step_function, "quaternion_step_function",
-                         _QUATERNION_STEP_FUNCTIONS)
+            resolve_step_function(quaternion_step_function,
+                                  _QUATERNION_STEP_FUNCTIONS)
         return self._open_loop(run_t, coupling_term, step_function, return_velocities)
 
     def imitate(

@@ -163,7 +163,7 @@ class DMPFamily(KernelPrimitive):
                 and self.forcing_term.weights_ is self._bound_weights):
             self._prepare()
             if not self.initialized:
-                self.reset()
+                self._start_state()
         if coupling_term is not None:
             self._check_coupling(coupling_term)
         status, y, yd = self._kernel.step(last_y, integrator, coupling_term)

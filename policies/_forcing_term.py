@@ -75,12 +75,16 @@ class ForcingTerm:
         alpha_z: float,
     ) -> None:
         self.n_dims = check_int(n_dims, "n_dims", minimum=1)
-        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
+        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim")
+        if self.n_weights_per_dim < 2:
+            raise ValueError("The number of weights per dimension must be > 1! "
+                             f"`n_weights_per_dim` got {self.n_weights_per_dim}")
         self.goal_t = check_real(goal_t, "goal_t")
         self.start_t = check_real(start_t, "start_t")
         if self.start_t >= self.goal_t:
             raise ValueError(
-                f"`goal_t` must be after `start_t`; got goal_t={goal_t}, start_t={start_t}"
+                f"Goal must be chronologically after start! `goal_t` must be after `start_t`; "
+                f"got goal_t={goal_t}, start_t={start_t}"
             )
         self.overlap = check_positive(overlap, "overlap")
         if self.overlap >= 1.0:
@@ -111,6 +115,9 @@ class ForcingTerm:
         distance = z[np.newaxis] - self.centers[:, np.newaxis]
         psi = np.exp(-self.widths[:, np.newaxis] * distance**2)
         return psi / psi.sum(axis=0)
+
+    #: the peer's private name of :meth:`activations`, used by its users
+    _activations = activations
 
     def design_matrix(self, T: npt.ArrayLike) -> np.ndarray:
         """Features :math:`z \\tilde\\psi_i(z)` at the times of a demonstration.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_array, check_positive
+from mp_gym._checks import check_array, check_positive, check_real
 
 __all__ = ["check_demonstration", "demo_derivatives", "ridge_regression"]
 
@@ -78,7 +78,10 @@ def ridge_regression(
     -------
     W : array, shape (n_outputs, n_features)
     """
-    lam = check_positive(regularization_coefficient, "regularization_coefficient", allow_zero=True)
+    lam = check_real(regularization_coefficient, "regularization_coefficient")
+    if lam < 0.0:
+        raise ValueError(
+            f"Regularization coefficient must be >= 0! `regularization_coefficient` got {lam}")
     if lam == 0.0:
         W, *_ = np.linalg.lstsq(X.T, F, rcond=None)
         return W.T

@@ -58,7 +58,10 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
     def __init__(self, n_dims: int, n_vel_dims: int, execution_time: float, dt: float,
                  n_weights_per_dim: int, int_dt: float, p_gain: float, smooth_scaling: bool,
                  alpha_y: Any, beta_y: Any) -> None:
-        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
+        self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim")
+        if self.n_weights_per_dim < 2:
+            raise ValueError("The number of weights per dimension must be > 1! "
+                             f"`n_weights_per_dim` got {self.n_weights_per_dim}")
         self._kernel = self._make_kernel(n_dims, n_vel_dims)
         super().__init__(n_dims, n_vel_dims)
         self._execution_time = check_positive(execution_time, "execution_time")
@@ -120,6 +123,32 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         if self.forcing_term.weights_ is not self._bound_weights:
             self._bind()
 
+    # -- scalars the kernel reads --------------------------------------------------------------
+    @property
+    def smooth_scaling(self) -> bool:
+        """Smooth goal scaling (Pastor et al. 2009); may be switched at any time."""
+        return self._smooth_scaling
+
+    @smooth_scaling.setter
+    def smooth_scaling(self, value: bool) -> None:
+        self._smooth_scaling = bool(value)
+        self._scalars_changed()
+
+    @property
+    def p_gain(self) -> float:
+        """Gain of the tracking term, >= 0."""
+        return self._p_gain
+
+    @p_gain.setter
+    def p_gain(self, value: float) -> None:
+        self._p_gain = check_positive(value, "p_gain", allow_zero=True)
+        self._scalars_changed()
+
+    def _scalars_changed(self) -> None:
+        if "forcing_term" in self.__dict__:  # not during __init__
+            self._weights_changed()
+            self._meta_changed()
+
     # -- time ---------------------------------------------------------------------------------
     @property
     def t(self) -> float:
@@ -169,6 +198,17 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         self.initialized = True
         return self
 
+    def _start_state(self) -> None:
+        """First step: start from ``start_y``/``start_yd`` at the current time ``t``.
+
+        ``configure(t=...)`` before the first step fast-forwards the phase (as in
+        ``movement_primitives``); :meth:`reset` also sets ``t`` back to 0.
+        """
+        t, last_t = self.t, self.last_t
+        self._kernel.reset(self._start_yd)
+        self.t, self.last_t = t, last_t
+        self.initialized = True
+
     # -- execution ----------------------------------------------------------------------------
     def _integrator(self, step_function: str | None) -> int:
         integrator = self._step_functions.get(step_function or self._default_step_function)
@@ -207,7 +247,7 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         if not self._weights_ready or self.forcing_term.weights_ is not self._bound_weights:
             self._prepare()
         if not self.initialized:
-            self.reset()
+            self._start_state()
         return last_y, last_yd
 
     def _open_loop(self, run_t: float | None, coupling_term: Any, step_function: str | None,

@@ -38,7 +38,10 @@ def generate_minimum_jerk(
         Positions, velocities and accelerations.
     """
     x0 = check_array(start, "start", (None,))
-    g = check_array(goal, "goal", x0.shape)
+    g = check_array(goal, "goal", None)
+    if g.shape != x0.shape:
+        raise ValueError(f"Shape of initial state {x0.shape} and goal {g.shape} must be equal "
+                         "(`start` and `goal`)")
     tau = check_positive(execution_time, "execution_time")
     dt = check_positive(dt, "dt")
     n_steps = math.floor(tau / dt + 1e-9) + 1

@@ -27,7 +27,7 @@ __all__ = ["CARTESIAN_STEP_FUNCTIONS", "PoseDMPBase", "quaternion_forces"]
 #: of ``int_dt``. ``"cython"``/``"python"`` name the old library's (Euler) step functions.
 CARTESIAN_STEP_FUNCTIONS = {"rk4": 1, "euler": 0, "rk4-cython": 1, "euler-cython": 0,
                             "cython": 0, "python": 0}
-_QUATERNION_STEP_FUNCTIONS = ("cython", "python")
+_QUATERNION_STEP_FUNCTIONS = {"cython": 0, "python": 0}
 _STATUS_BAD_QUATERNION = 3
 _STATUS_BAD_INPUT = 4
 

@@ -341,9 +341,10 @@ class ProMP(Persistent):
         Parameters
         ----------
         y_mean : array-like, shape (D,)
-        y_cov : array-like, shape (D, D), scalar or None, optional (default: None = 0)
+        y_cov : array-like, shape (D, D) or (D,), scalar or None, optional (default: None = 0)
             Observation covariance; a scalar means ``y_cov * I`` (movement_primitives adds a
-            scalar to every entry). Zero reproduces ``y_mean`` exactly with zero variance.
+            scalar to every entry), a vector holds one variance per dimension (its diagonal).
+            Zero reproduces ``y_mean`` exactly with zero variance.
         t : float, optional (default: 0)
         t_max : float, optional (default: 1)
             The phase is ``t / t_max``.

@@ -118,15 +118,20 @@ def split_demos(
 
 
 def observation_cov(y_cov: Any, n_dims: int) -> np.ndarray:
-    """Observation covariance (n_dims, n_dims) from None (zero), a scalar (times I) or a matrix."""
+    """Observation covariance (n_dims, n_dims) from None (zero), a scalar (times I), a vector
+    of per-dimension variances (the diagonal) or a matrix."""
     if y_cov is None:
         return np.zeros((n_dims, n_dims))
     cov_y = check_array(y_cov, "y_cov", copy=False)
     if cov_y.ndim == 0:
         return float(cov_y) * np.eye(n_dims)
+    if cov_y.shape == (n_dims,):
+        if np.any(cov_y < 0.0):
+            raise ValueError(f"`y_cov` variances must be >= 0; got {cov_y.tolist()}")
+        return np.diag(cov_y)
     if cov_y.shape != (n_dims, n_dims):
-        raise ValueError(f"`y_cov` must be a scalar or have shape ({n_dims}, {n_dims}); got "
-                         f"{cov_y.shape}")
+        raise ValueError(f"`y_cov` must be a scalar or have shape ({n_dims},) or "
+                         f"({n_dims}, {n_dims}); got {cov_y.shape}")
     return cov_y
 
 

@@ -46,10 +46,13 @@ class StateFollowingForcingTerm:
     def __init__(self, n_dims: int, n_viapoints: int, goal_t: float, start_t: float,
                  overlap: float, alpha_z: float) -> None:
         n_dims = check_int(n_dims, "n_dims", minimum=1)
-        self.n_viapoints = check_int(n_viapoints, "n_viapoints", minimum=2)
+        self.n_viapoints = check_int(n_viapoints, "n_viapoints")
+        if self.n_viapoints < 2:
+            raise ValueError(f"The number of viapoints must be > 1! `n_viapoints` got "
+                             f"{self.n_viapoints}")
         self.goal_t, self.start_t = check_real(goal_t, "goal_t"), check_real(start_t, "start_t")
         if self.start_t >= self.goal_t:
-            raise ValueError(f"Goal must be chronologically after start: goal_t={goal_t}, "
+            raise ValueError(f"Goal must be chronologically after start! goal_t={goal_t}, "
                              f"start_t={start_t}")
         self.overlap = check_positive(overlap, "overlap")
         self.alpha_z = check_positive(alpha_z, "alpha_z")
@@ -114,7 +117,7 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
         super().__init__(n_dims, n_dims)
         self.execution_time = check_positive(execution_time, "execution_time")
         self.dt_, self.int_dt = check_dt_pair(dt, int_dt)
-        self.n_viapoints = check_int(n_viapoints, "n_viapoints", minimum=2)
+        self.n_viapoints = check_int(n_viapoints, "n_viapoints")
         self.alpha_y = check_gains(alpha_y, n_dims, "alpha_y")
         self.beta_y = check_gains(beta_y, n_dims, "beta_y")
         self.alpha_z = canonical_system_alpha(0.01, self.execution_time, 0.0)

@@ -124,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
 
     deselect = [*EXCLUDED_TESTS, *_cython_tests(test_dir)]
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rfE",
+           "--continue-on-collection-errors",
            "--rootdir", str(work), str(test_dir)]
     cmd += [f"--ignore={test_dir / name}" for name in EXCLUDED_FILES]
     cmd += [f"--deselect=test/{node}" for node in deselect]

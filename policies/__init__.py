@@ -7,7 +7,8 @@ only numpy, scipy and pytransform3d (never mujoco, gymnasium, torch or cma).
 
 from mp_gym.policies._base import DMP_STEP_FUNCTIONS
 from mp_gym.policies._canonical_system import canonical_system_alpha, phase
-from mp_gym.policies._cartesian_dmp import CartesianDMP
+from mp_gym.policies._cartesian_dmp import CartesianDMP, dmp_quaternion_imitation
+from mp_gym.policies._compat_utils import check_1d_array_length, ensure_1d_array
 from mp_gym.policies._contextual_promp import ContextualProMP
 from mp_gym.policies._coupling import (
     CouplingTermObstacleAvoidance2D,
@@ -25,7 +26,7 @@ from mp_gym.policies._demo_preprocessing import (
     smooth_poses,
     trim_still_segments,
 )
-from mp_gym.policies._dmp import DMP
+from mp_gym.policies._dmp import DMP, dmp_transformation_system
 from mp_gym.policies._dmp_family import quintic_goal_coefficients
 from mp_gym.policies._dmp_with_final_velocity import DMPWithFinalVelocity
 from mp_gym.policies._dual_cartesian_dmp import DualCartesianDMP
@@ -60,12 +61,13 @@ from mp_gym.policies._pose import (
     relative_pose,
     transforms_to_poses,
 )
+from mp_gym.policies._potential_field import plot_potential_field_2d, potential_field_2d
 from mp_gym.policies._pose_dmp import CARTESIAN_STEP_FUNCTIONS
 from mp_gym.policies._prodmp import ProDMP
 from mp_gym.policies._promp import ProMP
 from mp_gym.policies._promp_tools import blend_promps, via_points
 from mp_gym.policies._spring_damper import SpringDamper, SpringDamperOrientation
-from mp_gym.policies._state_following_dmp import StateFollowingDMP
+from mp_gym.policies._state_following_dmp import StateFollowingDMP, StateFollowingForcingTerm
 from mp_gym.policies._state_space import StateDistribution, propagate_weight_distribution
 from mp_gym.policies._time_grid import time_grid
 
@@ -97,10 +99,15 @@ __all__ = [
     "SpringDamperOrientation",
     "StateDistribution",
     "StateFollowingDMP",
+    "StateFollowingForcingTerm",
     "align_demonstrations",
     "angular_velocities",
     "blend_promps",
     "canonical_system_alpha",
+    "check_1d_array_length",
+    "dmp_quaternion_imitation",
+    "dmp_transformation_system",
+    "ensure_1d_array",
     "from_dict",
     "generate_1d_trajectory_distribution",
     "generate_minimum_jerk",
@@ -112,7 +119,9 @@ __all__ = [
     "panel_grasp_poses",
     "panel_rotation_demo",
     "phase",
+    "plot_potential_field_2d",
     "poses_to_transforms",
+    "potential_field_2d",
     "propagate_weight_distribution",
     "quintic_goal_coefficients",
     "read_json",

@@ -26,14 +26,20 @@ __all__ = [
 DMP_STEP_FUNCTIONS: Mapping[str, int] = {"rk4": 1, "euler": 0, "rk4-cython": 1, "euler-cython": 0}
 
 
-def resolve_step_function(name: Any, valid: Mapping[str, int] = DMP_STEP_FUNCTIONS) -> int:
-    """Integrator code of a step-function name; ``ValueError`` listing the valid names."""
+def resolve_step_function(name: Any, valid: Mapping[str, int] = DMP_STEP_FUNCTIONS,
+                          argument: str = "step_function") -> int:
+    """Integrator code of a step-function name; ``ValueError`` listing the valid names.
+
+    The message opens with the peer's words ("Step function must be in ...") and names the
+    argument, the valid values and the given one.
+    """
     try:
         return valid[name]
     except (KeyError, TypeError):
         names = ", ".join(repr(k) for k in valid)
         raise ValueError(
-            f"Step function must be in [{names}]; `step_function` got {name!r}") from None
+            f"Step function must be in [{names}]: `{argument}` must be one of {names}; "
+            f"got {name!r}") from None
 
 
 def check_meta_array(value: Any, name: str, length: int) -> np.ndarray:

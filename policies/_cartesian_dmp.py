@@ -193,8 +193,8 @@ class CartesianDMP(PoseDMPBase):
         yd : ndarray, shape (6,)
         """
         if quaternion_step_function is not None:
-            resolve_step_function(quaternion_step_function,
-                                  _QUATERNION_STEP_FUNCTIONS)
+            resolve_step_function(quaternion_step_function, _QUATERNION_STEP_FUNCTIONS,
+                                  "quaternion_step_function")
         return self._step(last_y, last_yd, coupling_term, step_function)
 
     def open_loop(
@@ -226,8 +226,8 @@ class CartesianDMP(PoseDMPBase):
             Only with ``return_velocities``.
         """
         if quaternion_step_function is not None:
-            resolve_step_function(quaternion_step_function,
-                                  _QUATERNION_STEP_FUNCTIONS)
+            resolve_step_function(quaternion_step_function, _QUATERNION_STEP_FUNCTIONS,
+                                  "quaternion_step_function")
         return self._open_loop(run_t, coupling_term, step_function, return_velocities)
 
     def imitate(

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from mp_gym.errors import NotImitatedError
 from mp_gym.policies import (
     MinimumJerkTrajectory,
     SpringDamper,
@@ -52,8 +51,7 @@ def test_state_following_dmp_imitates_and_exposes_weights():
     T = np.linspace(0.0, 1.0, 101)
     Y = np.column_stack([np.sin(np.pi * T) ** 2, T**2 * (3 - 2 * T)])
     dmp = StateFollowingDMP(2, 1.0, n_viapoints=20)
-    with pytest.raises(NotImitatedError):
-        dmp.get_weights()
+    np.testing.assert_array_equal(dmp.get_weights(), np.zeros(40))  # zero before imitate
     dmp.imitate(T, Y)
     _, Y2 = dmp.open_loop()
     assert np.abs(Y2 - Y).max() < 0.01  # measured 4e-3 with 20 via-points

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from oracles import cartesian_reference as ref
 
-from mp_gym.errors import NotImitatedError
 from mp_gym.policies import (
     DMP,
     CartesianDMP,
@@ -160,10 +159,9 @@ def test_batch_open_loop_equals_individual_rollouts():
 def test_weights_api():
     dmp = CartesianDMP(n_weights_per_dim=7)
     assert dmp.n_weights == 42
-    with pytest.raises(NotImitatedError):
-        dmp.get_weights()
-    with pytest.raises(NotImitatedError):
-        dmp.open_loop()
+    np.testing.assert_array_equal(dmp.get_weights(), np.zeros(42))  # zero before imitate
+    _, Y = dmp.open_loop()  # a spring-damper: stays at start == goal
+    np.testing.assert_allclose(Y, np.tile(dmp.start_y, (len(Y), 1)), atol=1e-12)
     dmp.set_weights(np.arange(42.0))
     np.testing.assert_array_equal(dmp.get_weights(), np.arange(42.0))
     # compatibility views of the old library's two forcing terms

@@ -211,12 +211,18 @@ def test_weights_round_trip():
     np.testing.assert_array_equal(dmp.get_weights(), w)
 
 
-def test_use_before_imitation_is_a_clear_error():
-    dmp = DMP(2)
-    for call in (dmp.get_weights, dmp.open_loop, lambda: dmp.step(np.zeros(2), np.zeros(2)),
-                 lambda: dmp.weights_):
-        with pytest.raises(NotImitatedError, match="imitate"):
-            call()
+def test_new_dmp_is_a_spring_damper_towards_its_goal():
+    # zero weights before imitate (movement_primitives' default): the transformation system
+    # alone, tau^2 ydd = alpha (beta (g - y) - tau yd), critically damped for beta = alpha / 4
+    dmp = DMP(2, execution_time=1.0, dt=0.001).configure(start_y=[0.0, 1.0], goal_y=[1.0, -1.0])
+    np.testing.assert_array_equal(dmp.get_weights(), np.zeros(dmp.n_weights))
+    T, Y = dmp.open_loop(run_t=2.0)
+    # closed form of the critically damped system y(t) = g + (y0 - g)(1 + w t) e^{-w t}, w = 12.5
+    w = 12.5
+    exact = np.array([1.0, -1.0]) + np.array([-1.0, 2.0]) * ((1 + w * T) * np.exp(-w * T))[:, None]
+    assert np.abs(Y - exact).max() < 1e-5  # RK4 at dt = 1 ms: measured 2e-8
+    y, yd = dmp.reset().step(np.zeros(2), np.zeros(2))
+    assert np.all(np.isfinite(y))
     assert issubclass(NotImitatedError, ValueError)
 
 

@@ -5,7 +5,6 @@ import inspect
 import numpy as np
 import pytest
 
-from mp_gym.errors import NotImitatedError
 from mp_gym.policies import (
     DMP,
     CartesianDMP,
@@ -39,11 +38,11 @@ def test_method_names_and_arguments(cls):
 
 
 @pytest.mark.parametrize("cls", PRIMITIVES, ids=lambda c: c.__name__)
-def test_weights_are_learned_state(cls):
+def test_new_primitive_has_zero_weights(cls):
+    # movement_primitives' convention: before imitate the weights are zero (a spring-damper)
     fitted = _fitted(cls)
     fresh = cls(**fitted._constructor_args())
-    with pytest.raises(NotImitatedError):
-        fresh.get_weights()
+    np.testing.assert_array_equal(fresh.get_weights(), np.zeros(fitted.n_weights))
     w = fitted.get_weights()
     assert w.shape == (fitted.n_weights,)
     assert fresh.set_weights(w) is fresh

@@ -27,7 +27,7 @@ from mp_gym.policies._base import (
 from mp_gym.policies._canonical_system import canonical_system_alpha
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._persistence import Persistent
-from mp_gym.policies._time_grid import time_grid
+from mp_gym.policies._time_grid import check_time_grid, time_grid
 
 __all__ = ["KernelPrimitive"]
 
@@ -66,6 +66,7 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         super().__init__(n_dims, n_vel_dims)
         self._execution_time = check_positive(execution_time, "execution_time")
         self._dt, self.int_dt = check_dt_pair(dt, int_dt)
+        check_time_grid(self._execution_time, self._dt)
         self.p_gain = check_positive(p_gain, "p_gain", allow_zero=True)
         self.smooth_scaling = bool(smooth_scaling)
         self.alpha_y = check_gains(alpha_y, n_vel_dims, "alpha_y")
@@ -166,7 +167,9 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
 
     @execution_time_.setter
     def execution_time_(self, execution_time: float) -> None:
-        self._execution_time = check_positive(execution_time, "execution_time_")
+        execution_time = check_positive(execution_time, "execution_time_")
+        check_time_grid(execution_time, self._dt, "execution_time_")
+        self._execution_time = execution_time
         self.forcing_term.goal_t = self.forcing_term.start_t + self._execution_time
         self._meta_changed()
 
@@ -177,7 +180,9 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
 
     @dt_.setter
     def dt_(self, dt: float) -> None:
-        self._dt = check_positive(dt, "dt_")
+        dt = check_positive(dt, "dt_")
+        check_time_grid(self._execution_time, dt)
+        self._dt = dt
         self._kernel.dt = self._dt
 
     @property

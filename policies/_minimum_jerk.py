@@ -10,6 +10,7 @@ import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.policies._base import PointToPointMovement
+from mp_gym.policies._time_grid import check_time_grid
 from mp_gym.policies._persistence import Persistent, register_persistent
 
 __all__ = ["MinimumJerkTrajectory", "generate_minimum_jerk"]
@@ -71,6 +72,7 @@ class MinimumJerkTrajectory(PointToPointMovement, Persistent):
         super().__init__(check_int(n_dims, "n_dims", minimum=1), n_dims)
         self.execution_time = check_positive(execution_time, "execution_time")
         self.dt = check_positive(dt, "dt")
+        check_time_grid(self.execution_time, self.dt)
         self.step_idx = 0
         self._trajectory: tuple[np.ndarray, np.ndarray] | None = None
 

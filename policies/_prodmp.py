@@ -318,11 +318,18 @@ class ProDMP(Persistent):
         self._require()
         return self.weight_mean_.copy()
 
-    def set_weights(self, weights: npt.ArrayLike) -> None:
-        """Set the mean parameters (the covariance is kept, or 0 if there is none)."""
+    def set_weights(self, weights: npt.ArrayLike) -> Self:
+        """Set the mean parameters (the covariance is kept, or 0 if there is none).
+
+        Returns
+        -------
+        self
+            As in the DMP family.
+        """
         w = check_vector(weights, "weights", self.n_weights)
         cov = self.weight_cov_ if hasattr(self, "weight_cov_") else np.zeros((len(w), len(w)))
         self.from_weight_distribution(w, cov)
+        return self
 
     def open_loop(self) -> tuple[np.ndarray, np.ndarray]:
         """Mean trajectory from the default start on ``arange(0, tau + dt/2, dt)``."""

@@ -310,6 +310,9 @@ class ProMP(Persistent):
         n_iter = check_int(n_iter, "n_iter", minimum=1)
         min_delta = check_real(min_delta, "min_delta")
         times, demos = split_demos(Ts, Ys, self.n_dims)
+        for k, T in enumerate(times):
+            if np.any(np.diff(np.asarray(T, dtype=np.float64)) <= 0.0):
+                raise ValueError(f"`Ts[{k}]` must be strictly increasing (as for DMP.imitate)")
         phases = [phase_of(T, f"Ts[{k}]") for k, T in enumerate(times)]
         grids: dict[bytes, tuple[np.ndarray, list[np.ndarray]]] = {}
         for s, Y in zip(phases, demos, strict=True):

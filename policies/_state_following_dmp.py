@@ -16,7 +16,7 @@ from mp_gym.policies._canonical_system import canonical_system_alpha, phase
 from mp_gym.policies._forcing_term import rbf_centers_and_widths
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
 from mp_gym.policies._persistence import Persistent, register_persistent
-from mp_gym.policies._time_grid import time_grid
+from mp_gym.policies._time_grid import check_time_grid, time_grid
 
 __all__ = ["StateFollowingDMP", "StateFollowingForcingTerm"]
 
@@ -117,6 +117,7 @@ class StateFollowingDMP(WeightsMixin, PointToPointMovement, Persistent):
         super().__init__(n_dims, n_dims)
         self.execution_time = check_positive(execution_time, "execution_time")
         self.dt_, self.int_dt = check_dt_pair(dt, int_dt)
+        check_time_grid(self.execution_time, self.dt_)
         self.n_viapoints = check_int(n_viapoints, "n_viapoints")
         self.alpha_y = check_gains(alpha_y, n_dims, "alpha_y")
         self.beta_y = check_gains(beta_y, n_dims, "beta_y")

@@ -6,7 +6,30 @@ import math
 
 import numpy as np
 
-__all__ = ["time_grid"]
+__all__ = ["MAX_TIME_SAMPLES", "check_time_grid", "time_grid"]
+
+#: Largest number of samples ``execution_time / dt`` (or ``run_t / dt``) a primitive accepts:
+#: 10 million samples of a 14-D pose are 1.1 GB, beyond any real movement.
+MAX_TIME_SAMPLES = 10_000_000
+
+
+def check_time_grid(duration: float, dt: float, what: str = "execution_time") -> None:
+    """Reject ``dt > duration`` and more than :data:`MAX_TIME_SAMPLES` samples.
+
+    Both checks run at construction, when ``dt_`` or ``execution_time_`` change, when a
+    primitive is loaded from a file (loading constructs it) and in ``open_loop``.
+
+    Raises
+    ------
+    ValueError
+        Naming both values.
+    """
+    if dt > duration:
+        raise ValueError(f"`dt` must not exceed `{what}`; got dt={dt}, {what}={duration}")
+    if duration / dt > MAX_TIME_SAMPLES:
+        raise ValueError(
+            f"`{what}` / `dt` must be <= {MAX_TIME_SAMPLES} samples; got {what}={duration}, "
+            f"dt={dt} ({duration / dt:.3g} samples)")
 
 
 def time_grid(run_t: float, dt: float, start_t: float = 0.0) -> np.ndarray:
@@ -31,6 +54,9 @@ def time_grid(run_t: float, dt: float, start_t: float = 0.0) -> np.ndarray:
     T : array, shape (n_steps,)
     """
     span = run_t - start_t
+    if span / dt > MAX_TIME_SAMPLES:
+        raise ValueError(f"`run_t` / `dt` must be <= {MAX_TIME_SAMPLES} samples; got "
+                         f"run_t={run_t}, dt={dt}")
     n_full = math.floor(span / dt + 1e-9)
     T = np.empty(n_full + 1)
     t = start_t

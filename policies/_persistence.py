@@ -112,6 +112,16 @@ class Persistent(abc.ABC):
     def _restore_state(self, state: dict[str, Any]) -> None:
         """Validate and set the learned values of :meth:`_state`."""
 
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        """Pickle, ``copy.copy``, ``copy.deepcopy`` and cloudpickle through :meth:`to_dict`.
+
+        The compiled kernels hold their state in C; this rebuilds the object with its
+        constructor (validated like a new one) and restores the learned state, so the copy is
+        independent and its rollouts are bit-identical. The stepwise state (``t``, the
+        current state) is not copied: a copy starts from ``reset()``.
+        """
+        return (from_dict, (self.to_dict(),))
+
     def to_dict(self) -> dict[str, Any]:
         """Plain, JSON-able dictionary with the constructor arguments and learned state."""
         name = type(self).__name__

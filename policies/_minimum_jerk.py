@@ -10,8 +10,9 @@ import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_int, check_positive
 from mp_gym.policies._base import PointToPointMovement
-from mp_gym.policies._time_grid import check_time_grid
 from mp_gym.policies._persistence import Persistent, register_persistent
+from mp_gym.policies._rotations import minimum_jerk
+from mp_gym.policies._time_grid import check_time_grid
 
 __all__ = ["MinimumJerkTrajectory", "generate_minimum_jerk"]
 
@@ -46,11 +47,11 @@ def generate_minimum_jerk(
     tau = check_positive(execution_time, "execution_time")
     dt = check_positive(dt, "dt")
     n_steps = math.floor(tau / dt + 1e-9) + 1
-    s = (np.arange(n_steps) * dt / tau)[:, np.newaxis]
+    s, ds, dds = minimum_jerk((np.arange(n_steps) * dt / tau)[:, np.newaxis])
     d = g - x0
-    X = x0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
-    Xd = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / tau
-    Xdd = d * (60 * s - 180 * s**2 + 120 * s**3) / tau**2
+    X = x0 + d * s
+    Xd = d * ds / tau
+    Xdd = d * dds / tau**2
     return X, Xd, Xdd
 
 

@@ -42,6 +42,7 @@ from mp_gym.errors import NotImitatedError
 
 from ._forcing_term import rbf_centers_and_widths
 from ._persistence import Persistent, register_persistent
+from ._rotations import minimum_jerk
 from ._promp_basis import (
     as_random_state,
     blockwise_variance,
@@ -361,7 +362,6 @@ class ProDMP(Persistent):
     @classmethod
     def _example(cls, rng: np.random.Generator) -> ProDMP:
         T = np.linspace(0.0, 1.0, 51)
-        s = T / T[-1]
-        shape = 10 * s**3 - 15 * s**4 + 6 * s**5
+        shape = minimum_jerk(T / T[-1])[0]
         Ys = shape[None, :, None] * rng.uniform(0.5, 1.0, (4, 1, 2))
         return cls(2, n_weights_per_dim=5, n_integration_steps=200).imitate(T, Ys)

@@ -29,8 +29,11 @@ from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._persistence import Persistent
 from mp_gym.policies._time_grid import check_time_grid, time_grid
 
-__all__ = ["KernelPrimitive"]
+__all__ = ["MAX_STATE_MAGNITUDE", "KernelPrimitive"]
 
+#: ``open_loop`` and ``open_loop_batch`` raise :class:`NonFiniteStateError` when a position or
+#: velocity leaves this magnitude (e.g. weights of 1e300); ``step`` checks only for NaN/inf.
+MAX_STATE_MAGNITUDE = 1e12
 _GOAL_PHASE = 0.01  # z(tau): the phase has decayed to 1 % at the end of the movement
 _OVERLAP = 0.8
 _META_NAMES = ("start_y", "start_yd", "start_ydd", "goal_y", "goal_yd", "goal_ydd")
@@ -268,6 +271,11 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         Yd[0] = self._start_yd
         if self._kernel.open_loop(T, Y, Yd, integrator, coupling_term):
             self._raise_non_finite("open_loop")
+        peak = max(float(np.abs(Y).max()), float(np.abs(Yd).max()))
+        if peak > MAX_STATE_MAGNITUDE:
+            raise NonFiniteStateError(
+                f"{type(self).__name__}.open_loop: the state reached |{peak:.3g}|, beyond the "
+                f"bound MAX_STATE_MAGNITUDE = {MAX_STATE_MAGNITUDE:g}; check the weights and gains")
         return (T, Y, Yd) if return_velocities else (T, Y)
 
     def open_loop_batch(
@@ -343,8 +351,11 @@ class KernelPrimitive(WeightsMixin, PointToPointMovement, Persistent, abc.ABC):
         else:
             with ThreadPoolExecutor(len(chunks)) as pool:
                 failures = sum(pool.map(run, chunks))
+        if not failures and np.abs(Y).max() > MAX_STATE_MAGNITUDE:
+            failures = int((np.abs(Y).max(axis=(1, 2)) > MAX_STATE_MAGNITUDE).sum())
         if failures:
-            bad = np.flatnonzero(~np.isfinite(Y).all(axis=(1, 2)))
+            bad = np.flatnonzero(~(np.isfinite(Y) & (np.abs(Y) <= MAX_STATE_MAGNITUDE))
+                                 .all(axis=(1, 2)))
             raise NonFiniteStateError(
                 f"open_loop_batch: {failures} member(s) diverged (non-finite state): "
                 f"indices {bad.tolist()[:10]}")

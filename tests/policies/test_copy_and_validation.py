@@ -70,3 +70,16 @@ def test_promp_imitate_rejects_non_increasing_times():
 def test_weights_must_be_real_numbers(bad):
     with pytest.raises(ValueError, match="real numbers"):
         DMP(2).set_weights(bad)
+
+
+def test_a_rollout_beyond_the_magnitude_bound_raises():
+    from mp_gym.errors import NonFiniteStateError
+    from mp_gym.policies._kernel_primitive import MAX_STATE_MAGNITUDE
+
+    dmp = DMP(2).set_weights(np.full(20, 1e300))
+    with pytest.raises(NonFiniteStateError, match="MAX_STATE_MAGNITUDE"):
+        dmp.open_loop()
+    with pytest.raises(NonFiniteStateError):
+        dmp.open_loop_batch(np.full((2, 20), 1e300))
+    assert MAX_STATE_MAGNITUDE == 1e12
+    DMP(2).set_weights(np.full(20, 1e3)).open_loop()  # large but physical: fine

@@ -34,7 +34,7 @@ TASKS = ("mp_gym/PandaReach-v0", "mp_gym/DualPandaPanelRotate-v0", "mp_gym/Panda
 def refine(factory: EpisodeFactory, context: np.ndarray, budget: int, seed: int,
            theta0: np.ndarray | None = None) -> dict:
     """CMA-ES on one context; the best θ re-run once."""
-    env = factory._probe()
+    env = factory.probe()
     with SerialEvaluator(factory, theta_size=env.theta_size) as evaluator:
         res = optimize(evaluator, factory.space, context[None], budget=budget, seed=seed,
                        target_success=1.0, progress=False, theta0=theta0)
@@ -74,7 +74,7 @@ def main() -> None:
         contexts = [env.reset(seed=5000 + i)[0] for i in range(3)]
         for learn in (("weights", "goal", "duration"), ("goal", "duration")):
             factory = EpisodeFactory(reach, kwargs={"learn": learn})
-            probe = factory._probe()
+            probe = factory.probe()
             theta0 = np.zeros(probe.theta_size)
             theta0[-1] = np.log(args.broken_duration)
             for i, context in enumerate(contexts):

@@ -198,6 +198,22 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     def _sample_context(self) -> np.ndarray:
         """Draw a context vector from ``self.np_random``."""
 
+    def sample_context(self, rng: np.random.Generator | None = None) -> np.ndarray:
+        """A context of the task's distribution drawn with ``rng`` (default: the env's own
+        ``np_random``, as ``reset`` draws it); the env's state is left unchanged."""
+        if rng is None:
+            return np.array(self._sample_context(), dtype=float)
+        own = self._np_random
+        self._np_random = rng
+        try:
+            return np.array(self._sample_context(), dtype=float)
+        finally:
+            self._np_random = own
+
+    def success_tolerances(self) -> dict[str, float]:
+        """Terminal metric (``info`` key) -> tolerance of this env's success criterion."""
+        raise NotImplementedError(f"{type(self).__name__} does not state its success tolerances")
+
     @abc.abstractmethod
     def _success(self) -> bool:
         """Instantaneous success condition."""

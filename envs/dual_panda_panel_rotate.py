@@ -183,6 +183,11 @@ class DualPandaPanelRotate(MPGymEnv):
         goal = self.context[1] * self.context[2]
         self._err = (float(np.linalg.norm(centre - PANEL_CENTRE)), float(abs(angle - goal)))
 
+    def success_tolerances(self) -> dict[str, float]:
+        """Terminal metric -> tolerance of this env's success criterion."""
+        return {"angle_error": float(ANGLE_TOL), "position_error": CENTRE_TOL,
+                "peak_internal_force": float(self.grasps.limit)}
+
     def _success(self) -> bool:
         moved, angle_err = self._err
         return (not self._broken) and angle_err < ANGLE_TOL and moved < CENTRE_TOL

@@ -156,6 +156,10 @@ class PandaBoxPush(MPGymEnv):
             float(abs(wrap(yaw - self.context[2]))),
         )
 
+    def success_tolerances(self) -> dict[str, float]:
+        """Terminal metric -> tolerance of this env's success criterion."""
+        return {"position_error": POS_TOL, "angle_error": YAW_TOL}
+
     def _success(self) -> bool:
         pos_err, yaw_err = self._err
         return pos_err < POS_TOL and yaw_err < YAW_TOL

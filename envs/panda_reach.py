@@ -138,6 +138,11 @@ class PandaReach(MPGymEnv):
         self._errors = (distance, angle, speed)
 
     # ------------------------------------------------------------------ success and reward
+    def success_tolerances(self) -> dict[str, float]:
+        """Terminal metric -> tolerance of this env's success criterion."""
+        return {"position_error": self.position_tolerance, "angle_error": self.angle_tolerance,
+                "tcp_speed": self.speed_tolerance}
+
     def _success(self) -> bool:
         distance, angle, speed = self._errors
         return (

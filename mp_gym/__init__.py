@@ -8,10 +8,12 @@ The package has three pillars:
 - this package: the glue (episodic environments, fit-then-optimize pipelines, the ``mp-gym``
   command).
 
-Importing :mod:`mp_gym` has no side effect beyond registering the Gymnasium environment ids.
+Importing :mod:`mp_gym` imports neither gymnasium nor mujoco; its one side effect is that the
+Gymnasium ids (``mp_gym/PandaReach-v0``, ...) are registered, at once if gymnasium is already
+imported, else when it is (see :mod:`mp_gym._registration`).
 """
 
-from mp_gym import _registration  # noqa: F401  (registers the Gymnasium ids)
+from mp_gym import _registration
 from mp_gym._version import __version__
 from mp_gym.errors import (
     MPGymError,
@@ -30,6 +32,8 @@ __all__ = [
     "__version__",
     "make_episodic",
 ]
+
+_registration.install()
 
 
 def __getattr__(name: str) -> object:

@@ -7,7 +7,11 @@ functions here tie the two to the evaluators, seeded held-out contexts and resul
 - :func:`held_out_contexts`: the contexts of ``reset(seed=s)`` for a range of seeds;
 - :func:`evaluate`: success rate and returns of one θ over held-out contexts;
 - :func:`refine`: CMA-ES on one context (per-context refinement) or on contexts sampled per
-  generation (one contextual policy), with checkpoints, a results JSON and a learning curve.
+  generation (one contextual policy), with checkpoints, a results JSON and a learning curve;
+  :func:`refine_spec` runs a :class:`~mp_gym.specs.RunSpec` and writes its ``config.yaml``.
+
+Task knowledge (demonstration files, primitive defaults) comes from the task specs
+(:func:`mp_gym.specs.task_spec`).
 """
 
 from __future__ import annotations
@@ -20,9 +24,10 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_choice, check_int
+from mp_gym.specs import RunSpec, task_spec
 
 __all__ = ["HELD_OUT_SEED", "EvaluationReport", "FitReport", "evaluate", "fit",
-           "held_out_contexts", "make_evaluator", "refine"]
+           "held_out_contexts", "make_evaluator", "refine", "refine_spec", "run_spec_of"]
 
 #: First seed of the held-out contexts (training samples use the generator of ``refine``).
 HELD_OUT_SEED = 10_000
@@ -71,13 +76,6 @@ class FitReport(NamedTuple):
     max_rotation_error_rad: float
 
 
-_DEMO_FILES = {"mp_gym/PandaReach-v0": "panda_reach.npz",
-               "mp_gym/PandaBoxPush-v0": "panda_box_push.npz",
-               "mp_gym/DualPandaPanelRotate-v0": "dual_panda_panel_rotate.npz"}
-#: Basis functions per dimension by default (the 14 s box push needs many more).
-_DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60}
-
-
 def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = None,
         output: str | os.PathLike[str] | None = None) -> FitReport:
     """Imitate one shipped demonstration of a task with its natural primitive.
@@ -93,9 +91,12 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
     """
     from mp_gym.assets import asset_path
     from mp_gym.policies import CartesianDMP, DualCartesianDMP, write_json
+    from mp_gym.policies._rotations import quaternion_angle
+    from mp_gym.specs import TASKS
 
-    check_choice(env_id, "env_id", tuple(_DEMO_FILES))
-    with np.load(asset_path("demos", _DEMO_FILES[env_id]), allow_pickle=False) as data:
+    check_choice(env_id, "env_id", tuple(spec.env_id for spec in TASKS.values()))
+    task = task_spec(env_id)
+    with np.load(asset_path("demos", task.demo_file), allow_pickle=False) as data:
         T, Y, contexts = data["T"], data["Y"], data["contexts"]
         index = data["context_index"]
     demo_index = check_int(demo_index, "demo_index", minimum=0)
@@ -104,7 +105,7 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
                          f"{env_id}); got {demo_index}")
     demo = Y[demo_index].reshape(Y.shape[1], -1)
     if n_weights_per_dim is None:
-        n_weights_per_dim = _DEFAULT_WEIGHTS.get(env_id, 10)
+        n_weights_per_dim = task.n_weights_per_dim
     cls = DualCartesianDMP if demo.shape[1] == 14 else CartesianDMP
     dmp = cls(execution_time=float(T[-1] - T[0]), dt=float(T[1] - T[0]),
               n_weights_per_dim=n_weights_per_dim).imitate(T - T[0], demo)
@@ -113,8 +114,7 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
     pos = [slice(7 * a, 7 * a + 3) for a in range(demo.shape[1] // 7)]
     rot = [slice(7 * a + 3, 7 * a + 7) for a in range(demo.shape[1] // 7)]
     pos_err = max(float(np.abs(R[:n, p] - demo[:n, p]).max()) for p in pos)
-    rot_err = max(float((2.0 * np.arccos(np.abs(np.sum(R[:n, q] * demo[:n, q], axis=1))
-                                         .clip(max=1.0))).max()) for q in rot)
+    rot_err = max(float(quaternion_angle(R[:n, q], demo[:n, q]).max()) for q in rot)
     if output is not None:
         write_json(output, dmp)
     return FitReport(dmp, demo_index, contexts[index[demo_index]], pos_err, rot_err)
@@ -122,14 +122,14 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
 
 def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...],
              objective: str = "return", env_kwargs: dict[str, Any] | None = None) -> Any:
-    from mp_gym.episodic import EpisodeFactory
+    from mp_gym.episodic import EpisodicFactory
 
     kwargs: dict[str, Any] = {"mode": mode, "learn": tuple(learn)}
     if objective != "return":
         kwargs["objective"] = objective
     if env_kwargs:
         kwargs["env_kwargs"] = dict(env_kwargs)
-    return EpisodeFactory(env_id, primitive, kwargs)
+    return EpisodicFactory(env_id, primitive, kwargs)
 
 
 def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None) -> Any:
@@ -137,7 +137,7 @@ def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | Non
 
     Parameters
     ----------
-    factory : EpisodeFactory
+    factory : EpisodicFactory
     evaluator : {"serial", "pool"}
         ``"pool"``: a process pool, one environment per worker built once.
     n_workers : int, optional
@@ -169,15 +169,17 @@ def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OU
 
     n_contexts = check_int(n_contexts, "n_contexts", minimum=1)
     env = make_episodic(env_id, primitive, env_kwargs=dict(env_kwargs or {}))
-    seeds = first_seed + np.arange(n_contexts)
-    contexts = np.array([env.reset(seed=int(s))[0] for s in seeds])
-    env.close()
+    try:
+        seeds = first_seed + np.arange(n_contexts)
+        contexts = np.array([env.reset(seed=int(s))[0] for s in seeds])
+    finally:
+        env.close()
     return contexts, seeds
 
 
 def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str | None = None,
-             mode: str = "per_context", learn: tuple[str, ...] = ("weights", "goal", "duration"),
-             n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
+             mode: str = "contextual",
+             learn: tuple[str, ...] = ("weights", "goal", "duration"), n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
              n_workers: int | None = None, contexts: npt.ArrayLike | None = None,
              env_kwargs: dict[str, Any] | None = None) -> EvaluationReport:
     """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
@@ -187,9 +189,10 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
     every context or one per context (n_contexts, theta_size), e.g. a contextual policy's.
     ``env_kwargs`` go to the step-based task (e.g. ``{"episode_duration": 2.0}``).
 
-    In ``per_context`` mode θ = 0 means "the imitation of each context's demonstration"; a
-    non-zero θ is applied on top of each context's own imitation. In ``contextual`` mode one
-    θ is the shared policy whose goal (and coupling) follow the context.
+    In ``contextual`` mode (default, the held-out protocol) one θ is the shared policy whose
+    start and goal (and coupling) follow the context. In ``oracle`` mode θ = 0 means "the
+    imitation of the demonstrator run on each test context itself" (an upper bound, not a
+    held-out result); a non-zero θ is applied on top of each context's own imitation.
     """
     factory = _factory(env_id, primitive, mode, learn, env_kwargs=env_kwargs)
     if contexts is None:
@@ -216,7 +219,7 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
                             successes, contexts, seeds)
 
 
-def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_context",
+def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual",
            learn: tuple[str, ...] = ("weights", "goal", "duration"),
            context: npt.ArrayLike | None = None, n_contexts: int = 4, budget: int = 300,
            seed: int = 0, target_success: float | None = 1.0, sigma0: float = 0.2,
@@ -231,7 +234,7 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     env_id : str
         Task id, e.g. ``"mp_gym/PandaReach-v0"``.
     primitive, mode, learn
-        As for :func:`mp_gym.make_episodic`.
+        As for :func:`mp_gym.make_episodic` (mode ``"contextual"`` by default).
     context : array-like, shape (context_size,), optional
         Refine on this one context (per-context refinement). Without it, every candidate is
         scored on ``n_contexts`` contexts sampled per generation (one contextual policy).
@@ -243,8 +246,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         CMA-ES step size in half-widths of the θ bounds (``search_scale="uniform"``), else
         only the reference of the reported step size.
     search_scale : {"task", "uniform"}
-        ``"task"``: initial standard deviations per θ entry from the task's success
-        tolerances (``EpisodicMPEnv.search_stdevs``: goal offsets about a fifth of the
+        ``"task"``: initial standard deviations per θ entry from the task's search scales
+        (``EpisodicMPEnv.search_stdevs``: goal offsets about a fifth of the success
         tolerance, weights at most as much as moves the path by that); ``"uniform"``:
         ``sigma0`` half-widths everywhere (±2 cm on a 0.1 m goal bound: too coarse for a
         1 cm tolerance).
@@ -253,8 +256,9 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         terminal errors over their tolerances, see ``mp_gym._episodic._search``) or the
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
-        Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
-        checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
+        Writes ``config.yaml`` (the run spec, unless ``context`` is given), ``results.json``,
+        ``learning_curve.png`` and ``checkpoint.pkl`` there (the checkpoint every 5
+        generations); ``resume=True`` continues from the checkpoint.
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
         demonstrated speed misses).
@@ -263,33 +267,86 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     -------
     OptimizeResult
     """
+    spec = RunSpec(env_id, primitive=primitive, mode=mode, learn=tuple(learn),
+                   objective=objective, env_kwargs=dict(env_kwargs or {}), seed=seed,
+                   budget=budget, contexts_per_candidate=n_contexts, sigma0=sigma0,
+                   target_success=target_success, search_scale=search_scale)
+    return refine_spec(spec, context=context, output_dir=output_dir, resume=resume,
+                       evaluator=evaluator, n_workers=n_workers, progress=progress)
+
+
+def refine_spec(spec: RunSpec, *, context: npt.ArrayLike | None = None,
+                output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
+                evaluator: str = "serial", n_workers: int | None = None,
+                progress: bool | None = None) -> Any:
+    """Run the CMA-ES refinement a :class:`~mp_gym.specs.RunSpec` describes (see
+    :func:`refine`); ``context`` (instead of the spec's ``context_seed``) refines on that
+    one context. The output folder gets the spec's ``config.yaml``; ``results.json`` holds
+    its :attr:`~mp_gym.specs.RunSpec.run_id` as ``config.task_id``. Every env built here is
+    closed before it returns.
+    """
+    import json
+
     from mp_gym.optimize import optimize
 
-    check_choice(search_scale, "search_scale", SEARCH_SCALES)
-    factory = _factory(env_id, primitive, mode, learn, objective, env_kwargs)
-    probe = factory.make_env()
-    if context is not None:
-        contexts: Any = probe.check_contexts(np.atleast_2d(check_array(context, "context",
-                                                                       (None,))))
-        per_candidate = None
-    else:
-        def contexts(rng: np.random.Generator, n: int) -> np.ndarray:
-            return np.array([probe.reset(seed=int(s))[0]
-                             for s in rng.integers(0, HELD_OUT_SEED, size=n)])
-        per_candidate = check_int(n_contexts, "n_contexts", minimum=1)
-    paths: dict[str, Path | None] = {"checkpoint_path": None, "results_path": None,
-                                     "plot_path": None}
-    if output_dir is not None:
-        out = Path(output_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        paths = {"checkpoint_path": out / "checkpoint.pkl", "results_path": out / "results.json",
-                 "plot_path": out / "learning_curve.png"}
-    task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}|{probe.objective}"
-    if env_kwargs:
-        task_id += f"|{sorted(env_kwargs.items())}"
-    stdevs = probe.search_stdevs if search_scale == "task" else None
-    with make_evaluator(factory, evaluator, n_workers) as runner:
-        return optimize(runner, factory.space, contexts, budget=budget, n_contexts=per_candidate,
-                        sigma0=sigma0, theta_stdevs=stdevs, seed=seed,
-                        target_success=target_success, task_id=task_id, resume=resume,
-                        progress=progress, **paths)
+    if not isinstance(spec, RunSpec) or spec.method != "cmaes":
+        raise ValueError(f"`spec` must be a RunSpec of method 'cmaes'; got {spec!r}")
+    check_choice(evaluator, "evaluator", EVALUATORS)
+    if spec.context_seed is not None:
+        if context is not None:
+            raise ValueError("give the run spec's `context_seed` or `context`, not both")
+        context = held_out_contexts(spec.env_id, 1, first_seed=spec.context_seed,
+                                    primitive=spec.primitive,
+                                    env_kwargs=dict(spec.env_kwargs))[0][0]
+    factory = _factory(spec.env_id, spec.primitive, spec.mode, spec.learn, spec.objective,
+                       dict(spec.env_kwargs))
+    try:
+        probe = factory.probe()
+        task_id = spec.run_id
+        if context is not None:
+            contexts: Any = probe.check_contexts(np.atleast_2d(check_array(context, "context",
+                                                                           (None,))))
+            per_candidate = None
+            if spec.context_seed is None:  # a context the spec does not name: part of the id
+                task_id = json.dumps({**spec.identity(), "context": contexts[0].tolist()},
+                                     sort_keys=True, separators=(",", ":"))
+        else:
+            def contexts(rng: np.random.Generator, n: int) -> np.ndarray:
+                return np.array([probe.reset(seed=int(s))[0]
+                                 for s in rng.integers(0, HELD_OUT_SEED, size=n)])
+            per_candidate = spec.contexts_per_candidate
+        paths: dict[str, Path | None] = {"checkpoint_path": None, "results_path": None,
+                                         "plot_path": None}
+        if output_dir is not None:
+            out = Path(output_dir)
+            out.mkdir(parents=True, exist_ok=True)
+            paths = {"checkpoint_path": out / "checkpoint.pkl",
+                     "results_path": out / "results.json",
+                     "plot_path": out / "learning_curve.png"}
+        stdevs = probe.search_stdevs if spec.search_scale == "task" else None
+        with make_evaluator(factory, evaluator, n_workers) as runner:
+            result = optimize(runner, factory.space, contexts, budget=spec.budget,
+                              n_contexts=per_candidate, sigma0=spec.sigma0,
+                              theta_stdevs=stdevs, seed=spec.seed,
+                              target_success=spec.target_success, task_id=task_id,
+                              resume=resume, progress=progress, **paths)
+        if output_dir is not None and task_id == spec.run_id:
+            spec.write(Path(output_dir) / "config.yaml")  # the run is complete: reproducible
+        return result
+    finally:
+        factory.close()
+
+
+def run_spec_of(results: dict[str, Any], *, source: str = "results.json") -> RunSpec:
+    """The :class:`~mp_gym.specs.RunSpec` of an optimisation's ``results.json`` document
+    (its ``config.task_id``, with the ``budget`` and ``target_success`` of the run);
+    ``ValueError`` naming ``source`` for anything else."""
+    config = results.get("config") if isinstance(results, dict) else None
+    if not isinstance(config, dict):
+        raise ValueError(f"{source} has no `config` mapping")
+    spec = RunSpec.from_run_id(config.get("task_id"), source=f"{source} config.task_id")
+    extra = {k: config[k] for k in ("budget", "target_success") if k in config}
+    try:
+        return RunSpec.from_json({**spec.to_json(), **extra}, source=source)
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from collections.abc import Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
+from mp_gym import _registration
 from mp_gym._checks import check_array, check_choice, check_int
 from mp_gym._episodic._rollout import (
     EpisodeOutcome,
@@ -19,25 +19,19 @@ from mp_gym._episodic._rollout import (
     run_closed_loop,
     run_fast,
 )
+from mp_gym._episodic._primitives import ImitationTable, copy_primitive
 from mp_gym._episodic._search import OBJECTIVES, search_stdevs, success_objective
-from mp_gym._episodic._tasks import ADAPTERS, TaskAdapter
+from mp_gym._evaluators._base import Evaluation
+from mp_gym._specs._run import MODES, check_mode
+from mp_gym._specs._task import TaskAdapter, TaskSpec
+from mp_gym.policies._rotations import quaternion_angle
 
-__all__ = ["MODES", "PRIMITIVES", "EpisodeBatch", "EpisodicMPEnv"]
+__all__ = ["MODES", "PRIMITIVES", "EpisodicMPEnv"]
 
 PRIMITIVES = ("CartesianDMP", "DualCartesianDMP", "ProMP")
-MODES = ("per_context", "contextual")
 EXECUTIONS = ("fast", "closed_loop")
-_CACHE_SIZE = 512
-"""Imitated primitives kept per env (per-context mode), least recently used dropped."""
 _MAX_DELTA_POS = 10.0
 """Per-step target limit (m) of the inner env: never binds, so θ alone shapes the motion."""
-
-
-class EpisodeBatch(NamedTuple):
-    """Result of :meth:`EpisodicMPEnv.evaluate`: ``returns`` (n,) and one info per episode."""
-
-    returns: np.ndarray
-    infos: list[dict[str, Any]]
 
 
 class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -54,11 +48,14 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
       the goal, bound ± ``goal_bound``;
     - ``duration`` (1): log of the execution-time scale, within ``log(duration_bounds)``.
 
-    θ = 0 reproduces the imitated primitive for the current context: in ``mode="per_context"``
-    the primitive imitates the task's scripted demonstration for that context (cached); in
-    ``mode="contextual"`` one shared primitive, imitated at the task's reference context, gets
-    its start and goal (and, for the panel, the coupling's relative pose) from the context
-    (the panel imitates one reference per rotation direction; one θ drives both).
+    θ = 0 reproduces the imitated primitive for the current context: in ``mode="contextual"``
+    (default: the held-out protocol) one shared primitive, imitated at the task's reference
+    context, gets its start and goal (and, for the panel, the coupling's relative pose) from
+    the context (the panel imitates one reference per rotation direction; one θ drives both);
+    in ``mode="oracle"`` the primitive imitates the task's scripted demonstration *for that
+    context itself* (an upper bound: never report it as held out; formerly ``per_context``).
+    Each episode applies θ to a fresh copy of the imitated primitive, so θ → poses is a pure
+    function and nothing cached changes.
     θ outside the Box is **clipped** to it (``info["theta_clipped"]`` is then True); NaN, inf
     or a wrong length raise ``ValueError``.
 
@@ -71,6 +68,14 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     ``info`` holds ``is_success``, ``success_any``, the task metrics, the reward terms of the
     last step, ``theta_clipped`` and, with ``options``/``return_trajectory=True``, the
     ``trajectory`` (``T`` (n,), desired ``Y`` (n, n_arms, 7), measured ``tcp`` (n, n_arms, 7)).
+    ``step`` needs a ``reset`` before each episode (else ``gymnasium.error.ResetNeeded``).
+
+    Rendering: with ``render_mode="rgb_array"`` (e.g. ``gym.make(id, render_mode="rgb_array")``)
+    :meth:`render` returns the last episode's final frame; :meth:`render_episode` returns every
+    frame of one episode, for a GIF::
+
+        frames, fps, info = env.render_episode(theta, context)
+        mp_gym._video.write_video("episode.gif", frames, fps)
 
     Execution: ``"fast"`` (default) is the open-loop fast path (the primitive does not read
     the measured state, so the whole trajectory and the joint references are computed first and
@@ -90,7 +95,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         from the panel width, for DualPandaPanelRotate; CartesianDMP imitating the executed
         demonstration for PandaBoxPush).
     learn : sequence of {"weights", "goal", "duration"}
-    mode : {"per_context", "contextual"}
+    mode : {"contextual", "oracle"}
     reward_variant : {"dense", "temporal_sparse", "sparse"}
     objective : {"return", "success"}
         The episode's reward: the task's episode return, or the success-aligned objective
@@ -103,35 +108,45 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     duration_bounds : (float, float)
     env_kwargs : dict, optional
         More options of the step-based task (e.g. ``episode_duration``).
+    render_mode : {None, "rgb_array"}
+        Passed to the step-based task (``width``, ``height``, ``camera`` go in ``env_kwargs``).
     n_threads : int
         Threads of :meth:`evaluate`: each runs its own copy of the env (built on first use)
         on a contiguous share of the episodes; the physics and the controller release the
         GIL, so on several cores the episodes overlap. Results do not depend on it.
     """
 
-    metadata = {"render_modes": []}  # noqa: RUF012
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012
 
     def __init__(self, task: str = "PandaReach", primitive: str | None = None, *,
                  learn: Sequence[str] = ("weights", "goal", "duration"),
-                 mode: str = "per_context", reward_variant: str = "dense",
+                 mode: str = "contextual", reward_variant: str = "dense",
                  objective: str = "return", execution: str = "fast",
                  n_weights_per_dim: int | None = None,
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0),
-                 env_kwargs: dict[str, Any] | None = None, n_threads: int = 1) -> None:
-        self._init_args = {k: v for k, v in locals().items() if k not in ("self", "n_threads")}
+                 env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None,
+                 n_threads: int = 1) -> None:
+        from mp_gym.specs import TASKS
+
+        self._init_args = {k: v for k, v in locals().items()
+                           if k not in ("self", "n_threads", "render_mode", "TASKS")}
         self.n_threads = check_int(n_threads, "n_threads", minimum=1)
         self._workers: list[EpisodicMPEnv] = []
-        check_choice(task, "task", tuple(ADAPTERS))
-        self.adapter: TaskAdapter = ADAPTERS[task]()
+        check_choice(task, "task", tuple(TASKS))
+        self.spec_task: TaskSpec = TASKS[task]
+        self.adapter: TaskAdapter = self.spec_task.adapter()
         self.task = task
-        primitive = self.adapter.primitives[0] if primitive is None else primitive
-        self.primitive_name = check_choice(primitive, "primitive", self.adapter.primitives)
-        self.mode = check_choice(mode, "mode", MODES)
+        primitive = self.spec_task.default_primitive if primitive is None else primitive
+        self.primitive_name = check_choice(primitive, "primitive", self.spec_task.primitives)
+        self.mode = check_mode(mode)
         self.objective = check_choice(objective, "objective", OBJECTIVES)
         self.execution = check_choice(execution, "execution", EXECUTIONS)
+        if render_mode is not None:
+            check_choice(render_mode, "render_mode", tuple(self.metadata["render_modes"]))
+        self.render_mode = render_mode
         if n_weights_per_dim is None:
-            n_weights_per_dim = self.adapter.n_weights_per_dim
+            n_weights_per_dim = self.spec_task.n_weights_per_dim
         self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
         self.learn = tuple(learn)
         self._space_kwargs = {"weight_bound": weight_bound, "goal_bound": goal_bound,
@@ -139,76 +154,39 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         kwargs = {"reward_variant": reward_variant, **(env_kwargs or {})}
         kwargs.update(action_mode="absolute", max_delta_pos=_MAX_DELTA_POS,
                       max_delta_rot=math.pi)
-        self.env = gym.make(self.adapter.env_id, **kwargs).unwrapped
+        if render_mode is not None:
+            kwargs["render_mode"] = render_mode
+        _registration.register_environments()
+        self.env = gym.make(self.spec_task.env_id, **kwargs).unwrapped
+        self.metadata = {**self.metadata, "render_fps": self.env.metadata.get("render_fps", 50)}
         self.reward_variant = self.env.reward_variant
+        self.success_tolerances = self.spec_task.success_tolerances(self.env)
+        """Terminal metric -> tolerance of the built task's success criterion (read from it)."""
         self.context_low = np.asarray(self.env.context_low, dtype=float)
         self.context_high = np.asarray(self.env.context_high, dtype=float)
         self.observation_space = spaces.Box(self.context_low, self.context_high,
                                             dtype=np.float64)
-        self._cache: OrderedDict[bytes, tuple[Any, Any, Any, Any]] = OrderedDict()
-        self._shared: dict[bytes, tuple[Any, Any]] = {}  # contextual: reference -> primitive
-        _, space, _ = self._primitive_for(self.adapter.reference_context(self.env))
+        self.imitations = ImitationTable(self.adapter, self.env, self.primitive_name,
+                                         self.mode, self.learn, self.n_weights_per_dim,
+                                         self._space_kwargs)
+        _, space, _ = self.imitations.entry(self.adapter.reference_context(self.env))
         self.theta_size = space.size
         self.theta_names = list(space.names)
         self.action_space = spaces.Box(space.lower.copy(), space.upper.copy(),
                                        dtype=np.float64)
         self._times = np.arange(self.env.episode_steps + 1) * self.env.dt
         self.context = self.adapter.reference_context(self.env)
-
-    # ------------------------------------------------------------------ primitives
-    def _imitate(self, context: np.ndarray, demo: tuple[np.ndarray, np.ndarray] | None = None
-                 ) -> Any:
-        from mp_gym import policies
-
-        T, Y = self.adapter.demonstration(self.env, context) if demo is None else demo
-        if self.primitive_name == "ProMP":
-            from mp_gym._episodic._promp_pose import PoseProMP as cls
-        else:
-            cls = getattr(policies, self.primitive_name)
-        dmp = cls(execution_time=float(T[-1]), dt=self.env.dt,
-                  n_weights_per_dim=self.n_weights_per_dim)
-        return dmp.imitate(T, Y)
-
-    def _primitive_for(self, context: np.ndarray) -> tuple[Any, Any, Any]:
-        """(primitive, parameter space, coupling) whose θ = 0 is the imitation at ``context``."""
-        key = np.asarray(context, dtype=float).tobytes()
-        hit = self._cache.get(key)
-        if hit is not None:
-            self._cache.move_to_end(key)
-            primitive, space, coupling, start = hit
-            if start is not None:  # a shared primitive: its start follows the context
-                primitive.configure(start_y=start)
-            return primitive, space, coupling
-        start = None
-        moved = None if self.mode == "per_context" else \
-            self.adapter.contextual_demonstration(self.env, context)
-        if self.mode == "per_context" or moved is not None:
-            primitive = self._imitate(context, moved)
-        else:
-            reference = self.adapter.contextual_reference(self.env, context)
-            shared = self._shared.get(reference.tobytes())
-            if shared is None:
-                imitated = self._imitate(reference)
-                shared = (imitated, imitated.parameter_space(self.learn, **self._space_kwargs))
-                self._shared[reference.tobytes()] = shared
-            primitive, shared_space = shared
-            shared_space.apply(primitive, np.zeros(shared_space.size))
-            start = self.adapter.start(self.env, context)
-            primitive.configure(start_y=start, goal_y=self.adapter.goal(self.env, context))
-        space = primitive.parameter_space(self.learn, **self._space_kwargs)
-        coupling = self.adapter.coupling(self.env, context)
-        self._cache[key] = (primitive, space, coupling, start)
-        if len(self._cache) > _CACHE_SIZE:
-            self._cache.popitem(last=False)
-        return primitive, space, coupling
+        self._return_trajectory = False
+        self._needs_reset = True
+        self._episode_ran = False
 
     @property
     def search_stdevs(self) -> np.ndarray:
         """Initial CMA-ES standard deviations (theta_size,) in θ units from the task's
-        success tolerances (:func:`~mp_gym._episodic._search.search_stdevs`)."""
+        search scales (:func:`~mp_gym._episodic._search.search_stdevs`)."""
         context = self.adapter.reference_context(self.env)
-        _, space, _ = self._primitive_for(context)
-        stdevs = search_stdevs(space, self.adapter.search_scales)
+        _, space, _ = self.imitations.entry(context)
+        stdevs = search_stdevs(space, self.spec_task.search_scales)
         if "weights" in space.slices:
             stdevs[space.slices["weights"]] = np.minimum(
                 stdevs[space.slices["weights"]], self._weight_stdev_cap(space, context))
@@ -222,25 +200,22 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         """
         from mp_gym._episodic._search import DEFAULT_SEARCH_SCALES
 
-        scales = {**DEFAULT_SEARCH_SCALES, **self.adapter.search_scales}
+        scales = {**DEFAULT_SEARCH_SCALES, **self.spec_task.search_scales}
         base = self._poses(np.zeros(space.size), context)
         index = space.slices["weights"]
         probe = 1e-4  # θ units: small, so the response is about linear in the weights
         theta = np.zeros(space.size)
         theta[index] = probe * np.random.default_rng(0).standard_normal(index.stop - index.start)
         moved = self._poses(theta, context)
-        self._poses(np.zeros(space.size), context)  # leave the primitive at θ = 0
         position = np.linalg.norm(moved[..., :3] - base[..., :3], axis=-1).max()
-        dot = np.abs(np.sum(moved[..., 3:] * base[..., 3:], axis=-1)).clip(max=1.0)
-        angle = (2.0 * np.arccos(dot)).max()
+        angle = quaternion_angle(moved[..., 3:], base[..., 3:]).max()
         worst = max(position / scales["goal_position"], angle / scales["goal_rotation"])
         return probe / worst if worst > 0 else float("inf")
 
     def imitated_primitive(self, context: npt.ArrayLike) -> Any:
-        """The primitive that θ = 0 stands for at ``context`` (configured with θ = 0)."""
-        context = self.check_context(context)
-        primitive, space, _ = self._primitive_for(context)
-        return space.apply(primitive, np.zeros(space.size))
+        """A copy of the primitive that θ = 0 stands for at ``context`` (yours to change)."""
+        primitive, _, _ = self.imitations.entry(self.check_context(context))
+        return copy_primitive(primitive)
 
     def pose_trajectory(self, theta: npt.ArrayLike, context: npt.ArrayLike) -> np.ndarray:
         """Desired TCP poses (n_steps + 1, n_arms, 7) of θ at ``context``, one per control step."""
@@ -248,14 +223,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._poses(theta, self.check_context(context))
 
     def _poses(self, theta: np.ndarray, context: np.ndarray) -> np.ndarray:
-        primitive, space, coupling = self._primitive_for(context)
-        space.apply(primitive, theta)
-        run_t = float(self._times[-1])
-        _, Y = primitive.open_loop(run_t=run_t, coupling_term=coupling)
-        n = self._times.size
-        if Y.shape[0] < n:  # the time grid may end one sample early
-            Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])
-        return Y[:n].reshape(n, self.env.n_arms, 7)
+        return self.imitations.poses(theta, context, self._times)
 
     # ------------------------------------------------------------------ checks
     def _check_theta(self, theta: npt.ArrayLike) -> tuple[np.ndarray, bool]:
@@ -296,7 +264,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         poses = self._poses(theta, context)
         env = self.env
         env.reset(options={"context": context})
-        actions = poses_to_actions(env, poses, self.adapter.gripper)
+        actions = poses_to_actions(env, poses, self.spec_task.gripper)
         runner = run_fast if execution == "fast" else run_closed_loop
         outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}
@@ -305,7 +273,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         episode_return = float(outcome.episode_return)
         if self.objective == "success":
             info["episode_return"] = episode_return
-            episode_return = success_objective(info, self.adapter.success_tolerances)
+            episode_return = success_objective(info, self.success_tolerances)
         if return_trajectory:
             n = outcome.tcp.shape[0]
             info["trajectory"] = {"T": self._times[:n].copy(), "Y": poses[:n].copy(),
@@ -313,7 +281,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         return episode_return, info
 
     def evaluate(self, thetas: npt.ArrayLike, contexts: npt.ArrayLike,
-                 seeds: npt.ArrayLike | None = None) -> EpisodeBatch:
+                 seeds: npt.ArrayLike | None = None) -> Evaluation:
         """Episodes of many θ (n, theta_size) at ``contexts`` (n, context_size).
 
         ``seeds`` (n,) are accepted for the evaluator interface; the episodes are deterministic
@@ -328,7 +296,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         n_threads = min(self.n_threads, thetas.shape[0])
         if n_threads <= 1:
             results = [self.run_episode(t, c) for t, c in zip(thetas, contexts, strict=True)]
-            return EpisodeBatch(np.array([r for r, _ in results]), [i for _, i in results])
+            return Evaluation(np.array([r for r, _ in results]), [i for _, i in results])
         from concurrent.futures import ThreadPoolExecutor
 
         while len(self._workers) < n_threads - 1:
@@ -341,28 +309,60 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
 
         with ThreadPoolExecutor(n_threads) as pool:
             results = [r for part in pool.map(run, range(n_threads)) for r in part]
-        return EpisodeBatch(np.array([r for r, _ in results]), [i for _, i in results])
+        return Evaluation(np.array([r for r, _ in results]), [i for _, i in results])
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Sample a context (or take ``options["context"]``); the observation is the context."""
+        """Sample a context with the task's distribution (or take ``options["context"]``);
+        the observation is the context. ``options["return_trajectory"]`` adds the trajectory
+        to the next ``step``'s info."""
         super().reset(seed=seed)
         options = options or {}
         if options.get("context") is not None:
             self.context = self.check_context(options["context"])
         else:
-            self.env.np_random = self.np_random  # the task's own context distribution
-            self.context = np.array(self.env._sample_context(), dtype=float)
+            self.context = self.env.sample_context(self.np_random)
         self._return_trajectory = bool(options.get("return_trajectory", False))
+        self._needs_reset = False
         return self.context.copy(), {"context": self.context.copy()}
 
     def step(self, action: npt.ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """Run the episode of θ = ``action`` at the current context."""
+        """Run the episode of θ = ``action`` at the current context (one step per reset)."""
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before step(): one step is one episode")
         ret, info = self.run_episode(action, self.context,
-                                     return_trajectory=getattr(self, "_return_trajectory",
-                                                               False))
+                                     return_trajectory=self._return_trajectory)
+        self._needs_reset = True
+        self._episode_ran = True
         return self.context.copy(), ret, True, False, info
+
+    def render(self) -> np.ndarray | None:
+        """The final frame of the last episode (``render_mode="rgb_array"``; before the first
+        episode: the task at the current context)."""
+        if self.render_mode is None:
+            return None
+        if not self._episode_ran:
+            self.env.reset(options={"context": self.context})
+        return self.env.render()
+
+    def render_episode(self, theta: npt.ArrayLike, context: npt.ArrayLike | None = None, *,
+                       every: int = 2) -> tuple[list[np.ndarray], float, dict[str, Any]]:
+        """Frames of one episode of θ (at ``context``, default the current one), run closed
+        loop, every ``every``-th control step: ``(frames, fps, info)`` for
+        ``mp_gym._video.write_video(path, frames, fps)`` (a GIF or MP4)."""
+        from mp_gym._video import FrameRecorder
+
+        if self.render_mode != "rgb_array":
+            raise ValueError(f"render_episode needs render_mode='rgb_array'; got "
+                             f"{self.render_mode!r}")
+        every = check_int(every, "every", minimum=1)
+        context = self.context if context is None else context
+        with FrameRecorder(self.env, every=every) as recorder:
+            episode_return, info = self.run_episode(theta, context, execution="closed_loop")
+        self._episode_ran = True
+        info.setdefault("episode_return", episode_return)
+        return recorder.frames, self.env.metadata["render_fps"] / every, info
 
     def close(self) -> None:
         """Close the inner step-based env (and those of the evaluation threads)."""

@@ -9,14 +9,9 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._episodic._env import EpisodicMPEnv
+from mp_gym.specs import task_spec
 
-__all__ = ["EpisodeFactory", "EpisodeRunner", "make_episodic"]
-
-
-def _task_name(env_id: str) -> str:
-    """``"mp_gym/PandaReach-v0"``, ``"PandaReach-v0"`` or ``"PandaReach"`` -> ``"PandaReach"``."""
-    name = env_id.split("/")[-1]
-    return name.split("-")[0]
+__all__ = ["EpisodeRunner", "EpisodicFactory", "make_episodic"]
 
 
 def make_episodic(env_id: str, primitive: str | None = None, *,
@@ -46,12 +41,12 @@ def make_episodic(env_id: str, primitive: str | None = None, *,
     >>> terminated, bool(info["is_success"])
     (True, True)
     """
-    return EpisodicMPEnv(_task_name(env_id), primitive, learn=learn,
+    return EpisodicMPEnv(task_spec(env_id).name, primitive, learn=learn,
                          reward_variant=reward_variant, **kwargs)
 
 
 class EpisodeRunner:
-    """Per-worker object of :class:`EpisodeFactory`: ``run`` and ``run_batch`` episodes."""
+    """Per-worker object of :class:`EpisodicFactory`: ``run`` and ``run_batch`` episodes."""
 
     def __init__(self, env: EpisodicMPEnv) -> None:
         self.env = env
@@ -67,10 +62,17 @@ class EpisodeRunner:
         returns, infos = self.env.evaluate(thetas, contexts, seeds)
         return list(zip(returns.tolist(), infos, strict=True))
 
+    def close(self) -> None:
+        """Close the episodic env."""
+        self.env.close()
+
 
 @dataclass(frozen=True)
-class EpisodeFactory:
+class EpisodicFactory:
     """Picklable recipe of an episodic env; ``factory()`` builds an :class:`EpisodeRunner`.
+
+    An episode factory of :mod:`mp_gym.evaluators` (a callable without arguments that builds
+    the per-worker :class:`~mp_gym.evaluators.Episodes`).
 
     Parameters
     ----------
@@ -82,9 +84,9 @@ class EpisodeFactory:
 
     Examples
     --------
-    >>> from mp_gym.episodic import EpisodeFactory
+    >>> from mp_gym.episodic import EpisodicFactory
     >>> from mp_gym.evaluators import SerialEvaluator
-    >>> factory = EpisodeFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal",)})
+    >>> factory = EpisodicFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal",)})
     >>> evaluator = SerialEvaluator(factory, theta_size=factory.theta_size)
     """
 
@@ -100,12 +102,20 @@ class EpisodeFactory:
         """A new episodic env of this recipe."""
         return make_episodic(self.env_id, self.primitive, **self.kwargs)
 
-    def _probe(self) -> EpisodicMPEnv:
+    def probe(self) -> EpisodicMPEnv:
+        """This process's env of the recipe (built once, for sizes, checks and context
+        sampling; not for episodes); :meth:`close` closes it."""
         env = self.__dict__.get("_env")
         if env is None:
             env = self.make_env()
             object.__setattr__(self, "_env", env)
         return env
+
+    def close(self) -> None:
+        """Close the env of :meth:`probe` (built again on the next use)."""
+        env = self.__dict__.pop("_env", None)
+        if env is not None:
+            env.close()
 
     def __getstate__(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if k != "_env"}
@@ -116,17 +126,17 @@ class EpisodeFactory:
     @property
     def theta_size(self) -> int:
         """Length of θ."""
-        return self._probe().theta_size
+        return self.probe().theta_size
 
     @property
     def space(self) -> Any:
         """``size``, ``lower``, ``upper`` of θ (for :func:`mp_gym.optimize.optimize`)."""
-        box = self._probe().action_space
+        box = self.probe().action_space
         return _Bounds(int(box.shape[0]), box.low.copy(), box.high.copy())
 
     def check_contexts(self, contexts: np.ndarray) -> None:
         """``ValueError`` for contexts outside the task's context box."""
-        self._probe().check_contexts(contexts)
+        self.probe().check_contexts(contexts)
 
 
 @dataclass(frozen=True)

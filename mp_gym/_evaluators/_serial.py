@@ -67,5 +67,7 @@ class SerialEvaluator(Evaluator):
         return results  # type: ignore[return-value]
 
     def close(self) -> None:
-        """Drop the worker object."""
-        self._episodes = None
+        """Close (when it has ``close``) and drop the worker object."""
+        episodes, self._episodes = self._episodes, None
+        if episodes is not None and hasattr(episodes, "close"):
+            episodes.close()

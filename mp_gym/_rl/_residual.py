@@ -16,12 +16,11 @@ from gymnasium import spaces
 
 from mp_gym._checks import check_array, check_choice, check_positive
 from mp_gym._episodic._env import EpisodicMPEnv
-from mp_gym._episodic._rollout import _quat_exp, _quat_log, _quat_mul, poses_to_actions
+from mp_gym._episodic._rollout import poses_to_actions
 from mp_gym._episodic._search import OBJECTIVES, success_objective
+from mp_gym.policies._rotations import quaternion_exp, quaternion_log, quaternion_product
 
 __all__ = ["ResidualMPEnv"]
-
-_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -85,7 +84,7 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         Task name: ``"PandaReach"``, ``"DualPandaPanelRotate"`` or ``"PandaBoxPush"``.
     primitive : str, optional
         The base primitive (default: the task's natural one); see :class:`EpisodicMPEnv`.
-    mode : {"contextual", "per_context"}
+    mode : {"contextual", "oracle"}
         How the base primitive follows the context (see :class:`EpisodicMPEnv`).
     residual_position : float
         Position residual (m) of an action entry of 1; > 0.
@@ -177,7 +176,7 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         context, _ = self.episodic.reset(seed=seed, options=options)
         episodic = self.episodic
         poses = episodic._poses(np.zeros(episodic.theta_size), context)
-        self._base_actions = poses_to_actions(self.env, poses, episodic.adapter.gripper)
+        self._base_actions = poses_to_actions(self.env, poses, episodic.spec_task.gripper)
         self._context = context
         inner_obs, info = self.env.reset(options={"context": context})
         self._k = 0
@@ -206,7 +205,7 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
             self._done = True
             if self.objective == "success":
                 info["success_objective"] = success_objective(
-                    info, self.episodic.adapter.success_tolerances)
+                    info, self.episodic.success_tolerances)
                 reward += info["success_objective"]
         return self._observation(inner_obs), reward, terminated, truncated, info
 
@@ -230,9 +229,9 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
             action[p] = base[p] + self.residual_position * r[:3]
             if r[3:].any():
                 rotvec = slice(index.start + 3, index.stop)
-                q = _quat_mul(_quat_exp(self.residual_rotation * r[3:], 1.0),
-                              _quat_exp(base[rotvec], 1.0))
-                action[rotvec] = _quat_log(q, _IDENTITY)
+                q = quaternion_product(quaternion_exp(self.residual_rotation * r[3:]),
+                                       quaternion_exp(base[rotvec]))
+                action[rotvec] = quaternion_log(q)
         return np.clip(action, self._act_low, self._act_high)
 
     def _observation(self, inner_obs: np.ndarray) -> np.ndarray:

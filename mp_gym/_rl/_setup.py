@@ -16,7 +16,6 @@ __all__ = ["ALGOS", "DEFAULT_HYPERPARAMETERS", "MODES", "RLConfig", "build_model
 
 ALGOS = ("ppo", "sac")
 MODES = ("episodic", "residual")
-CONTEXT_MODES = ("contextual", "per_context")
 
 #: Hyper-parameters per (mode, algo); ``algo_kwargs`` of :class:`RLConfig` override entries.
 #: Episodic PPO: one-step episodes, so the discount is irrelevant and the advantage is the
@@ -81,9 +80,10 @@ class RLConfig:
         bounded residual on the primitive's Cartesian set-points at every control step.
     primitive : str, optional
         Primitive of the episodic env (default: the task's own).
-    context_mode : {"contextual", "per_context"}
+    context_mode : {"contextual", "oracle"}
         How θ = 0 is built (see :class:`~mp_gym.episodic.EpisodicMPEnv`): one shared
-        imitation whose goal follows the context, or each context's own imitation.
+        imitation whose goal follows the context, or the oracle's imitation of each context's
+        own demonstration.
     objective : {"success", "return"}
         Episodic: the reward of an episode (as for CMA-ES); residual: ``"success"`` adds the
         success-aligned terminal objective to the dense reward of the last step.
@@ -115,13 +115,13 @@ class RLConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        from mp_gym._episodic._factory import _task_name
-        from mp_gym._episodic._tasks import ADAPTERS
+        from mp_gym._specs._run import check_mode
+        from mp_gym.specs import task_spec
 
-        check_choice(_task_name(self.env_id), "env_id task", tuple(ADAPTERS))
+        task_spec(self.env_id)
         check_choice(self.algo, "algo", ALGOS)
         check_choice(self.mode, "mode", MODES)
-        check_choice(self.context_mode, "context_mode", CONTEXT_MODES)
+        check_mode(self.context_mode, "context_mode")
         check_choice(self.objective, "objective", ("success", "return"))
         for name in ("residual_position", "residual_rotation"):
             value = check_positive(getattr(self, name), name)
@@ -135,15 +135,35 @@ class RLConfig:
             if not isinstance(getattr(self, name), dict):
                 raise ValueError(f"`{name}` must be a dict; got {type(getattr(self, name))}")
 
+    def run_spec(self, budget: int) -> Any:
+        """The :class:`~mp_gym.specs.RunSpec` of a run of this config with ``budget`` steps."""
+        from mp_gym.specs import RunSpec
+
+        return RunSpec(self.env_id, method="rl", primitive=self.primitive,
+                       mode=self.context_mode, objective=self.objective,
+                       env_kwargs=self.env_kwargs, seed=self.seed, budget=budget,
+                       algo=self.algo, rl_mode=self.mode,
+                       residual_position=self.residual_position,
+                       residual_rotation=self.residual_rotation,
+                       residual_cost=self.residual_cost, algo_kwargs=self.algo_kwargs)
+
+    @classmethod
+    def from_run_spec(cls, spec: Any) -> RLConfig:
+        """The config of an RL :class:`~mp_gym.specs.RunSpec` (``method="rl"``)."""
+        if spec.method != "rl":
+            raise ValueError(f"an RL run needs a run spec of method 'rl'; got {spec.method!r}")
+        return cls(spec.env_id, algo=spec.algo, mode=spec.rl_mode, primitive=spec.primitive,
+                   context_mode=spec.mode, objective=spec.objective,
+                   residual_position=spec.residual_position,
+                   residual_rotation=spec.residual_rotation,
+                   residual_cost=spec.residual_cost, seed=spec.seed,
+                   algo_kwargs=dict(spec.algo_kwargs), env_kwargs=dict(spec.env_kwargs))
+
     @property
     def run_id(self) -> str:
-        """What a checkpoint must match to be resumed (everything but the seed-free extras)."""
-        return "|".join(str(v) for v in (self.env_id, self.algo, self.mode, self.primitive,
-                                         self.context_mode, self.objective,
-                                         self.residual_position, self.residual_rotation,
-                                         self.residual_cost,
-                                         self.seed, sorted(self.algo_kwargs.items()),
-                                         sorted(self.env_kwargs.items())))
+        """What a checkpoint must match to be resumed: the :attr:`RunSpec.run_id
+        <mp_gym.specs.RunSpec.run_id>` of this config (canonical JSON; the budget may grow)."""
+        return self.run_spec(budget=1).run_id
 
     def hyperparameters(self) -> dict[str, Any]:
         """Defaults of (mode, algo) with ``algo_kwargs`` applied (``policy_kwargs`` merged)."""
@@ -187,10 +207,10 @@ def make_env(config: RLConfig, *, render_mode: str | None = None,
         episodic = make_episodic(config.env_id, config.primitive, mode=config.context_mode,
                                  objective=config.objective, env_kwargs=env_kwargs)
         return EpisodicRLEnv(episodic)
-    from mp_gym._episodic._factory import _task_name
     from mp_gym._rl._residual import ResidualMPEnv
+    from mp_gym.specs import task_spec
 
-    return ResidualMPEnv(_task_name(config.env_id), config.primitive, mode=config.context_mode,
+    return ResidualMPEnv(task_spec(config.env_id).name, config.primitive, mode=config.context_mode,
                          residual_position=config.residual_position,
                          residual_rotation=config.residual_rotation,
                          residual_cost=config.residual_cost,

@@ -1,0 +1,1 @@
+"""Implementation of :mod:`mp_gym.specs`: the task specs (one module per task) and the run spec."""

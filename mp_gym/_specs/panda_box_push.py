@@ -1,0 +1,110 @@
+"""Task spec and episodic adapter of PandaBoxPush."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from mp_gym._specs._task import TaskAdapter, TaskSpec
+
+__all__ = ["SPEC", "PandaBoxPushAdapter"]
+
+
+class PandaBoxPushAdapter(TaskAdapter):
+    """PandaBoxPush: imitate the TCP trajectory that the state-feedback demonstrator executed.
+
+    The demonstrator (:class:`~mp_gym.envs.panda_box_push.BoxPushDemonstrator`) reacts to the
+    measured box pose, so it is run once per context in the step-based env and the
+    controller's TCP target after every control step (what the arm was made to follow, 0.2 mm
+    from the measured TCP) is imitated over the whole episode (14 s, 60 basis functions per
+    dimension). Contextual mode: a goal shift does not move the box (a DMP goal offset of 3 cm
+    deforms the whole path and misses the box), so the contextual primitive imitates the
+    nearest of 48 reference demonstrations (2 x × 2 sides × 12 yaws) expressed in the
+    target's frame (:meth:`contextual_demonstration`).
+    """
+
+    reference_yaws = 2.0 * np.pi * np.arange(12) / 12
+    """Yaws of the contextual references (30° apart: within 0.26 rad of every target yaw)."""
+    reference_x = (0.37, 0.53)
+    """x of the contextual references; y is ±0.36 (the side of the target)."""
+
+    def _run_demonstrator(self, env: Any, context: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Times (n,), commanded TCP poses (n, 7) and box progress (n,) in [0, 1]."""
+        from mp_gym.envs._demo_tools import canonical_quaternions
+        from mp_gym.envs.panda_box_push import BoxPushDemonstrator
+
+        # a private env (built once): the episodic env's own instance must not change here
+        demo_env = self.__dict__.get("_demo_env")
+        if demo_env is None:
+            demo_env = self._demo_env = type(env)()
+        demo_env.reset(options={"context": np.asarray(context, dtype=float)})
+        demo = BoxPushDemonstrator(demo_env)
+        demo.reset()
+        poses = [np.concatenate(demo_env.target_pose(0))]
+        box = [demo_env.box_pose()[0].copy()]
+        for _ in range(demo_env.episode_steps):
+            _, _, _, truncated, _ = demo_env.step(demo.act())
+            poses.append(np.concatenate(demo_env.target_pose(0)))
+            box.append(demo_env.box_pose()[0].copy())
+            if truncated:
+                break
+        Y = np.array(poses)
+        Y[:, 3:] = canonical_quaternions(Y[:, 3:])
+        path = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(np.array(box), axis=0), axis=1))]
+        return env.dt * np.arange(len(Y)), Y, path / max(path[-1], 1e-12)
+
+    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._run_demonstrator(env, context)[:2]
+
+    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
+        """The reference nearest to ``context``: same side, nearer x, nearest yaw."""
+        x = min(self.reference_x, key=lambda v: abs(v - context[0]))
+        gap = np.abs((self.reference_yaws - context[2] + np.pi) % (2.0 * np.pi) - np.pi)
+        return np.array([x, 0.36 if context[1] >= 0 else -0.36,
+                         self.reference_yaws[int(np.argmin(gap))]])
+
+    def contextual_demonstration(self, env: Any, context: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+        """The reference demonstration in the target's frame: its TCP path is shifted by the
+        target's offset from the reference target in proportion to the box's progress along
+        its demonstrated path (0 while the rod picks up the box, 1 at the end), so the box is
+        dragged to the new target; the yaw comes from the nearest reference (30° grid)."""
+        reference = self.contextual_reference(env, context)
+        cache = self.__dict__.setdefault("_references", {})
+        key = reference.tobytes()
+        if key not in cache:
+            cache[key] = self._run_demonstrator(env, reference)
+        T, Y, progress = cache[key]
+        Y = Y.copy()
+        Y[:, :2] += progress[:, None] * (np.asarray(context[:2]) - reference[:2])
+        return T, Y
+
+    def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
+        return self.contextual_demonstration(env, context)[1][-1]
+
+    def reference_context(self, env: Any) -> np.ndarray:
+        return np.array([0.45, 0.35, 0.0])  # the box centre is too close to the box start
+
+    def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
+        from mp_gym.envs.panda_box_push import BOX_START, MIN_DISTANCE
+
+        near = np.linalg.norm(contexts[:, :2] - BOX_START, axis=1) < MIN_DISTANCE
+        return near, f"the target must be at least {MIN_DISTANCE} m from the box start"
+
+
+SPEC = TaskSpec(
+    name="PandaBoxPush",
+    entry_point="mp_gym.envs.panda_box_push:PandaBoxPush",
+    adapter=PandaBoxPushAdapter,
+    primitives=("CartesianDMP",),
+    demo_file="panda_box_push.npz",
+    n_weights_per_dim=60,  # the 14 s episode needs many narrow basis functions
+    gripper=-1.0,  # closed on the rod
+    # the rod must enter a box corner: far below the 5 cm tolerance (measured: goal noise of
+    # 1 cm + 0.05 rad together with 3 % duration noise failed 4 of 4 draws)
+    search_scales={"goal_position": 0.003, "goal_rotation": 0.02, "weights": 0.1,
+                   "duration": 0.01},
+)
+"""PandaBoxPush: drag a box to a target pose (context: target x, y, yaw)."""

@@ -1,0 +1,38 @@
+"""Task spec and episodic adapter of PandaReach."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from mp_gym._specs._task import TaskAdapter, TaskSpec
+
+__all__ = ["SPEC", "PandaReachAdapter"]
+
+
+class PandaReachAdapter(TaskAdapter):
+    """PandaReach: the minimum-jerk demonstrator; the goal is the context's goal pose."""
+
+    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from mp_gym.envs.panda_reach import MOVE_DURATION, demonstrate
+
+        T, Y = demonstrate(env, context)
+        n = round(MOVE_DURATION / env.dt) + 1
+        return T[:n], Y[:n]
+
+    def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
+        pos, quat = env.goal_pose(context)
+        return np.concatenate([pos, quat])
+
+
+SPEC = TaskSpec(
+    name="PandaReach",
+    entry_point="mp_gym.envs.panda_reach:PandaReach",
+    adapter=PandaReachAdapter,
+    primitives=("CartesianDMP", "ProMP"),
+    demo_file="panda_reach.npz",
+    search_scales={"goal_position": 0.002, "goal_rotation": 0.02, "weights": 0.05,
+                   "duration": 0.03},
+)
+"""PandaReach: reach a goal pose (context: goal position and yaw) and hold it."""

@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import interleaved_medians, write_results
 
 from mp_gym._episodic._rollout import _physics_targets, poses_to_actions
-from mp_gym.episodic import EpisodeFactory
+from mp_gym.episodic import EpisodicFactory
 from mp_gym.evaluators import ProcessPoolEvaluator
 from mp_gym.pipeline import held_out_contexts
 
@@ -50,7 +50,7 @@ def raw_physics_episode(env: Any, context: np.ndarray) -> Callable[[], None]:
     inner = env.env
     theta = np.zeros(env.theta_size)
     inner.reset(options={"context": context})
-    actions = poses_to_actions(inner, env.pose_trajectory(theta, context), env.adapter.gripper)
+    actions = poses_to_actions(inner, env.pose_trajectory(theta, context), env.spec_task.gripper)
     data = inner.data
     for offset, actuator, width in inner._grip_index:
         data.ctrl[actuator] = width * 0.5 * (actions[0, offset] + 1.0)
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = parser.parse_args(argv)
     repeats, batch_repeats, n_batch = (3, 1, 4) if args.quick else (21, 5, 32)
     load_before = os.getloadavg()[0]
-    factory = EpisodeFactory(ENV_ID)
+    factory = EpisodicFactory(ENV_ID)
     env = factory.make_env()
     contexts, _ = held_out_contexts(ENV_ID, n_batch)
     theta = np.zeros(env.theta_size)
@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "fast": lambda: env.run_episode(theta, contexts[0], execution="fast"),
     }, repeats)
     rates = {name: 1.0 / seconds for name, seconds in single.items()}
-    threaded = EpisodeFactory(ENV_ID, kwargs={"n_threads": 2}).make_env()
+    threaded = EpisodicFactory(ENV_ID, kwargs={"n_threads": 2}).make_env()
     pools = {n: ProcessPoolEvaluator(factory, n, theta_size=factory.theta_size,
                                      context_check=factory.check_contexts) for n in (1, 2)}
     try:

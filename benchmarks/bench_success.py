@@ -39,10 +39,11 @@ TASKS = {
 
 
 def per_context(env_id: str, contexts: np.ndarray, budget: int, evaluator: str) -> dict:
-    before = evaluate(env_id, contexts=contexts, evaluator=evaluator)
+    before = evaluate(env_id, mode="oracle", contexts=contexts, evaluator=evaluator)
     refined = []
     for i in np.flatnonzero(~before.successes):
-        result = refine(env_id, context=contexts[i], budget=budget, target_success=1.0,
+        result = refine(env_id, mode="oracle", context=contexts[i], budget=budget,
+                        target_success=1.0,
                         seed=int(i), evaluator=evaluator, progress=False)
         refined.append({"context": int(i), "success": result.best_success_rate == 1.0,
                         "episodes": result.n_episodes})

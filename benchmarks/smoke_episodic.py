@@ -24,14 +24,14 @@ import time
 import mujoco
 import numpy as np
 
-from mp_gym.episodic import EpisodeFactory
+from mp_gym.episodic import EpisodicFactory
 from mp_gym.evaluators import SerialEvaluator
 from mp_gym.optimize import optimize
 
 TASKS = ("mp_gym/PandaReach-v0", "mp_gym/DualPandaPanelRotate-v0", "mp_gym/PandaBoxPush-v0")
 
 
-def refine(factory: EpisodeFactory, context: np.ndarray, budget: int, seed: int,
+def refine(factory: EpisodicFactory, context: np.ndarray, budget: int, seed: int,
            theta0: np.ndarray | None = None) -> dict:
     """CMA-ES on one context; the best θ re-run once."""
     env = factory.probe()
@@ -54,7 +54,7 @@ def main() -> None:
     out: dict = {"imitation": {}, "cmaes": []}
     failures: dict[str, list] = {}
     for env_id in TASKS:
-        env = EpisodeFactory(env_id).make_env()
+        env = EpisodicFactory(env_id).make_env()
         zero = np.zeros(env.theta_size)
         contexts = [env.reset(seed=5000 + i)[0] for i in range(args.contexts)]
         ok = [bool(env.run_episode(zero, c)[1]["is_success"]) for c in contexts]
@@ -65,15 +65,15 @@ def main() -> None:
     reach = "mp_gym/PandaReach-v0"
     for env_id in TASKS:
         for i, context in failures[env_id]:
-            row = {"task": env_id, "context": i, **refine(EpisodeFactory(env_id), context,
+            row = {"task": env_id, "context": i, **refine(EpisodicFactory(env_id), context,
                                                           args.budget, seed=i)}
             out["cmaes"].append(row)
             print("CMA-ES:", row)
     if not failures[reach]:
-        env = EpisodeFactory(reach).make_env()
+        env = EpisodicFactory(reach).make_env()
         contexts = [env.reset(seed=5000 + i)[0] for i in range(3)]
         for learn in (("weights", "goal", "duration"), ("goal", "duration")):
-            factory = EpisodeFactory(reach, kwargs={"learn": learn})
+            factory = EpisodicFactory(reach, kwargs={"learn": learn})
             probe = factory.probe()
             theta0 = np.zeros(probe.theta_size)
             theta0[-1] = np.log(args.broken_duration)
@@ -84,7 +84,7 @@ def main() -> None:
                        **refine(factory, context, args.budget, seed=i, theta0=theta0)}
                 out["cmaes"].append(row)
                 print("CMA-ES:", row)
-    env = EpisodeFactory(reach).make_env()
+    env = EpisodicFactory(reach).make_env()
     zero = np.zeros(env.theta_size)
     contexts = np.array([env.reset(seed=5000 + i)[0] for i in range(16)])
     timing = {}
@@ -95,7 +95,7 @@ def main() -> None:
             env.run_episode(zero, contexts[0], execution=execution)
             times.append(time.perf_counter() - t)
         timing[execution] = 1.0 / statistics.median(times)
-    threaded = EpisodeFactory(reach, kwargs={"n_threads": 2}).make_env()
+    threaded = EpisodicFactory(reach, kwargs={"n_threads": 2}).make_env()
     zeros = np.zeros((len(contexts), env.theta_size))
     for name, target in (("fast_batch_1thread", env), ("fast_batch_2threads", threaded)):
         times = []

@@ -181,20 +181,34 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
              mode: str = "contextual",
              learn: tuple[str, ...] = ("weights", "goal", "duration"), n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
              n_workers: int | None = None, contexts: npt.ArrayLike | None = None,
-             env_kwargs: dict[str, Any] | None = None) -> EvaluationReport:
+             env_kwargs: dict[str, Any] | None = None,
+             objective: str = "return") -> EvaluationReport:
     """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
 
     The contexts are those of :func:`held_out_contexts` unless ``contexts`` (n, context_size)
     are given (their seeds are then reported as -1). ``theta`` is one θ (theta_size,) for
     every context or one per context (n_contexts, theta_size), e.g. a contextual policy's.
-    ``env_kwargs`` go to the step-based task (e.g. ``{"episode_duration": 2.0}``).
+    ``env_kwargs`` go to the step-based task (e.g. ``{"episode_duration": 2.0}``);
+    ``objective`` decides the reported returns (``"return"``: the task's episode return,
+    ``"success"``: the success-aligned objective the optimisation maximised).
 
     In ``contextual`` mode (default, the held-out protocol) one θ is the shared policy whose
     start and goal (and coupling) follow the context. In ``oracle`` mode θ = 0 means "the
     imitation of the demonstrator run on each test context itself" (an upper bound, not a
     held-out result); a non-zero θ is applied on top of each context's own imitation.
     """
-    factory = _factory(env_id, primitive, mode, learn, env_kwargs=env_kwargs)
+    factory = _factory(env_id, primitive, mode, learn, objective, env_kwargs=env_kwargs)
+    try:
+        return _evaluate(factory, env_id, theta, primitive, n_contexts, first_seed, evaluator,
+                         n_workers, contexts, env_kwargs)
+    finally:
+        factory.close()
+
+
+def _evaluate(factory: Any, env_id: str, theta: npt.ArrayLike | None, primitive: str | None,
+              n_contexts: int, first_seed: int, evaluator: str, n_workers: int | None,
+              contexts: npt.ArrayLike | None, env_kwargs: dict[str, Any] | None
+              ) -> EvaluationReport:
     if contexts is None:
         contexts, seeds = held_out_contexts(env_id, n_contexts, first_seed=first_seed,
                                             primitive=primitive, env_kwargs=env_kwargs)

@@ -46,6 +46,6 @@ def task_spec(env_id: str) -> TaskSpec:
                          f"got {type(env_id).__name__} {env_id!r}")
     spec = TASKS.get(task_name(env_id))
     if spec is None:
-        raise ValueError(f"`env_id` must be one of {[s.env_id for s in TASKS.values()]}; "
-                         f"got {env_id!r}")
+        raise ValueError(f"`env_id` must name a known task, one of "
+                         f"{[s.env_id for s in TASKS.values()]}; got {env_id!r}")
     return spec

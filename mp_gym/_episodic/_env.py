@@ -353,9 +353,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         ``mp_gym._video.write_video(path, frames, fps)`` (a GIF or MP4)."""
         from mp_gym._video import FrameRecorder
 
-        if self.render_mode != "rgb_array":
+        if self.env.render_mode != "rgb_array":
             raise ValueError(f"render_episode needs render_mode='rgb_array'; got "
-                             f"{self.render_mode!r}")
+                             f"{self.env.render_mode!r}")
         every = check_int(every, "every", minimum=1)
         context = self.context if context is None else context
         with FrameRecorder(self.env, every=every) as recorder:

@@ -16,7 +16,7 @@ def record_theta(episodic: Any, theta: Any, context: Any, *, every: int
     Parameters
     ----------
     episodic : EpisodicMPEnv
-        Its step-based env made with ``render_mode="rgb_array"`` (in ``env_kwargs``).
+        Made with ``render_mode="rgb_array"`` (see :meth:`EpisodicMPEnv.render_episode`).
     theta : array_like, shape (theta_size,)
     context : array_like, shape (context_size,)
     every : int
@@ -29,12 +29,7 @@ def record_theta(episodic: Any, theta: Any, context: Any, *, every: int
     info : dict
         The episode's last ``info`` (``is_success``, metrics) with ``episode_return``.
     """
-    from mp_gym._video import FrameRecorder
-
-    with FrameRecorder(episodic.env, every=every) as recorder:
-        episode_return, info = episodic.run_episode(theta, context, execution="closed_loop")
-    info.setdefault("episode_return", episode_return)
-    return recorder.frames, episodic.env.metadata["render_fps"] / every, info
+    return episodic.render_episode(theta, context, every=every)
 
 
 def record_policy(model: Any, config: Any, seed: int, *, every: int,

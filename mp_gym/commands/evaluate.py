@@ -8,7 +8,6 @@ the deterministic policy of an ``mp-gym train-rl`` model (``--model``) on the co
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import time
 from pathlib import Path
@@ -20,8 +19,8 @@ NAME = "evaluate"
 HELP = ("Success rate of a task's primitive (imitation, CMA-ES θ or RL model) over held-out "
         "contexts.")
 
-__all__ = ["HELP", "NAME", "add_arguments", "check_same_env", "load_model_for", "results_task",
-           "run", "theta_from_results"]
+__all__ = ["HELP", "NAME", "add_arguments", "check_same_env", "load_model_for", "run",
+           "theta_from_results"]
 
 EPILOG = """\
 examples:
@@ -49,42 +48,46 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="evaluation JSON (default: %(default)s)")
 
 
-def theta_from_results(path: Path) -> tuple[list[float], dict]:
-    """Best θ and config of an ``mp-gym optimize`` results.json (PersistenceError if not)."""
+def theta_from_results(path: Path) -> tuple[list[float], Any]:
+    """Best θ and :class:`~mp_gym.specs.RunSpec` of an ``mp-gym optimize`` results.json.
+
+    ``PersistenceError`` (one line, exit code 2) for a file that is not one, a malformed run
+    spec (non-string or unreadable ``task_id``, wrong field types) or a malformed
+    ``best.theta`` (not a list of finite real numbers).
+    """
+    import math
+
     from mp_gym.errors import PersistenceError
+    from mp_gym.pipeline import run_spec_of
 
     try:
         document = json.loads(path.read_text())
-        if document.get("format") != "mp_gym.optimize.results":
-            raise ValueError(f"format {document.get('format')!r}")
-        theta = document["best"]["theta"]
-        config = document["config"]
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        if not isinstance(document, dict) or document.get("format") != "mp_gym.optimize.results":
+            raise ValueError(f"format {document.get('format') if isinstance(document, dict) else None!r}")
+        best = document.get("best")
+        theta = best.get("theta") if isinstance(best, dict) else None
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
         raise PersistenceError(f"{path} is not a results.json of mp-gym optimize: {exc}") from exc
-    return theta, config
-
-
-def results_task(config: dict[str, Any]) -> dict[str, Any]:
-    """The task of an optimize run from its ``task_id``
-    (``env_id|primitive|mode|learn|objective[|env_kwargs]``): keyword arguments of
-    :func:`~mp_gym.episodic.make_episodic` plus ``env_id``."""
-    from mp_gym.errors import PersistenceError
-
-    parts = str(config.get("task_id", "")).split("|", 5)
+    if (not isinstance(theta, list) or not theta
+            or any(isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v)
+                   for v in theta)):
+        raise PersistenceError(f"{path}: `best.theta` must be a non-empty list of finite real "
+                               f"numbers; got {str(theta)[:80]}")
     try:
-        env_id, primitive, mode, learn, objective = parts[:5]
-        env_kwargs = dict(ast.literal_eval(parts[5])) if len(parts) > 5 else {}
-    except (ValueError, TypeError, SyntaxError) as exc:
-        raise PersistenceError(f"results.json has an unreadable task_id "
-                               f"{config.get('task_id')!r}: {exc}") from exc
-    return {"env_id": env_id, "primitive": primitive, "mode": mode,
-            "learn": tuple(learn.split(",")), "objective": objective, "env_kwargs": env_kwargs}
+        spec = run_spec_of(document, source=str(path))
+    except ValueError as exc:
+        raise PersistenceError(str(exc)) from None
+    return [float(v) for v in theta], spec
 
 
 def check_same_env(env_id: str, saved: str, path: Path) -> None:
-    """``ValueError`` when the command's task is not the one ``path`` was trained on."""
-    if env_id != saved:
-        raise ValueError(f"{path} belongs to task {saved!r}, not to {env_id!r}; pass {saved}")
+    """``ValueError`` naming both tasks when the command's task is not the one ``path`` was
+    made for (ids compared as tasks: ``PandaReach`` and ``mp_gym/PandaReach-v0`` agree)."""
+    from mp_gym.specs import task_spec
+
+    if task_spec(env_id).env_id != task_spec(saved).env_id:
+        raise ValueError(f"task mismatch: {path} belongs to task {saved!r}, not to {env_id!r}; "
+                         f"pass {saved}")
 
 
 def load_model_for(env_id: str, path: Path) -> tuple[Any, Any]:
@@ -122,29 +125,48 @@ def _evaluate_model(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Evaluate and print the success rate; returns the exit code."""
+    """Evaluate and print the success rate; returns the exit code.
+
+    With ``--results`` the run spec of the optimisation fixes the primitive, θ layout,
+    objective and env options (``--mode`` and ``--episode-duration`` override its values;
+    ``--primitive`` or ``--learn`` that disagree with it are refused).
+    """
     from mp_gym._files import atomic_write_json
     from mp_gym.pipeline import evaluate
+    from mp_gym.specs import RunSpec
 
     if args.model is not None:
         return _evaluate_model(args)
-    theta, mode = None, args.mode or "per_context"
+    theta = None
+    overrides = {"mode": args.mode, "env_kwargs": episode_env_kwargs(args)}
     if args.results is not None:
-        theta, config = theta_from_results(args.results)
-        task_mode = str(config.get("task_id", "")).split("|")
-        if args.mode is None and len(task_mode) > 2:
-            mode = task_mode[2]
-    env_kwargs = episode_env_kwargs(args)
+        theta, spec = theta_from_results(args.results)
+        check_same_env(args.env_id, spec.env_id, args.results)
+        for name, given, saved in (("--primitive", args.primitive, spec.primitive),
+                                   ("--learn", args.learn and tuple(args.learn), spec.learn)):
+            if given is not None and given != saved:
+                raise ValueError(f"{args.results} was optimised with {name} {saved}; got "
+                                 f"{given} (drop the option)")
+        if overrides["env_kwargs"] is not None:
+            overrides["env_kwargs"] = {**spec.env_kwargs, **overrides["env_kwargs"]}
+        spec = spec.replace(**overrides)
+    else:
+        spec = RunSpec(args.env_id, primitive=args.primitive,
+                       learn=tuple(args.learn or ("weights", "goal", "duration"))).replace(
+                           **overrides)
+    env_kwargs = dict(spec.env_kwargs)
     start = time.perf_counter()
-    report = evaluate(args.env_id, theta, primitive=args.primitive, mode=mode,
-                      learn=tuple(args.learn), n_contexts=args.n, first_seed=args.first_seed,
+    report = evaluate(args.env_id, theta, primitive=spec.primitive, mode=spec.mode,
+                      learn=spec.learn, n_contexts=args.n, first_seed=args.first_seed,
                       evaluator=args.evaluator, n_workers=args.workers,
-                      env_kwargs=env_kwargs)
-    atomic_write_json(args.output, {"env_id": args.env_id, "primitive": args.primitive,
-                                    "mode": mode, "theta_from": str(args.results),
+                      env_kwargs=env_kwargs or None, objective=spec.objective)
+    atomic_write_json(args.output, {"env_id": args.env_id, "primitive": spec.primitive,
+                                    "mode": spec.mode, "held_out": spec.mode == "contextual",
+                                    "theta_from": str(args.results),
                                     **({"env_kwargs": env_kwargs} if env_kwargs else {}),
                                     **report.to_json()}, indent=2)
-    print(f"{args.env_id} ({mode}): success {100 * report.success_rate:.1f} % over {args.n} "
-          f"held-out contexts, mean return {report.mean_return:.3f} "
+    held = "held-out" if spec.mode == "contextual" else "oracle (not held out) on"
+    print(f"{args.env_id} ({spec.mode}): success {100 * report.success_rate:.1f} % over "
+          f"{args.n} {held} contexts, mean return {report.mean_return:.3f} "
           f"({time.perf_counter() - start:.1f} s); wrote {args.output}")
     return 0

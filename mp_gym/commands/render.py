@@ -95,21 +95,20 @@ def render_results(env_id: str, results: Path, seed: int, output: Path, *,
     """Run the best θ of an ``mp-gym optimize`` results.json closed loop at the context of
     ``reset(seed=seed)`` and write the video; returns (path, info)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from mp_gym._rl._render import record_theta
     from mp_gym._video import write_video
-    from mp_gym.commands.evaluate import check_same_env, results_task, theta_from_results
+    from mp_gym.commands.evaluate import check_same_env, theta_from_results
     from mp_gym.episodic import make_episodic
 
-    theta, config = theta_from_results(results)
-    task = results_task(config)
-    check_same_env(env_id, task.pop("env_id"), results)
-    env_kwargs = {**task.pop("env_kwargs"), "render_mode": "rgb_array",
-                  **_render_kwargs(size, camera, quality)}
-    episodic = make_episodic(env_id, task.pop("primitive"), env_kwargs=env_kwargs, **task)
+    theta, spec = theta_from_results(results)
+    check_same_env(env_id, spec.env_id, results)
+    env_kwargs = {**spec.env_kwargs, **_render_kwargs(size, camera, quality)}
+    episodic = make_episodic(spec.env_id, spec.primitive, mode=spec.mode, learn=spec.learn,
+                             objective=spec.objective, env_kwargs=env_kwargs,
+                             render_mode="rgb_array")
     try:
-        context, _ = episodic.reset(seed=seed)
-        frames, fps, info = record_theta(episodic, np.asarray(theta, dtype=float), context,
-                                         every=every)
+        episodic.reset(seed=seed)
+        frames, fps, info = episodic.render_episode(np.asarray(theta, dtype=float),
+                                                    every=every)
     finally:
         episodic.close()
     return write_video(output, frames, fps), info

@@ -17,18 +17,18 @@ RETURN_ATOL = 1e-9
 
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
-    return make_episodic("mp_gym/PandaBoxPush-v0")
+    return make_episodic("mp_gym/PandaBoxPush-v0", mode="oracle")
 
 
 def test_layout(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "CartesianDMP"
     assert env.theta_size == 6 * 60 + 6 + 1
-    assert env.adapter.gripper == -1.0
+    assert env.spec_task.gripper == -1.0
 
 
 @pytest.mark.slow
 def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaBoxPush-CartesianDMP-v0", learn=("goal",))
+    episodic = gym.make("mp_gym/PandaBoxPush-CartesianDMP-v0", learn=("goal",), mode="oracle")
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(episodic.unwrapped, skip_render_check=True)

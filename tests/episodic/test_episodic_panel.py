@@ -18,11 +18,12 @@ RETURN_ATOL = 1e-9
 
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
-    return make_episodic("mp_gym/DualPandaPanelRotate-v0")
+    return make_episodic("mp_gym/DualPandaPanelRotate-v0", mode="oracle")
 
 
 def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0", learn=("goal",))
+    episodic = gym.make("mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0", learn=("goal",),
+                        mode="oracle")
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(episodic.unwrapped, skip_render_check=True)
@@ -34,7 +35,7 @@ def test_layout_and_coupling(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "DualCartesianDMP"
     assert env.theta_size == 12 * 10 + 12 + 1
     context = np.array([0.30, np.deg2rad(70.0), -1.0])
-    _, _, coupling = env._primitive_for(context)
+    _, _, coupling = env.imitations.entry(context)
     assert isinstance(coupling, CouplingTermDualCartesianPose)
     # the desired right-in-left offset spans the grasp distance of the 0.30 m panel
     start = env.adapter.demonstration(env.env, context)[1][0]

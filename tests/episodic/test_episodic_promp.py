@@ -19,11 +19,11 @@ RETURN_ATOL = 1e-9
 
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
-    return make_episodic("PandaReach", primitive="ProMP")
+    return make_episodic("PandaReach", primitive="ProMP", mode="oracle")
 
 
 def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaReach-ProMP-v0")
+    episodic = gym.make("mp_gym/PandaReach-ProMP-v0", mode="oracle")
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(episodic.unwrapped, skip_render_check=True)

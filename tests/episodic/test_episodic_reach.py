@@ -11,7 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import mp_gym
-from mp_gym.episodic import EpisodeFactory, EpisodicMPEnv, make_episodic
+from mp_gym.episodic import EpisodicFactory, EpisodicMPEnv, make_episodic
 from mp_gym.evaluators import SerialEvaluator
 
 # Fast path and closed loop differ only in where the per-physics-step target interpolation
@@ -22,7 +22,7 @@ RETURN_ATOL = 1e-9
 
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
-    return make_episodic("mp_gym/PandaReach-v0")
+    return make_episodic("mp_gym/PandaReach-v0", mode="oracle")
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,8 @@ def contexts(env: EpisodicMPEnv) -> np.ndarray:
 
 
 def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaReach-CartesianDMP-v0", learn=("goal", "duration"))
+    episodic = gym.make("mp_gym/PandaReach-CartesianDMP-v0", learn=("goal", "duration"),
+                        mode="oracle")
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(episodic.unwrapped, skip_render_check=True)
@@ -92,7 +93,7 @@ def test_theta_zero_succeeds_on_seeded_contexts(env: EpisodicMPEnv) -> None:
     assert all(successes)
 
 
-@pytest.mark.parametrize("mode", ["per_context", "contextual"])
+@pytest.mark.parametrize("mode", ["oracle", "contextual"])
 @pytest.mark.parametrize("reward_variant", ["dense", "temporal_sparse"])
 def test_fast_path_equals_closed_loop(mode: str, reward_variant: str) -> None:
     env = make_episodic("PandaReach", mode=mode, reward_variant=reward_variant)
@@ -133,7 +134,7 @@ def test_evaluate_equals_run_episode_and_is_deterministic(env: EpisodicMPEnv,
 
 
 def test_factory_drives_the_serial_evaluator(contexts: np.ndarray) -> None:
-    factory = EpisodeFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal", "duration")})
+    factory = EpisodicFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal", "duration")})
     clone = pickle.loads(pickle.dumps(factory))
     assert clone == factory and factory.theta_size == 7
     thetas = np.zeros((2, 7))
@@ -151,7 +152,7 @@ def test_process_pool_and_optimize_are_deterministic(contexts: np.ndarray) -> No
     from mp_gym.evaluators import ProcessPoolEvaluator
     from mp_gym.optimize import optimize
 
-    factory = EpisodeFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal",)})
+    factory = EpisodicFactory("mp_gym/PandaReach-v0", kwargs={"learn": ("goal",)})
     thetas = np.random.default_rng(1).uniform(-0.05, 0.05, (4, 6))
     with SerialEvaluator(factory, theta_size=6) as ev:
         serial = ev.evaluate(thetas, contexts[:4])
@@ -209,7 +210,7 @@ def test_unknown_choices_raise() -> None:
 
 
 def test_threaded_evaluate_equals_serial(env: EpisodicMPEnv, contexts: np.ndarray) -> None:
-    threaded = make_episodic("PandaReach", n_threads=2)
+    threaded = make_episodic("PandaReach", mode="oracle", n_threads=2)
     rng = np.random.default_rng(4)
     thetas = 0.1 * rng.uniform(env.action_space.low, env.action_space.high, (4, env.theta_size))
     serial = env.evaluate(thetas, contexts)

@@ -56,7 +56,7 @@ def test_check_env(task):
 
 @pytest.mark.parametrize(("task", "mode", "seed"), [
     ("PandaReach", "contextual", 11),
-    ("PandaReach", "per_context", 12),
+    ("PandaReach", "oracle", 12),
     ("DualPandaPanelRotate", "contextual", 13),
 ])
 def test_zero_residual_reproduces_primitive(task, mode, seed):
@@ -70,7 +70,7 @@ def test_zero_residual_reproduces_primitive(task, mode, seed):
     # equal bit for bit (the brief's 1e-12 would also allow a reordered sum)
     assert total == expected
     assert info["is_success"] == expected_info["is_success"]
-    for name in episodic.adapter.success_tolerances:
+    for name in episodic.success_tolerances:
         assert info[name] == expected_info[name]
     assert not info["residual_clipped"]
     env.close()
@@ -190,7 +190,7 @@ def test_success_objective_added_on_last_step():
     _, info_r, _, rewards_r = _episode(ret_env, action, context=context)
     _, info_s, _, rewards_s = _episode(suc_env, action, context=context)
     assert rewards_s[:-1] == rewards_r[:-1]
-    bonus = success_objective(info_r, suc_env.episodic.adapter.success_tolerances)
+    bonus = success_objective(info_r, suc_env.episodic.success_tolerances)
     assert rewards_s[-1] == rewards_r[-1] + bonus
     assert info_s["success_objective"] == bonus
     assert "success_objective" not in info_r

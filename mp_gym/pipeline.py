@@ -179,7 +179,8 @@ def held_out_contexts(env_id: str, n_contexts: int, *, first_seed: int = HELD_OU
 
 def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str | None = None,
              mode: str = "contextual",
-             learn: tuple[str, ...] = ("weights", "goal", "duration"), n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
+             learn: tuple[str, ...] = ("weights", "goal", "duration"), n_contexts: int = 100,
+             first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
              n_workers: int | None = None, contexts: npt.ArrayLike | None = None,
              env_kwargs: dict[str, Any] | None = None,
              objective: str = "return") -> EvaluationReport:

@@ -18,13 +18,27 @@ def test_all_names_exist(name):
         assert hasattr(module, attr), f"{name}.__all__ lists {attr!r} but it is missing"
 
 
-def test_policies_import_neither_mujoco_torch_nor_cma():
-    code = ("import sys, mp_gym.policies; "
-            "print(sorted(m for m in ('mujoco', 'torch', 'cma', 'gymnasium.envs.mujoco', "
-            "'stable_baselines3', 'ray', 'matplotlib') if m in sys.modules))")
+HEAVY = ('mujoco', 'gymnasium', 'torch', 'cma', 'stable_baselines3', 'ray', 'matplotlib')
+
+
+@pytest.mark.parametrize("module", ["mp_gym", "mp_gym.policies", "mp_gym.specs"])
+def test_light_modules_import_neither_gymnasium_mujoco_torch_nor_cma(module):
+    code = (f"import sys, {module}; "
+            f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "[]", out
+
+
+@pytest.mark.parametrize("order", ["import mp_gym, gymnasium as gym",
+                                   "import gymnasium as gym, mp_gym"])
+def test_ids_are_registered_whichever_is_imported_first(order):
+    code = (f"{order}; env = gym.make('mp_gym/PandaReach-v0'); "
+            "print(type(env.unwrapped).__name__, "
+            "sum(i.startswith('mp_gym/') for i in gym.registry))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "PandaReach 7", out
 
 
 def test_public_callables_have_docstrings():

@@ -13,13 +13,13 @@ from gymnasium import spaces
 
 from mp_gym import _registration
 from mp_gym._checks import check_array, check_choice, check_int
+from mp_gym._episodic._primitives import ImitationTable, copy_primitive
 from mp_gym._episodic._rollout import (
     EpisodeOutcome,
     poses_to_actions,
     run_closed_loop,
     run_fast,
 )
-from mp_gym._episodic._primitives import ImitationTable, copy_primitive
 from mp_gym._episodic._search import OBJECTIVES, search_stdevs, success_objective
 from mp_gym._evaluators._base import Evaluation
 from mp_gym._specs._run import MODES, check_mode

@@ -32,7 +32,29 @@ def spec_from_args(args: argparse.Namespace, method: str, overrides: dict[str, A
     method : {"cmaes", "rl"}
     overrides : dict
         Spec field -> value given on the command line (``None``: not given).
+
+    Raises
+    ------
+    ValueError
+        Naming the option (and the spec key) of a bad value, or the key of a bad file.
     """
+    try:
+        return _spec(args, method, overrides)
+    except ValueError as exc:  # name the option the user typed, not only the spec key
+        message = str(exc)
+        for key, value in overrides.items():
+            if value is not None:
+                flag = "--" + _FLAGS.get((method, key), key).replace("_", "-")
+                message = message.replace(f"key `{key}`", f"{flag} (key `{key}`)")
+        raise ValueError(message) from None
+
+
+_FLAGS = {("rl", "rl_mode"): "mode", ("rl", "mode"): "context_mode",
+          ("cmaes", "env_kwargs"): "episode_duration", ("rl", "env_kwargs"): "episode_duration"}
+"""(method, spec key) -> option name where they differ."""
+
+
+def _spec(args: argparse.Namespace, method: str, overrides: dict[str, Any]) -> Any:
     from mp_gym.specs import RunSpec
 
     base_path = args.config

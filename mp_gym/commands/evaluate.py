@@ -62,8 +62,9 @@ def theta_from_results(path: Path) -> tuple[list[float], Any]:
 
     try:
         document = json.loads(path.read_text())
-        if not isinstance(document, dict) or document.get("format") != "mp_gym.optimize.results":
-            raise ValueError(f"format {document.get('format') if isinstance(document, dict) else None!r}")
+        found = document.get("format") if isinstance(document, dict) else None
+        if found != "mp_gym.optimize.results":
+            raise ValueError(f"format {found!r}")
         best = document.get("best")
         theta = best.get("theta") if isinstance(best, dict) else None
     except (OSError, ValueError, UnicodeDecodeError) as exc:

@@ -3,9 +3,10 @@
 Episodic RL (``--mode episodic``, PPO by default: one step = one episode, the policy maps the
 context to θ) or residual step-based RL (``--mode residual``, SAC by default: a bounded
 residual on the primitive's set-points at every control step). Both start from the imitation.
-Writes ``results.json``, ``learning_curve.png``, checkpoints and ``model.zip`` + ``model.json``
-to ``--output``; ``mp-gym evaluate --model`` and ``mp-gym render --model`` read the model.
-Needs the ``rl`` extra (stable-baselines3 and torch).
+Writes ``results.json``, ``learning_curve.png``, checkpoints, ``model.zip`` + ``model.json``
+and the run spec ``config.yaml`` to ``--output``; ``mp-gym evaluate --model`` and
+``mp-gym render --model`` read the model, ``mp-gym train-rl --config RUN/config.yaml`` repeats
+the run. Needs the ``rl`` extra (stable-baselines3 and torch).
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ Refine a task's imitated primitive with stable-baselines3, starting from the imi
       the context to θ of the primitive (in CMA-ES search units);
   residual RL (--mode residual, SAC by default): the primitive runs as the base policy and
       the agent adds a bounded residual to its set-points at every control step.
-Writes results.json, learning_curve.png, checkpoint/ and model.zip + model.json to --output.
+Writes results.json, learning_curve.png, checkpoint/, model.zip + model.json and the run
+spec config.yaml to --output. --config FILE reads a run spec (options given override it).
 """
 
 EPILOG = """\
@@ -39,6 +41,8 @@ examples:
       residual SAC on the primitive's set-points, 50000 control steps
   mp-gym train-rl mp_gym/PandaReach-v0 --budget 4000 --resume
       continue the run in mp_gym_runs/train_rl up to 4000 episodes
+  mp-gym train-rl --config mp_gym_runs/train_rl/config.yaml --output rerun
+      repeat a finished run from its run spec
   mp-gym evaluate mp_gym/PandaReach-v0 --model mp_gym_runs/train_rl
   mp-gym render mp_gym/PandaReach-v0 --model mp_gym_runs/train_rl --seed 10000
 
@@ -48,28 +52,37 @@ Needs the rl extra: pip install torch==2.13.0 (CPU build), then pip install "mp_
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``mp-gym train-rl``."""
+    """Options of ``mp-gym train-rl`` (run-spec options default to the --config file's, then
+    to the defaults named in their help)."""
+    from mp_gym.commands._runspec_args import add_config_argument
+    from mp_gym.commands.optimize import _mode
+
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.description = DESCRIPTION
     parser.epilog = EPILOG
-    parser.add_argument("env_id", help="task id, e.g. mp_gym/PandaReach-v0 (see mp-gym list)")
-    parser.add_argument("--mode", choices=("episodic", "residual"), default="episodic",
+    parser.add_argument("env_id", nargs="?", default=None,
+                        help="task id, e.g. mp_gym/PandaReach-v0 (see mp-gym list; default: "
+                        "the --config file's)")
+    add_config_argument(parser)
+    parser.add_argument("--mode", choices=("episodic", "residual"), default=None,
                         help="episodic: one action = θ of an episode, from the context; "
                         "residual: a residual on the set-points per control step "
                         "(default: episodic)")
     parser.add_argument("--algo", choices=("ppo", "sac"), default=None,
                         help="default: ppo for --mode episodic, sac for --mode residual")
-    parser.add_argument("--budget", type=int, required=True,
-                        help="environment steps to train (required): episodes in episodic "
-                        "mode, control steps in residual mode (PPO rounds up to whole rollouts "
-                        "of n_steps: 32 episodic, 1024 residual PPO)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of torch, the algorithm and the training contexts")
+    parser.add_argument("--budget", type=int, default=None,
+                        help="environment steps to train (required unless --config gives it): "
+                        "episodes in episodic mode, control steps in residual mode (PPO rounds "
+                        "up to whole rollouts of n_steps: 32 episodic, 1024 residual PPO)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of torch, the algorithm and the training contexts "
+                        "(default 0)")
     parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/train_rl"),
                         help="folder for results.json, learning_curve.png, checkpoint/, "
-                        "model.zip and model.json (default: %(default)s)")
+                        "model.zip, model.json and config.yaml (default: %(default)s)")
     parser.add_argument("--resume", action="store_true",
-                        help="continue from the checkpoint in --output (same options)")
+                        help="continue from the checkpoint in --output (the run spec: "
+                        "--config, else the folder's config.yaml, else the options)")
     parser.add_argument("--overwrite", action="store_true",
                         help="start afresh in an --output that already holds a run (its "
                         "results and checkpoint are replaced)")
@@ -83,20 +96,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="parallel training envs (subprocesses above 1; default 1)")
     parser.add_argument("--primitive", default=None,
                         help="CartesianDMP, DualCartesianDMP or ProMP (default: the task's own)")
-    parser.add_argument("--context-mode", choices=("contextual", "per_context"),
-                        default="contextual",
+    parser.add_argument("--context-mode", type=_mode, default=None,
                         help="θ = 0 is one shared imitation whose goal follows the context "
-                        "(contextual, default) or each context's own imitation (per_context)")
-    parser.add_argument("--objective", choices=("success", "return"), default="success",
-                        help="success: the success-aligned objective CMA-ES optimises "
-                        "(residual: added on the last step); return: the dense task return")
-    parser.add_argument("--residual-position", type=float, default=0.01,
+                        "(contextual, default) or the oracle's imitation of each context's "
+                        "own demonstration (oracle)")
+    parser.add_argument("--objective", choices=("success", "return"), default=None,
+                        help="success (default): the success-aligned objective CMA-ES "
+                        "optimises (residual: added on the last step); return: the dense task "
+                        "return")
+    parser.add_argument("--residual-position", type=float, default=None,
                         help="residual mode: position residual per step and axis, m "
                         "(default 0.01)")
-    parser.add_argument("--residual-rotation", type=float, default=0.05,
+    parser.add_argument("--residual-rotation", type=float, default=None,
                         help="residual mode: rotation residual per step and axis, rad "
                         "(default 0.05)")
-    parser.add_argument("--residual-cost", type=float, default=0.5,
+    parser.add_argument("--residual-cost", type=float, default=None,
                         help="residual mode: per-step penalty c·mean(r²) of the residual, "
                         "so it stays at zero unless that pays (default 0.5)")
     parser.add_argument("--episode-duration", type=float, default=None,
@@ -110,21 +124,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def run_spec(args: argparse.Namespace) -> object:
+    """The :class:`~mp_gym.specs.RunSpec` of an ``mp-gym train-rl`` command line."""
+    from mp_gym.commands._runspec_args import spec_from_args
+    from mp_gym.commands.optimize import episode_env_kwargs
+
+    overrides = {"rl_mode": args.mode, "algo": args.algo, "budget": args.budget,
+                 "seed": args.seed, "primitive": args.primitive, "mode": args.context_mode,
+                 "objective": args.objective, "residual_position": args.residual_position,
+                 "residual_rotation": args.residual_rotation,
+                 "residual_cost": args.residual_cost, "env_kwargs": episode_env_kwargs(args)}
+    if args.mode is not None and args.algo is None:
+        overrides["algo"] = DEFAULT_ALGO[args.mode]  # another mode: its own default algorithm
+    return spec_from_args(args, "rl", overrides)
+
+
 def run(args: argparse.Namespace) -> int:
     """Train, then print the held-out success before and after; returns the exit code."""
-    from mp_gym._checks import check_int
-    from mp_gym.commands.optimize import episode_env_kwargs
     from mp_gym.rl import train_rl
 
-    budget = check_int(args.budget, "--budget", minimum=1)
-    algo = args.algo or DEFAULT_ALGO[args.mode]
-    env_kwargs = episode_env_kwargs(args)
+    spec = run_spec(args)
     start = time.perf_counter()
-    result = train_rl(args.env_id, algo=algo, mode=args.mode, budget=budget, seed=args.seed,
-                      primitive=args.primitive, context_mode=args.context_mode,
-                      objective=args.objective, residual_position=args.residual_position,
-                      residual_rotation=args.residual_rotation,
-                      residual_cost=args.residual_cost, env_kwargs=env_kwargs,
+    result = train_rl(spec.env_id, algo=spec.algo, mode=spec.rl_mode, budget=spec.budget,
+                      seed=spec.seed, primitive=spec.primitive, context_mode=spec.mode,
+                      objective=spec.objective, residual_position=spec.residual_position,
+                      residual_rotation=spec.residual_rotation,
+                      residual_cost=spec.residual_cost,
+                      algo_kwargs=dict(spec.algo_kwargs) or None,
+                      env_kwargs=dict(spec.env_kwargs) or None,
                       n_envs=args.n_envs, eval_every=args.eval_every,
                       n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
                       n_workers=args.workers, output_dir=args.output,
@@ -132,13 +159,15 @@ def run(args: argparse.Namespace) -> int:
                       overwrite=args.overwrite,
                       torch_threads=args.torch_threads,
                       progress=False if args.no_progress else None)
+    spec.write(args.output / "config.yaml")  # the run is complete: its spec reproduces it
     first, last = result.history[0], result.history[-1]
-    print(f"{args.env_id} ({args.mode} {algo.upper()}, seed {args.seed}): held-out success "
-          f"{first['success_rate']:.2f} at step {first['timesteps']} -> "
+    print(f"{spec.env_id} ({spec.rl_mode} {spec.algo.upper()}, seed {spec.seed}): held-out "
+          f"success {first['success_rate']:.2f} at step {first['timesteps']} -> "
           f"{last['success_rate']:.2f} at step {last['timesteps']} "
           f"({args.eval_contexts} contexts); {result.timesteps} steps, {result.episodes} "
           f"episodes, {time.perf_counter() - start:.1f} s")
-    files = [args.output / name for name in ("results.json", "learning_curve.png")]
+    files = [args.output / name for name in ("results.json", "learning_curve.png",
+                                             "config.yaml")]
     if result.model_path is not None:
         files += [result.model_path, result.model_path.with_suffix(".json")]
     print(f"wrote {', '.join(str(f) for f in files)}")

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import warnings
-
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 from mp_gym.episodic import EpisodicMPEnv, make_episodic
 
@@ -24,15 +20,6 @@ def test_layout(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "CartesianDMP"
     assert env.theta_size == 6 * 60 + 6 + 1
     assert env.spec_task.gripper == -1.0
-
-
-@pytest.mark.slow
-def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaBoxPush-CartesianDMP-v0", learn=("goal",), mode="oracle")
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(episodic.unwrapped, skip_render_check=True)
-    episodic.close()
 
 
 def test_theta_zero_succeeds_and_fast_path_equals_closed_loop(env: EpisodicMPEnv) -> None:

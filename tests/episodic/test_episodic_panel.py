@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import warnings
-
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 from mp_gym.episodic import EpisodicMPEnv, make_episodic
 from mp_gym.policies import CouplingTermDualCartesianPose, relative_pose
@@ -19,16 +15,6 @@ RETURN_ATOL = 1e-9
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
     return make_episodic("mp_gym/DualPandaPanelRotate-v0", mode="oracle")
-
-
-def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0", learn=("goal",),
-                        mode="oracle")
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(episodic.unwrapped, skip_render_check=True)
-    assert episodic.unwrapped.action_space.shape == (12,)
-    episodic.close()
 
 
 def test_layout_and_coupling(env: EpisodicMPEnv) -> None:

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import warnings
-
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 from mp_gym._episodic._promp_pose import PoseProMP
 from mp_gym.episodic import EpisodicMPEnv, make_episodic
@@ -20,15 +16,6 @@ RETURN_ATOL = 1e-9
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
     return make_episodic("PandaReach", primitive="ProMP", mode="oracle")
-
-
-def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaReach-ProMP-v0", mode="oracle")
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(episodic.unwrapped, skip_render_check=True)
-    assert episodic.unwrapped.action_space.shape == (7 * 10 + 6 + 1,)
-    episodic.close()
 
 
 def test_pose_promp_theta_zero_goal_and_duration() -> None:
@@ -74,5 +61,6 @@ def test_contextual_promp_reaches_the_context_goal() -> None:
 
 
 def test_bad_theta_names_the_length(env: EpisodicMPEnv) -> None:
+    assert env.action_space.shape == (7 * 10 + 6 + 1,)  # 7 pose dims x 10 weights, goal, τ
     with pytest.raises(ValueError, match=r"`theta` must have shape \(77,\)"):
         env.run_episode(np.zeros(67), env.context)

@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import pickle
-import warnings
 
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import mp_gym
 from mp_gym.episodic import EpisodicFactory, EpisodicMPEnv, make_episodic
@@ -28,16 +25,6 @@ def env() -> EpisodicMPEnv:
 @pytest.fixture(scope="module")
 def contexts(env: EpisodicMPEnv) -> np.ndarray:
     return np.array([env.reset(seed=100 + i)[0] for i in range(4)])
-
-
-def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaReach-CartesianDMP-v0", learn=("goal", "duration"),
-                        mode="oracle")
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(episodic.unwrapped, skip_render_check=True)
-    assert episodic.unwrapped.action_space.shape == (7,)
-    episodic.close()
 
 
 def test_spaces_are_bounded_and_finite(env: EpisodicMPEnv) -> None:

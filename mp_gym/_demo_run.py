@@ -74,8 +74,11 @@ def fit_shipped_demos(n_weights_per_dim: int = 10) -> tuple[Any, dict[str, Any]]
     """
     from mp_gym.assets import asset_path
     from mp_gym.policies import CartesianDMP
+    from mp_gym.policies._rotations import quaternion_angle
+    from mp_gym.specs import task_spec
 
-    with np.load(asset_path("demos", "panda_reach.npz"), allow_pickle=False) as data:
+    with np.load(asset_path("demos", task_spec(DEMO_ENV_ID).demo_file),
+                 allow_pickle=False) as data:
         T, Y = data["T"], data["Y"]
     dt = float(T[1] - T[0])
     pos_err, rot_err, first = 0.0, 0.0, None
@@ -85,8 +88,7 @@ def fit_shipped_demos(n_weights_per_dim: int = 10) -> tuple[Any, dict[str, Any]]
         _, R = dmp.open_loop()
         n = min(len(R), len(demo))
         pos_err = max(pos_err, float(np.abs(R[:n, :3] - demo[:n, :3]).max()))
-        dots = np.abs(np.sum(R[:n, 3:] * demo[:n, 3:], axis=1)).clip(max=1.0)
-        rot_err = max(rot_err, float((2.0 * np.arccos(dots)).max()))
+        rot_err = max(rot_err, float(quaternion_angle(R[:n, 3:], demo[:n, 3:]).max()))
         first = dmp if first is None else first
     return first, {"n_demos": int(Y.shape[0]), "n_weights_per_dim": n_weights_per_dim,
                    "max_position_error_m": pos_err, "max_rotation_error_rad": rot_err}
@@ -100,20 +102,17 @@ def render_episode(theta: np.ndarray, context: np.ndarray, path: Path, *, every:
     Returns the path and the episode's info.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from mp_gym._video import FrameRecorder, write_video
+    from mp_gym._video import write_video
     from mp_gym.episodic import make_episodic
 
-    env = make_episodic(DEMO_ENV_ID, mode=_MODE, env_kwargs={
-        "render_mode": "rgb_array", "width": size[0], "height": size[1],
-        "render_quality": "fast"})
+    env = make_episodic(DEMO_ENV_ID, mode=_MODE, render_mode="rgb_array", env_kwargs={
+        "width": size[0], "height": size[1], "render_quality": "fast"})
     try:
-        with FrameRecorder(env.env, every=every) as recorder:
-            _, info = env.run_episode(theta, context, execution="closed_loop")
-        fps = env.env.metadata["render_fps"] / every
-        path = write_video(path, recorder.frames, fps)
-        if recorder.frames:
+        frames, fps, info = env.render_episode(theta, context, every=every)
+        path = write_video(path, frames, fps)
+        if frames:
             _write_frame(path.with_name(path.stem + "_frame.png"),
-                         recorder.frames[len(recorder.frames) * 2 // 3])
+                         frames[len(frames) * 2 // 3])
     finally:
         env.close()
     return path, info

@@ -26,37 +26,17 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_choice, check_positive
+from mp_gym.policies._rotations import (
+    minimum_jerk,
+    quaternion_conjugate,
+    quaternion_exp,
+    quaternion_log,
+    quaternion_product,
+)
 
 __all__ = ["PoseProMP", "PoseProMPSpace"]
 
 PARTS = ("weights", "goal", "duration")
-
-
-def _min_jerk(u: np.ndarray) -> np.ndarray:
-    u = np.clip(u, 0.0, 1.0)
-    return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    a0, a1, a2, a3 = np.moveaxis(a, -1, 0)
-    b0, b1, b2, b3 = np.moveaxis(b, -1, 0)
-    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0],
-                    axis=-1)
-
-
-def _quat_exp(r: np.ndarray) -> np.ndarray:
-    angle = np.linalg.norm(r, axis=-1, keepdims=True)
-    safe = np.where(angle < 1e-12, 1.0, angle)
-    axis = np.where(angle < 1e-12, 0.5 * r, np.sin(0.5 * angle) * r / safe)
-    return np.concatenate([np.cos(0.5 * angle), axis], axis=-1)
-
-
-def _quat_log(q: np.ndarray) -> np.ndarray:
-    q = np.where(q[..., :1] < 0, -q, q)
-    n = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
-    f = np.where(n < 1e-12, 2.0, 2.0 * np.arctan2(n, q[..., :1]) / np.where(n < 1e-12, 1.0, n))
-    return f * q[..., 1:]
 
 
 class PoseProMP:
@@ -101,9 +81,8 @@ class PoseProMP:
         if goal_y is not None:
             goal = check_array(goal_y, "goal_y", (7,))
             end_q = self._end[3:] / np.linalg.norm(self._end[3:])
-            conj = end_q * np.array([1.0, -1.0, -1.0, -1.0])
-            self.goal_offset = np.concatenate([goal[:3] - self._end[:3],
-                                               _quat_log(_quat_mul(goal[3:], conj))])
+            rotation = quaternion_log(quaternion_product(goal[3:], quaternion_conjugate(end_q)))
+            self.goal_offset = np.concatenate([goal[:3] - self._end[:3], rotation])
         return self
 
     @property
@@ -117,10 +96,10 @@ class PoseProMP:
         run_t = self.execution_time_ if run_t is None else run_t
         times = self.dt * np.arange(round(run_t / self.dt) + 1)
         Y = self._mean(times)
-        s = _min_jerk(times / self.execution_time_)[:, None]
+        s = minimum_jerk(times / self.execution_time_)[0][:, None]
         Y[:, :3] += s * self.goal_offset[:3]
         q = Y[:, 3:] / np.linalg.norm(Y[:, 3:], axis=1, keepdims=True)
-        Y[:, 3:] = _quat_mul(_quat_exp(s * self.goal_offset[3:]), q)
+        Y[:, 3:] = quaternion_product(quaternion_exp(s * self.goal_offset[3:]), q)
         return times, Y
 
     def parameter_space(self, learn: Sequence[str] = PARTS, **kwargs: Any) -> PoseProMPSpace:

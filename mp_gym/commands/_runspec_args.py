@@ -12,14 +12,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_config_argument", "spec_from_args"]
+__all__ = ["add_run_arguments", "spec_from_args"]
 
 
-def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    """``--config FILE`` (a run spec, YAML or JSON)."""
+def add_run_arguments(parser: argparse.ArgumentParser, *, output: str, files: str) -> None:
+    """``--config FILE`` (a run spec, YAML or JSON), ``--output DIR`` (default ``output``,
+    holding ``files``) and ``--resume``."""
     parser.add_argument("--config", type=Path, default=None,
                         help="run spec file (YAML or JSON, e.g. a run folder's config.yaml); "
                         "options given on the command line override its fields")
+    parser.add_argument("--output", type=Path, default=Path(output),
+                        help=f"folder for {files} and config.yaml (default: %(default)s)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from the checkpoint in --output (the run spec: "
+                        "--config, else the folder's config.yaml, else the options)")
 
 
 def spec_from_args(args: argparse.Namespace, method: str, overrides: dict[str, Any]) -> Any:

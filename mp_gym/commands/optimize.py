@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 NAME = "optimize"
 HELP = "Refine a task's imitated movement primitive with CMA-ES (results JSON, plot, checkpoints)."
@@ -68,10 +67,11 @@ def episode_env_kwargs(args: argparse.Namespace) -> dict[str, float] | None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``mp-gym optimize``."""
-    from mp_gym.commands._runspec_args import add_config_argument
+    from mp_gym.commands._runspec_args import add_run_arguments
 
     add_task_arguments(parser, env_id_optional=True)
-    add_config_argument(parser)
+    add_run_arguments(parser, output="mp_gym_runs/optimize",
+                      files="results.json, learning_curve.png, checkpoint.pkl")
     parser.add_argument("--objective", choices=("success", "return"), default=None,
                         help="what CMA-ES maximises (default success: the success-aligned "
                         "objective)")
@@ -88,12 +88,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--target-success", type=float, default=None,
                         help="stop when the best candidate reaches this success rate "
                         "(default 1.0)")
-    parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/optimize"),
-                        help="folder for results.json, learning_curve.png, checkpoint.pkl, "
-                        "config.yaml (default: %(default)s)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue from the checkpoint (the run spec: --config, else the "
-                        "folder's config.yaml, else the options)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 NAME = "train-rl"
 HELP = "Refine a task's imitated primitive with RL (episodic PPO or residual SAC)."
@@ -54,7 +53,7 @@ Needs the rl extra: pip install torch==2.13.0 (CPU build), then pip install "mp_
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``mp-gym train-rl`` (run-spec options default to the --config file's, then
     to the defaults named in their help)."""
-    from mp_gym.commands._runspec_args import add_config_argument
+    from mp_gym.commands._runspec_args import add_run_arguments
     from mp_gym.commands.optimize import _mode
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -63,7 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("env_id", nargs="?", default=None,
                         help="task id, e.g. mp_gym/PandaReach-v0 (see mp-gym list; default: "
                         "the --config file's)")
-    add_config_argument(parser)
+    add_run_arguments(parser, output="mp_gym_runs/train_rl",
+                      files="results.json, learning_curve.png, checkpoint/, model.zip, "
+                      "model.json")
     parser.add_argument("--mode", choices=("episodic", "residual"), default=None,
                         help="episodic: one action = θ of an episode, from the context; "
                         "residual: a residual on the set-points per control step "
@@ -77,12 +78,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of torch, the algorithm and the training contexts "
                         "(default 0)")
-    parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/train_rl"),
-                        help="folder for results.json, learning_curve.png, checkpoint/, "
-                        "model.zip, model.json and config.yaml (default: %(default)s)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue from the checkpoint in --output (the run spec: "
-                        "--config, else the folder's config.yaml, else the options)")
     parser.add_argument("--overwrite", action="store_true",
                         help="start afresh in an --output that already holds a run (its "
                         "results and checkpoint are replaced)")

@@ -100,3 +100,38 @@ def test_malformed_results_are_one_clear_error(tmp_path, capsys, change, message
         assert main([*command, "--results", str(out / "results.json")]) == 2
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1, err
+
+
+@pytest.mark.slow
+def test_train_rl_flags_config_and_saved_config_agree(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import torch
+
+    def weights(folder):
+        from mp_gym.rl import load_rl_model
+
+        model, _ = load_rl_model(folder)
+        return [p.detach().clone() for p in model.policy.parameters()]
+
+    common = ["--eval-contexts", "2", "--eval-every", "32", "--no-progress"]
+    assert main(["train-rl", REACH, "--budget", "32", "--seed", "2", "--episode-duration",
+                 "2.5", "--output", str(tmp_path / "a"), *common]) == 0
+    saved = RunSpec.read(tmp_path / "a" / "config.yaml")
+    assert (saved.method, saved.algo, saved.rl_mode, saved.budget, saved.seed) == (
+        "rl", "ppo", "episodic", 32, 2)
+    (tmp_path / "run.yaml").write_text(
+        "env_id: mp_gym/PandaReach-v0\nmethod: rl\nbudget: 32\nseed: 2\n"
+        "env_kwargs: {episode_duration: 2.5}\n")
+    assert main(["train-rl", "--config", str(tmp_path / "run.yaml"), "--output",
+                 str(tmp_path / "b"), *common]) == 0
+    assert main(["train-rl", "--config", str(tmp_path / "a" / "config.yaml"), "--output",
+                 str(tmp_path / "c"), *common]) == 0
+    histories = []
+    for x in "abc":
+        document = json.loads((tmp_path / x / "results.json").read_text())
+        histories.append([{k: v for k, v in row.items() if "time" not in k and k != "fps"}
+                          for row in document["history"]])
+    assert histories[0] == histories[1] == histories[2]
+    a, b, c = (weights(tmp_path / x) for x in "abc")
+    assert all(torch.equal(p, q) and torch.equal(p, r) for p, q, r in zip(a, b, c, strict=True))
+    assert RunSpec.read(tmp_path / "c" / "config.yaml") == saved

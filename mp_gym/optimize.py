@@ -253,7 +253,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
              checkpoint_every: int = 5, resume: bool = False,
              results_path: str | os.PathLike[str] | None = None,
              plot_path: str | os.PathLike[str] | None = None, progress: bool | None = None,
-             callback: Callable[[GenerationStats], Any] | None = None) -> OptimizeResult:
+             callback: Callable[[GenerationStats], Any] | None = None,
+             title: str | None = None) -> OptimizeResult:
     """Refine θ with CMA-ES, starting at θ = 0 (the imitation).
 
     Parameters
@@ -305,6 +306,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         tqdm progress bar over episodes; default on when stderr is a terminal.
     callback : callable, optional
         Called with each generation's :class:`GenerationStats`.
+    title : str, optional
+        Title of the learning curve (default ``task_id``).
 
     Returns
     -------
@@ -394,7 +397,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     if plot_path is not None:
         from mp_gym._learning_curve import save_learning_curve
 
-        save_learning_curve(result.history, plot_path, title=config["task_id"])
+        save_learning_curve(result.history, plot_path,
+                            title=config["task_id"] if title is None else title)
     return result
 
 

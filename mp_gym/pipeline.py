@@ -344,7 +344,9 @@ def refine_spec(spec: RunSpec, *, context: npt.ArrayLike | None = None,
                               n_contexts=per_candidate, sigma0=spec.sigma0,
                               theta_stdevs=stdevs, seed=spec.seed,
                               target_success=spec.target_success, task_id=task_id,
-                              resume=resume, progress=progress, **paths)
+                              resume=resume, progress=progress,
+                              title=f"{task_spec(spec.env_id).name}, {spec.primitive}, "
+                                    f"{spec.mode} ({', '.join(spec.learn)})", **paths)
         if output_dir is not None and task_id == spec.run_id:
             spec.write(Path(output_dir) / "config.yaml")  # the run is complete: reproducible
         return result

@@ -50,7 +50,7 @@ def raw_physics_episode(env: Any, context: np.ndarray) -> Callable[[], None]:
     inner = env.env
     theta = np.zeros(env.theta_size)
     inner.reset(options={"context": context})
-    actions = poses_to_actions(inner, env.pose_trajectory(theta, context), env.spec_task.gripper)
+    actions = poses_to_actions(inner, env.pose_trajectory(theta, context), env.task_spec.gripper)
     data = inner.data
     for offset, actuator, width in inner._grip_index:
         data.ctrl[actuator] = width * 0.5 * (actions[0, offset] + 1.0)

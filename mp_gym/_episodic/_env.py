@@ -134,11 +134,11 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         self.n_threads = check_int(n_threads, "n_threads", minimum=1)
         self._workers: list[EpisodicMPEnv] = []
         check_choice(task, "task", tuple(TASKS))
-        self.spec_task: TaskSpec = TASKS[task]
-        self.adapter: TaskAdapter = self.spec_task.adapter()
+        self.task_spec: TaskSpec = TASKS[task]
+        self.adapter: TaskAdapter = self.task_spec.adapter()
         self.task = task
-        primitive = self.spec_task.default_primitive if primitive is None else primitive
-        self.primitive_name = check_choice(primitive, "primitive", self.spec_task.primitives)
+        primitive = self.task_spec.default_primitive if primitive is None else primitive
+        self.primitive_name = check_choice(primitive, "primitive", self.task_spec.primitives)
         self.mode = check_mode(mode)
         self.objective = check_choice(objective, "objective", OBJECTIVES)
         self.execution = check_choice(execution, "execution", EXECUTIONS)
@@ -146,7 +146,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
             check_choice(render_mode, "render_mode", tuple(self.metadata["render_modes"]))
         self.render_mode = render_mode
         if n_weights_per_dim is None:
-            n_weights_per_dim = self.spec_task.n_weights_per_dim
+            n_weights_per_dim = self.task_spec.n_weights_per_dim
         self.n_weights_per_dim = check_int(n_weights_per_dim, "n_weights_per_dim", minimum=2)
         self.learn = tuple(learn)
         self._space_kwargs = {"weight_bound": weight_bound, "goal_bound": goal_bound,
@@ -157,10 +157,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         if render_mode is not None:
             kwargs["render_mode"] = render_mode
         _registration.register_environments()
-        self.env = gym.make(self.spec_task.env_id, **kwargs).unwrapped
+        self.env = gym.make(self.task_spec.env_id, **kwargs).unwrapped
         self.metadata = {**self.metadata, "render_fps": self.env.metadata.get("render_fps", 50)}
         self.reward_variant = self.env.reward_variant
-        self.success_tolerances = self.spec_task.success_tolerances(self.env)
+        self.success_tolerances = self.task_spec.success_tolerances(self.env)
         """Terminal metric -> tolerance of the built task's success criterion (read from it)."""
         self.context_low = np.asarray(self.env.context_low, dtype=float)
         self.context_high = np.asarray(self.env.context_high, dtype=float)
@@ -186,7 +186,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         search scales (:func:`~mp_gym._episodic._search.search_stdevs`)."""
         context = self.adapter.reference_context(self.env)
         _, space, _ = self.imitations.entry(context)
-        stdevs = search_stdevs(space, self.spec_task.search_scales)
+        stdevs = search_stdevs(space, self.task_spec.search_scales)
         if "weights" in space.slices:
             stdevs[space.slices["weights"]] = np.minimum(
                 stdevs[space.slices["weights"]], self._weight_stdev_cap(space, context))
@@ -200,7 +200,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         """
         from mp_gym._episodic._search import DEFAULT_SEARCH_SCALES
 
-        scales = {**DEFAULT_SEARCH_SCALES, **self.spec_task.search_scales}
+        scales = {**DEFAULT_SEARCH_SCALES, **self.task_spec.search_scales}
         base = self._poses(np.zeros(space.size), context)
         index = space.slices["weights"]
         probe = 1e-4  # θ units: small, so the response is about linear in the weights
@@ -264,7 +264,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         poses = self._poses(theta, context)
         env = self.env
         env.reset(options={"context": context})
-        actions = poses_to_actions(env, poses, self.spec_task.gripper)
+        actions = poses_to_actions(env, poses, self.task_spec.gripper)
         runner = run_fast if execution == "fast" else run_closed_loop
         outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}

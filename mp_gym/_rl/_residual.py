@@ -176,7 +176,7 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         context, _ = self.episodic.reset(seed=seed, options=options)
         episodic = self.episodic
         poses = episodic._poses(np.zeros(episodic.theta_size), context)
-        self._base_actions = poses_to_actions(self.env, poses, episodic.spec_task.gripper)
+        self._base_actions = poses_to_actions(self.env, poses, episodic.task_spec.gripper)
         self._context = context
         inner_obs, info = self.env.reset(options={"context": context})
         self._k = 0

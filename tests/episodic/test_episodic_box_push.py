@@ -19,7 +19,7 @@ def env() -> EpisodicMPEnv:
 def test_layout(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "CartesianDMP"
     assert env.theta_size == 6 * 60 + 6 + 1
-    assert env.spec_task.gripper == -1.0
+    assert env.task_spec.gripper == -1.0
 
 
 def test_theta_zero_succeeds_and_fast_path_equals_closed_loop(env: EpisodicMPEnv) -> None:

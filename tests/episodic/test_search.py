@@ -54,7 +54,7 @@ def test_search_stdevs_follow_the_layout_and_stay_inside_the_bounds() -> None:
     env = make_episodic("mp_gym/PandaReach-v0", mode="oracle", goal_bound=0.001)
     stdevs = env.search_stdevs
     names = env.theta_names
-    scales = {**DEFAULT_SEARCH_SCALES, **env.spec_task.search_scales}
+    scales = {**DEFAULT_SEARCH_SCALES, **env.task_spec.search_scales}
     assert stdevs.shape == (env.theta_size,)
     weights = [i for i, n in enumerate(names) if n.startswith("weights")]
     _, space, _ = env.imitations.entry(env.adapter.reference_context(env.env))
@@ -95,7 +95,7 @@ def test_weight_cap_keeps_a_random_draw_within_the_goal_scale() -> None:
     # search scale (the response is linear in the weights for the position; 10 % margin for
     # the orientation part and the draw)
     env = make_episodic("mp_gym/PandaReach-v0", mode="oracle", learn=("weights",))
-    scales = {**DEFAULT_SEARCH_SCALES, **env.spec_task.search_scales}
+    scales = {**DEFAULT_SEARCH_SCALES, **env.task_spec.search_scales}
     context = env.adapter.reference_context(env.env)
     stdevs = env.search_stdevs
     base = env.pose_trajectory(np.zeros(env.theta_size), context)

@@ -80,6 +80,14 @@ def test_evaluate_honours_the_run_spec_of_the_results(tmp_path, capsys):
     assert "task mismatch" in err and REACH in err and "PandaBoxPush" in err
 
 
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny") / "run"
+    assert main(["optimize", REACH, "--learn", "goal", "--budget", "9",
+                 "--contexts-per-candidate", "1", "--output", str(out), "--no-progress"]) == 0
+    return out
+
+
 @pytest.mark.parametrize(("change", "message"), [
     (lambda d: d["config"].update(task_id=17), "must be a string; got int"),
     (lambda d: d["config"].update(task_id="mp_gym/PandaReach-v0|CartesianDMP"), "not a run spec"),
@@ -87,11 +95,10 @@ def test_evaluate_honours_the_run_spec_of_the_results(tmp_path, capsys):
     (lambda d: d["best"].update(theta=None), "finite real numbers"),
     (lambda d: d["best"].update(theta=[True] * 6), "finite real numbers"),
 ])
-def test_malformed_results_are_one_clear_error(tmp_path, capsys, change, message):
+def test_malformed_results_are_one_clear_error(tiny_run, tmp_path, capsys, change, message):
     out = tmp_path / "run"
-    assert main(["optimize", REACH, "--learn", "goal", "--budget", "9",
-                 "--contexts-per-candidate", "1", "--output", str(out), "--no-progress"]) == 0
-    document = json.loads((out / "results.json").read_text())
+    out.mkdir()
+    document = json.loads((tiny_run / "results.json").read_text())
     change(document)
     (out / "results.json").write_text(json.dumps(document))
     capsys.readouterr()
@@ -135,3 +142,24 @@ def test_train_rl_flags_config_and_saved_config_agree(tmp_path):
     a, b, c = (weights(tmp_path / x) for x in "abc")
     assert all(torch.equal(p, q) and torch.equal(p, r) for p, q, r in zip(a, b, c, strict=True))
     assert RunSpec.read(tmp_path / "c" / "config.yaml") == saved
+
+
+def test_one_default_mode_and_the_oracle_is_never_held_out(tmp_path, capsys):
+    from mp_gym._demo_run import _MODE
+    from mp_gym.cli import build_parser
+    from mp_gym.commands.optimize import run_spec
+
+    args = build_parser().parse_args(["optimize", REACH, "--context-seed", "3"])
+    assert run_spec(args).mode == "contextual" == _MODE
+    evaluation = tmp_path / "e.json"
+    assert main(["evaluate", REACH, "--learn", "goal", "--n", "1", "--output",
+                 str(evaluation)]) == 0
+    assert json.loads(evaluation.read_text())["mode"] == "contextual"
+    assert main(["evaluate", REACH, "--mode", "oracle", "--learn", "goal", "--n", "1",
+                 "--output", str(evaluation)]) == 0
+    report = json.loads(evaluation.read_text())
+    assert report["mode"] == "oracle" and report["held_out"] is False
+    assert "not held out" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["evaluate", REACH, "--mode", "per_context"])
+    assert "renamed 'oracle'" in capsys.readouterr().err

@@ -45,7 +45,8 @@ def register_environments() -> None:
 
 
 class _Loader(importlib.abc.Loader):
-    """Runs the real loader of ``gymnasium``, then registers the mp_gym ids."""
+    """Runs the real loader of ``gymnasium``, then registers the mp_gym ids (and retires the
+    hook)."""
 
     def __init__(self, loader: importlib.abc.Loader) -> None:
         self._loader = loader
@@ -55,6 +56,7 @@ class _Loader(importlib.abc.Loader):
 
     def exec_module(self, module: ModuleType) -> None:
         self._loader.exec_module(module)
+        sys.meta_path[:] = [f for f in sys.meta_path if not isinstance(f, _GymnasiumHook)]
         register_environments()
 
     def __getattr__(self, name: str) -> Any:  # get_source, is_package, resource readers
@@ -62,21 +64,27 @@ class _Loader(importlib.abc.Loader):
 
 
 class _GymnasiumHook(importlib.abc.MetaPathFinder):
-    """Meta-path finder that wraps the loader of the top-level module ``gymnasium``."""
+    """Meta-path finder that wraps the loader of the top-level module ``gymnasium`` (the
+    other finders locate it; a mere ``find_spec`` leaves the hook in place)."""
+
+    _busy = False
 
     def find_spec(self, fullname: str, path: Any, target: Any = None
                   ) -> importlib.machinery.ModuleSpec | None:
-        if fullname != "gymnasium":
+        if fullname != "gymnasium" or self._busy:
             return None
-        sys.meta_path.remove(self)  # one shot; the real finders locate the module
-        for finder in sys.meta_path:
-            find = getattr(finder, "find_spec", None)
-            spec = None if find is None else find(fullname, path, target)
-            if spec is not None:
-                if spec.loader is not None:
-                    spec.loader = _Loader(spec.loader)
-                return spec
-        return None
+        self._busy = True
+        try:
+            for finder in sys.meta_path:
+                find = None if finder is self else getattr(finder, "find_spec", None)
+                spec = None if find is None else find(fullname, path, target)
+                if spec is not None:
+                    if spec.loader is not None:
+                        spec.loader = _Loader(spec.loader)
+                    return spec
+            return None
+        finally:
+            self._busy = False
 
 
 def install() -> None:

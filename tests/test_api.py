@@ -30,8 +30,11 @@ def test_light_modules_import_neither_gymnasium_mujoco_torch_nor_cma(module):
     assert out == "[]", out
 
 
-@pytest.mark.parametrize("order", ["import mp_gym, gymnasium as gym",
-                                   "import gymnasium as gym, mp_gym"])
+@pytest.mark.parametrize("order", [
+    "import mp_gym, gymnasium as gym",
+    "import gymnasium as gym, mp_gym",
+    "import importlib.util, mp_gym; importlib.util.find_spec('gymnasium'); import gymnasium as gym",
+])
 def test_ids_are_registered_whichever_is_imported_first(order):
     code = (f"{order}; env = gym.make('mp_gym/PandaReach-v0'); "
             "print(type(env.unwrapped).__name__, "

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import warnings
-
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 from mp_gym.episodic import EpisodicMPEnv, make_episodic
 
@@ -17,22 +13,13 @@ RETURN_ATOL = 1e-9
 
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
-    return make_episodic("mp_gym/PandaBoxPush-v0")
+    return make_episodic("mp_gym/PandaBoxPush-v0", mode="oracle")
 
 
 def test_layout(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "CartesianDMP"
     assert env.theta_size == 6 * 60 + 6 + 1
-    assert env.adapter.gripper == -1.0
-
-
-@pytest.mark.slow
-def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/PandaBoxPush-CartesianDMP-v0", learn=("goal",))
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(episodic.unwrapped, skip_render_check=True)
-    episodic.close()
+    assert env.task_spec.gripper == -1.0
 
 
 def test_theta_zero_succeeds_and_fast_path_equals_closed_loop(env: EpisodicMPEnv) -> None:

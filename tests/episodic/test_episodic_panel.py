@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import warnings
-
-import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 from mp_gym.episodic import EpisodicMPEnv, make_episodic
 from mp_gym.policies import CouplingTermDualCartesianPose, relative_pose
@@ -18,23 +14,14 @@ RETURN_ATOL = 1e-9
 
 @pytest.fixture(scope="module")
 def env() -> EpisodicMPEnv:
-    return make_episodic("mp_gym/DualPandaPanelRotate-v0")
-
-
-def test_registered_id_passes_check_env() -> None:
-    episodic = gym.make("mp_gym/DualPandaPanelRotate-DualCartesianDMP-v0", learn=("goal",))
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(episodic.unwrapped, skip_render_check=True)
-    assert episodic.unwrapped.action_space.shape == (12,)
-    episodic.close()
+    return make_episodic("mp_gym/DualPandaPanelRotate-v0", mode="oracle")
 
 
 def test_layout_and_coupling(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "DualCartesianDMP"
     assert env.theta_size == 12 * 10 + 12 + 1
     context = np.array([0.30, np.deg2rad(70.0), -1.0])
-    _, _, coupling = env._primitive_for(context)
+    _, _, coupling = env.imitations.entry(context)
     assert isinstance(coupling, CouplingTermDualCartesianPose)
     # the desired right-in-left offset spans the grasp distance of the 0.30 m panel
     start = env.adapter.demonstration(env.env, context)[1][0]

@@ -27,6 +27,7 @@ COMMAND_MODULES = [
     "mp_gym.commands.fit",
     "mp_gym.commands.list_envs",
     "mp_gym.commands.optimize",
+    "mp_gym.commands.record_demos",
     "mp_gym.commands.evaluate",
     "mp_gym.commands.render",
     "mp_gym.commands.train_rl",

@@ -79,12 +79,15 @@ _DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60}
 
 
 def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = None,
-        output: str | os.PathLike[str] | None = None) -> FitReport:
+        output: str | os.PathLike[str] | None = None,
+        dataset: str | os.PathLike[str] | None = None) -> FitReport:
     """Imitate one shipped demonstration of a task with its natural primitive.
 
     Single-arm tasks get a :class:`~mp_gym.policies.CartesianDMP`, the dual-arm panel a
     :class:`~mp_gym.policies.DualCartesianDMP` (state ``[pose_left, pose_right]``). With
     ``output`` the primitive is saved as JSON (:func:`mp_gym.policies.write_json`, atomic).
+    With ``dataset`` (a Minari dataset folder or id, :func:`mp_gym._minari.load_demonstrations`)
+    episode ``demo_index`` of that dataset is imitated instead of the shipped set.
 
     Returns
     -------
@@ -95,14 +98,23 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
     from mp_gym.policies import CartesianDMP, DualCartesianDMP, write_json
 
     check_choice(env_id, "env_id", tuple(_DEMO_FILES))
-    with np.load(asset_path("demos", _DEMO_FILES[env_id]), allow_pickle=False) as data:
-        T, Y, contexts = data["T"], data["Y"], data["contexts"]
-        index = data["context_index"]
     demo_index = check_int(demo_index, "demo_index", minimum=0)
-    if demo_index >= Y.shape[0]:
-        raise ValueError(f"`demo_index` must be < {Y.shape[0]} (demonstrations shipped for "
-                         f"{env_id}); got {demo_index}")
-    demo = Y[demo_index].reshape(Y.shape[1], -1)
+    if dataset is not None:
+        from mp_gym._minari import load_demonstrations
+
+        demos = load_demonstrations(dataset, env_id)
+        if demo_index >= len(demos):
+            raise ValueError(f"`demo_index` must be < {len(demos)} (episodes in the dataset); "
+                             f"got {demo_index}")
+        T, demo, context = demos[demo_index].T, demos[demo_index].Y, demos[demo_index].context
+    else:
+        with np.load(asset_path("demos", _DEMO_FILES[env_id]), allow_pickle=False) as data:
+            T, Y, contexts = data["T"], data["Y"], data["contexts"]
+        if demo_index >= Y.shape[0]:
+            raise ValueError(f"`demo_index` must be < {Y.shape[0]} (demonstrations shipped "
+                             f"for {env_id}); got {demo_index}")
+        demo = Y[demo_index].reshape(Y.shape[1], -1)
+        context = contexts[demo_index]  # one row per demonstration
     if n_weights_per_dim is None:
         n_weights_per_dim = _DEFAULT_WEIGHTS.get(env_id, 10)
     cls = DualCartesianDMP if demo.shape[1] == 14 else CartesianDMP
@@ -117,7 +129,7 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
                                          .clip(max=1.0))).max()) for q in rot)
     if output is not None:
         write_json(output, dmp)
-    return FitReport(dmp, demo_index, contexts[index[demo_index]], pos_err, rot_err)
+    return FitReport(dmp, demo_index, context, pos_err, rot_err)
 
 
 def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...],

@@ -300,7 +300,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         shape the search (seed, popsize, sigma0, n_contexts, bounds, theta0) must match; the
         budget and the stop criteria may change (a larger budget extends a finished run).
     results_path, plot_path : path, optional
-        Results JSON (config, best θ, per-generation stats) and learning-curve PNG.
+        Results JSON (config, best θ, per-generation stats) and learning-curve PNG; the
+        per-generation stats also go to ``progress.csv`` next to the results JSON.
     progress : bool, optional
         tqdm progress bar over episodes; default on when stderr is a terminal.
     callback : callable, optional
@@ -391,6 +392,9 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     if results_path is not None:
         write_json(results_path, results_document(config, result._asdict(), popsize_actual,
                                                   time.monotonic() - started))
+        from mp_gym._run_logs import progress_csv_path, write_progress_csv
+
+        write_progress_csv(progress_csv_path(results_path), result.history)
     if plot_path is not None:
         from mp_gym._learning_curve import save_learning_curve
 

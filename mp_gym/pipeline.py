@@ -235,7 +235,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
            search_scale: str = "task", objective: str = "success",
            output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
            evaluator: str = "serial", n_workers: int | None = None,
-           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None) -> Any:
+           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None,
+           callback: Any = None) -> Any:
     """Refine θ with CMA-ES, starting from the imitation (θ = 0).
 
     Parameters
@@ -265,11 +266,14 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         terminal errors over their tolerances, see ``mp_gym._episodic._search``) or the
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
-        Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
+        Writes ``results.json``, ``progress.csv``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
         checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
         demonstrated speed misses).
+    callback : callable, optional
+        Called with each generation's statistics (e.g.
+        :class:`mp_gym._run_logs.OptimizeTensorBoard`).
 
     Returns
     -------
@@ -304,4 +308,4 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         return optimize(runner, factory.space, contexts, budget=budget, n_contexts=per_candidate,
                         sigma0=sigma0, theta_stdevs=stdevs, seed=seed,
                         target_success=target_success, task_id=task_id, resume=resume,
-                        progress=progress, **paths)
+                        progress=progress, callback=callback, **paths)

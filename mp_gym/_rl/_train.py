@@ -72,7 +72,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
              checkpoint_every: int | None = None, resume: bool = False,
              overwrite: bool = False,
              torch_threads: int | None = 1, progress: bool | None = None,
-             verbose: int = 0) -> RLResult:
+             verbose: int = 0, tensorboard: str | os.PathLike[str] | None = None) -> RLResult:
     """Refine a task's imitated primitive with stable-baselines3 PPO or SAC.
 
     Both modes start from the imitation: the policy's last layer is zeroed, so the initial
@@ -107,7 +107,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     evaluator : {"serial", "pool"}
         Runs the episodic evaluation episodes (as for CMA-ES).
     output_dir : path, optional
-        Writes ``results.json`` and ``learning_curve.png`` after every evaluation, a
+        Writes ``results.json``, ``progress.csv`` and ``learning_curve.png`` after every
+        evaluation, a
         checkpoint every ``checkpoint_every`` steps (default: every evaluation) and
         ``model.zip`` + ``model.json`` at the end. An interruption (Ctrl-C) writes a checkpoint
         first, so no finished work is lost.
@@ -118,6 +119,10 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         ``torch.set_num_threads`` (default 1: small networks run far slower with more).
     progress : bool, optional
         Progress bar (default: when stderr is a terminal).
+    tensorboard : path, optional
+        TensorBoard folder: stable-baselines3's own logger writes its scalars there, plus the
+        ``mp_gym/*`` and ``eval/*`` ones of :class:`mp_gym._run_logs.SB3Scalars` (needs the
+        ``tensorboard`` extra).
 
     Returns
     -------
@@ -180,15 +185,23 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         vec_env.seed(seed + int(model.num_timesteps))  # fresh training contexts after resume
     else:
         model = build_model(config, vec_env, verbose=verbose)
+    callbacks: list[Any] = []
+    if tensorboard is not None:
+        from mp_gym._run_logs import SB3Scalars, attach_sb3_tensorboard
+
+        attach_sb3_tensorboard(model, tensorboard)
+        callbacks.append(SB3Scalars(history))
 
     def on_row(rows: list[dict[str, Any]]) -> None:
         if out is None:
             return
         from mp_gym._files import atomic_write_json
         from mp_gym._rl._plot import save_rl_learning_curve
+        from mp_gym._run_logs import write_progress_csv
 
         atomic_write_json(out / "results.json", _results_document(
             config, rows, budget, n_eval_contexts, first_eval_seed, "running"), indent=2)
+        write_progress_csv(out / "progress.csv", rows)
         save_rl_learning_curve(rows, out / "learning_curve.png",
                                title=f"{env_id}: {mode} {algo.upper()} (seed {seed})")
 
@@ -205,7 +218,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         remaining = budget - int(model.num_timesteps)
         try:
             if remaining > 0:
-                model.learn(remaining, callback=monitor, reset_num_timesteps=not resume)
+                model.learn(remaining, callback=[monitor, *callbacks],
+                            reset_num_timesteps=not resume)
             elif not history:
                 monitor.init_callback(model)
                 monitor.on_training_start(locals(), globals())
@@ -225,5 +239,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         atomic_write_json(out / "results.json", {**_results_document(
             config, history, budget, n_eval_contexts, first_eval_seed, "finished"),
             "model": model_path.name}, indent=2)
+        from mp_gym._run_logs import write_progress_csv
+
+        write_progress_csv(out / "progress.csv", history)
     return RLResult(model, config, history, int(model.num_timesteps), monitor.episodes,
                     model_path)

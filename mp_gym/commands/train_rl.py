@@ -3,7 +3,7 @@
 Episodic RL (``--mode episodic``, PPO by default: one step = one episode, the policy maps the
 context to θ) or residual step-based RL (``--mode residual``, SAC by default: a bounded
 residual on the primitive's set-points at every control step). Both start from the imitation.
-Writes ``results.json``, ``learning_curve.png``, checkpoints and ``model.zip`` + ``model.json``
+Writes ``results.json``, ``progress.csv``, ``learning_curve.png``, checkpoints and ``model.zip`` + ``model.json``
 to ``--output``; ``mp-gym evaluate --model`` and ``mp-gym render --model`` read the model.
 Needs the ``rl`` extra (stable-baselines3 and torch).
 """
@@ -108,6 +108,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (default 1: small networks run slower with more)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
+                        help="stable-baselines3's logger writes TensorBoard scalars per "
+                        "rollout to DIR (needs the tensorboard extra)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -131,14 +134,16 @@ def run(args: argparse.Namespace) -> int:
                       checkpoint_every=args.checkpoint_every, resume=args.resume,
                       overwrite=args.overwrite,
                       torch_threads=args.torch_threads,
-                      progress=False if args.no_progress else None)
+                      progress=False if args.no_progress else None,
+                      tensorboard=args.tensorboard)
     first, last = result.history[0], result.history[-1]
     print(f"{args.env_id} ({args.mode} {algo.upper()}, seed {args.seed}): held-out success "
           f"{first['success_rate']:.2f} at step {first['timesteps']} -> "
           f"{last['success_rate']:.2f} at step {last['timesteps']} "
           f"({args.eval_contexts} contexts); {result.timesteps} steps, {result.episodes} "
           f"episodes, {time.perf_counter() - start:.1f} s")
-    files = [args.output / name for name in ("results.json", "learning_curve.png")]
+    files = [args.output / name for name in ("results.json", "progress.csv",
+                                             "learning_curve.png")]
     if result.model_path is not None:
         files += [result.model_path, result.model_path.with_suffix(".json")]
     print(f"wrote {', '.join(str(f) for f in files)}")

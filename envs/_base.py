@@ -77,6 +77,7 @@ from mp_gym._checks import check_choice, check_int, check_positive, check_vector
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._env_state import env_state, restore_env_state
 from mp_gym.envs._scene import Scene
+from mp_gym.envs._visual_meshes import visual_meshes_enabled
 
 __all__ = ["REWARD_VARIANTS", "MPGymEnv"]
 
@@ -110,8 +111,9 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     render_mode : {"rgb_array", "depth_array"} or None
     width, height : int
         Image size (at most 640 × 480).
-    camera : str
-        Camera name of the scene (``front``, ``side``, ``top``).
+    camera : str, optional
+        Camera name of the scene (``front``, ``side``, ``top``, and ``task``: the task's view
+        framing its arm(s), object and goal, the default when the task defines one).
     render_quality : {"fast", "high"}
         ``fast`` turns off shadows, reflections and antialiasing (about 16× faster on CPU).
     """
@@ -145,7 +147,7 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
-        camera: str = "front",
+        camera: str | None = None,
         render_quality: str = "fast",
     ) -> None:
         self.reward_variant = check_choice(reward_variant, "reward_variant", REWARD_VARIANTS)
@@ -165,15 +167,20 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self.camera = camera
         self.render_quality = check_choice(render_quality, "render_quality", ("fast", "high"))
 
-        self.scene: Scene = self._build_scene()
+        with visual_meshes_enabled(render_mode is not None):  # drawn envs only
+            self.scene: Scene = self._build_scene()
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.scene.home_key)
         mujoco.mj_forward(self.model, self.data)
         self.arms = self.scene.arms
         self.n_arms = len(self.arms)
-        if camera not in [self.model.camera(i).name for i in range(self.model.ncam)]:
-            raise ValueError(f"`camera` {camera!r} is not a camera of the scene")
+        cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
+        if camera is None:  # the task's own view (SceneBuilder.add_camera), else the front one
+            camera = self.camera = "task" if "task" in cameras else "front"
+        if camera not in cameras:
+            raise ValueError(f"`camera` {camera!r} is not a camera of the scene; cameras: "
+                             f"{cameras}")
         self.controller = CartesianController(self.model, self.data, self.arms)
         for a in range(len(self.arms)):  # quaternion sign: hemisphere of the home orientation
             self.controller._kernel.set_obs_reference(a, self.controller.target(a)[1])

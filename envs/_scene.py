@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 from mp_gym._checks import check_positive, check_real, check_vector
+from mp_gym.envs._visual_meshes import apply_visual_meshes
 from mp_gym.envs._robots import (
     PANDA_HOME,
     RobotConfig,
@@ -191,6 +192,37 @@ class SceneBuilder:
             cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
             cam.alt.xyaxes = [*xaxis, *yaxis]
 
+    def add_camera(
+        self,
+        name: str,
+        pos: Sequence[float],
+        lookat: Sequence[float],
+        *,
+        fovy: float = 45.0,
+    ) -> mujoco.MjsCamera:
+        """A fixed camera at ``pos`` looking at ``lookat`` (m) with the world z axis up.
+
+        The camera frame (MuJoCo looks along its −z axis) has x = f × z and y = x × f with
+        f the unit viewing direction. A task names its framing view ``"task"``: the env then
+        renders from it by default.
+        """
+        eye = check_vector(pos, "pos", 3)
+        forward = check_vector(lookat, "lookat", 3) - eye
+        norm = float(np.linalg.norm(forward))
+        if norm == 0.0:
+            raise ValueError("`lookat` must differ from `pos`")
+        forward /= norm
+        x = np.cross(forward, [0.0, 0.0, 1.0])
+        if np.linalg.norm(x) < 1e-9:
+            raise ValueError("the camera must not look straight up or down; tilt `lookat`")
+        x /= np.linalg.norm(x)
+        y = np.cross(x, forward)
+        cam = self.spec.worldbody.add_camera(name=name, pos=eye.tolist(),
+                                             fovy=check_positive(fovy, "fovy"))
+        cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
+        cam.alt.xyaxes = [*x.tolist(), *y.tolist()]
+        return cam
+
     def add_arm(
         self,
         robot: RobotConfig,
@@ -212,6 +244,7 @@ class SceneBuilder:
         base = check_vector(pos, "pos", 3)
         yaw = check_real(yaw, "yaw")
         child = mujoco.MjSpec.from_file(robot.xml_path)
+        apply_visual_meshes(child, robot.xml_path)  # optional 'meshes' extra, rendering only
         root = child.body(robot.root_body) if robot.root_body else child.worldbody.first_body()
         if root is None:
             raise ValueError(f"root body {robot.root_body!r} not found in {robot.xml_path}")

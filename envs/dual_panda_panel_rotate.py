@@ -35,6 +35,7 @@ from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
 from mp_gym.envs._panel import (
     HANDLE_HEIGHT,
+    PANEL_DEPTH,
     PANEL_THICKNESS,
     WeldGrasps,
     add_panel,
@@ -42,6 +43,7 @@ from mp_gym.envs._panel import (
     panel_grasp_frames,
     panel_rotation_trajectory,
 )
+from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
 
 __all__ = [
@@ -122,8 +124,14 @@ class DualPandaPanelRotate(MPGymEnv):
         for prefix in ("left_", "right_"):  # the hands straddle the handles: no contact
             for body in ("hand", "left_finger", "right_finger", "link7"):
                 builder.spec.add_exclude(bodyname1="panel", bodyname2=prefix + body)
+        goal = builder.worldbody.add_body(  # outline of the panel at the goal angle
+            name="panel_goal", mocap=True, pos=PANEL_CENTRE + [0, 0, PANEL_THICKNESS / 2 + 0.002])
+        add_outline_marker(goal, "panel_goal", max(TRAIN_WIDTHS) / 2, PANEL_DEPTH / 2)
+        builder.add_camera("task", pos=(1.8, -1.0, 1.25), lookat=(0.34, 0.0, 0.33), fovy=40)
         scene = builder.compile()
         model = scene.model
+        self._goal_edges = outline_geoms(model, "panel_goal")
+        self._goal_mocap = int(model.body("panel_goal").mocapid[0])
         self.grasps.bind(model)
         self._panel_body = model.body("panel").id
         self._panel_qadr = int(model.jnt_qposadr[model.joint("panel_free").id])
@@ -135,6 +143,7 @@ class DualPandaPanelRotate(MPGymEnv):
 
     def _set_width(self, width: float) -> None:
         m, off = self.model, grasp_offset(width)
+        set_outline(m, self._goal_edges, width / 2, PANEL_DEPTH / 2)
         m.geom_size[self._geom["plate"], 0] = width / 2
         m.geom_rbound[self._geom["plate"]] = np.linalg.norm(m.geom_size[self._geom["plate"]])
         sides = ((1.0, "handle_left", self._sites[0]), (-1.0, "handle_right", self._sites[1]))
@@ -154,6 +163,9 @@ class DualPandaPanelRotate(MPGymEnv):
         if direction not in (-1.0, 1.0):
             raise ValueError(f"context `direction` must be -1 (cw) or +1 (ccw); got {direction}")
         self._set_width(width)
+        turn = direction * self.context[1]
+        self.data.mocap_quat[self._goal_mocap] = mat_to_quat(_PANEL_ROT0 @ np.array(
+            [[np.cos(turn), -np.sin(turn), 0.0], [np.sin(turn), np.cos(turn), 0.0], [0, 0, 1]]))
         poses = _panel_pose0() @ panel_grasp_frames(width, GRASP_YAW)
         for k in range(2):
             arm = self.arms[k]

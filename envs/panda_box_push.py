@@ -112,10 +112,11 @@ class PandaBoxPush(MPGymEnv):
         target = builder.worldbody.add_body(name="target", mocap=True, pos=[*BOX_START, 0.0])
         target.add_geom(
             type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.06, 0.06, 0.002], pos=[0, 0, 0.002],
-            contype=0, conaffinity=0, rgba=[0.2, 0.8, 0.3, 0.4],
+            contype=0, conaffinity=0, rgba=[0.2, 0.85, 0.3, 0.6],
         )
         target.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.005, 0.02, 0.003],
                         pos=[0.065, 0, 0.003], contype=0, conaffinity=0, rgba=[0.1, 0.5, 0.1, 0.8])
+        builder.add_camera("task", pos=(1.65, -1.15, 1.55), lookat=(0.33, 0.0, 0.22), fovy=42)
         scene = builder.compile()
         model = scene.model
         self._box = model.body("box").id

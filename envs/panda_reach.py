@@ -35,6 +35,7 @@ import numpy as np
 from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._markers import add_goal_marker
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
 
 __all__ = [
@@ -95,17 +96,8 @@ class PandaReach(MPGymEnv):
         builder = SceneBuilder()
         builder.add_arm(self.robot)
         goal = builder.worldbody.add_body(name="goal", mocap=True, pos=[0.55, 0.0, 0.3])
-        goal.add_geom(
-            type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0], rgba=[0.1, 0.8, 0.1, 0.6],
-            contype=0, conaffinity=0,
-        )
-        for axis, rgba in ((0, [1, 0, 0, 0.7]), (1, [0, 1, 0, 0.7]), (2, [0, 0, 1, 0.7])):
-            end = [0.0, 0.0, 0.0]
-            end[axis] = 0.06
-            goal.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *end], size=[0.004, 0, 0],
-                rgba=rgba, contype=0, conaffinity=0,
-            )
+        add_goal_marker(goal, pin_sign=1.0)  # the goal's z axis points down (TCP at home)
+        builder.add_camera("task", pos=(1.7, -1.15, 1.05), lookat=(0.36, 0.0, 0.4), fovy=34)
         return builder.compile()
 
     # ------------------------------------------------------------------ context and goal

@@ -100,7 +100,7 @@ def render_episode(theta: np.ndarray, context: np.ndarray, path: Path, *, every:
     Returns the path and the episode's info.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from mp_gym._video import FrameRecorder, write_video
+    from mp_gym._video import FrameRecorder, caption_frames, goal_caption, write_video
     from mp_gym.episodic import make_episodic
 
     env = make_episodic(DEMO_ENV_ID, mode=_MODE, env_kwargs={
@@ -110,10 +110,12 @@ def render_episode(theta: np.ndarray, context: np.ndarray, path: Path, *, every:
         with FrameRecorder(env.env, every=every) as recorder:
             _, info = env.run_episode(theta, context, execution="closed_loop")
         fps = env.env.metadata["render_fps"] / every
-        path = write_video(path, recorder.frames, fps)
-        if recorder.frames:
+        caption = goal_caption(DEMO_ENV_ID)
+        path = write_video(path, recorder.frames, fps, caption=caption)
+        if recorder.frames:  # mid-move: the arm on its way, the goal still in sight
             _write_frame(path.with_name(path.stem + "_frame.png"),
-                         recorder.frames[len(recorder.frames) * 2 // 3])
+                         caption_frames([recorder.frames[len(recorder.frames) // 5]],
+                                        caption)[0])
     finally:
         env.close()
     return path, info
@@ -159,7 +161,7 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
     os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco loads (rendering at the end)
     from mp_gym._checks import check_choice, check_int
     from mp_gym._files import atomic_write_json
-    from mp_gym._learning_curve import save_learning_curve
+    from mp_gym._learning_curve import OBJECTIVE_LABELS, save_learning_curve
     from mp_gym.episodic import make_episodic
     from mp_gym.pipeline import EVALUATORS, evaluate, held_out_contexts, refine
     from mp_gym.policies import write_json
@@ -213,7 +215,8 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
 
     log("[5/5] plots and a GIF of one refined episode (closed loop, fast render preset)")
     save_learning_curve(result.history, out / "learning_curve.png",
-                        title=f"CMA-ES on {DEMO_ENV_ID} (contextual)")
+                        title="CMA-ES on PandaReach: CartesianDMP, one contextual policy",
+                        objective_label=OBJECTIVE_LABELS["success"])
     env = make_episodic(DEMO_ENV_ID, mode=_MODE)
     context = contexts[0]
     runs = [(label, env.run_episode(theta, context, return_trajectory=True)[1]["trajectory"])

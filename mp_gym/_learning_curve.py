@@ -1,24 +1,85 @@
-"""Learning-curve plot of an optimisation run (matplotlib's Figure API, no pyplot state)."""
+"""Learning-curve plot of an optimisation run (matplotlib's Figure API, no pyplot state).
+
+The y axis names what CMA-ES maximised (:data:`OBJECTIVE_LABELS`), every line has a legend
+entry (both axes' lines in one legend) and the title says task, primitive and mode in words
+(:func:`describe_run` reads them from the run's ``task_id``).
+"""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["plot_learning_curve", "save_learning_curve"]
+__all__ = ["OBJECTIVE_LABELS", "RunDescription", "describe_run", "plot_learning_curve",
+           "save_learning_curve"]
+
+OBJECTIVE_LABELS = {
+    "success": "success objective (10 on success − errors / tolerances)",
+    "return": "episode return (dense task reward)",
+}
+"""Axis label per ``objective`` of the episodic envs (``mp_gym._episodic._search``)."""
+
+_MODES = {"contextual": "one contextual policy", "per_context": "per-context refinement"}
 
 
-def plot_learning_curve(history: Sequence[Any], *, title: str = "") -> Any:
-    """Returns and success rate against episodes.
+class RunDescription(NamedTuple):
+    """Title and objective label of a run, from its ``task_id``."""
+
+    title: str
+    objective_label: str
+
+
+def describe_run(task_id: str) -> RunDescription:
+    """Readable title and y label from a CMA-ES run id.
+
+    ``task_id`` is the id :func:`mp_gym.pipeline.refine` gives its runs,
+    ``"<env id>|<primitive>|<mode>|<learn>|<objective>[|<env options>]"``; any other string
+    is used as the title as it is, with the generic label "objective".
+
+    Examples
+    --------
+    >>> describe_run("mp_gym/PandaReach-v0|CartesianDMP|contextual|weights,goal|success").title
+    'PandaReach: CartesianDMP, one contextual policy (learns weights, goal)'
+    """
+    parts = task_id.split("|")
+    if len(parts) < 5:
+        return RunDescription(task_id, "objective")
+    env_id, primitive, mode, learn, objective = parts[:5]
+    task = env_id.split("/")[-1].rsplit("-v", 1)[0]
+    title = (f"{task}: {primitive}, {_MODES.get(mode, mode)} "
+             f"(learns {learn.replace(',', ', ')})")
+    if len(parts) > 5:
+        title += f"\ntask options: {_options(parts[5])}"
+    return RunDescription(title, OBJECTIVE_LABELS.get(objective, objective))
+
+
+def _options(text: str) -> str:
+    """``"[('episode_duration', 2.0)]"`` -> ``"episode_duration=2.0"`` (else as it is)."""
+    import ast
+
+    try:
+        items = ast.literal_eval(text)
+        return ", ".join(f"{k}={v}" for k, v in items)
+    except (ValueError, SyntaxError, TypeError):
+        return text
+
+
+def plot_learning_curve(history: Sequence[Any], *, title: str = "",
+                        objective_label: str = "objective", task_id: str | None = None) -> Any:
+    """Objective and success rate against episodes.
 
     Parameters
     ----------
     history : sequence of GenerationStats (or dicts with the same keys)
         Per-generation statistics of :func:`mp_gym.optimize.optimize`.
     title : str, optional
+    objective_label : str, optional
+        Y-axis label: what the optimiser maximised.
+    task_id : str, optional
+        The run's id; sets ``title`` and ``objective_label`` through :func:`describe_run`.
 
     Returns
     -------
@@ -27,30 +88,42 @@ def plot_learning_curve(history: Sequence[Any], *, title: str = "") -> Any:
     """
     from matplotlib.figure import Figure
 
+    if task_id is not None:
+        title, objective_label = describe_run(task_id)
     rows = [h._asdict() if hasattr(h, "_asdict") else dict(h) for h in history]
-    fig = Figure(figsize=(6.4, 3.6), layout="constrained")
+    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
     ax = fig.add_subplot()
+    lines = []
     if rows:
         episodes = np.array([r["n_episodes"] for r in rows])
-        ax.plot(episodes, [r["mean_return"] for r in rows], label="mean return", color="C0",
-                alpha=0.6)
-        ax.plot(episodes, [r["best_return"] for r in rows], label="best return", color="C0")
-        ax.plot(episodes, [r["best_so_far_return"] for r in rows], label="best so far",
-                color="C2", linestyle="--")
+        lines += ax.plot(episodes, [r["mean_return"] for r in rows], color="C0", alpha=0.5,
+                         label="generation mean")
+        lines += ax.plot(episodes, [r["best_return"] for r in rows], color="C0",
+                         label="generation best")
+        lines += ax.plot(episodes, [r["best_so_far_return"] for r in rows], color="C2",
+                         linestyle="--", label="best so far")
         success = ax.twinx()
-        success.plot(episodes, [r["best_success_rate"] for r in rows], color="C1",
-                     label="success rate (best)")
+        lines += success.plot(episodes, [r["best_success_rate"] for r in rows], color="C1",
+                              label="success rate of the generation's best (right axis)")
+        if "mean_success_rate" in rows[0]:
+            lines += success.plot(episodes, [r["mean_success_rate"] for r in rows],
+                                  color="C1", alpha=0.45, linestyle=":",
+                                  label="mean success rate (right axis)")
         success.set_ylim(-0.05, 1.05)
         success.set_ylabel("success rate", color="C1")
     ax.set_xlabel("episodes")
-    ax.set_ylabel("return")
-    ax.legend(loc="lower right", fontsize="small")
-    ax.set_title(title)
+    ax.set_ylabel(objective_label)
+    if lines:
+        ax.legend(lines, [line.get_label() for line in lines], loc="lower right",
+                  fontsize="small", framealpha=0.85)
+    ax.set_title(title, fontsize="medium")
     return fig
 
 
 def save_learning_curve(history: Sequence[Any], path: str | os.PathLike[str], *,
-                        title: str = "", dpi: int = 100) -> None:
+                        title: str = "", objective_label: str = "objective",
+                        task_id: str | None = None, dpi: int = 100) -> None:
     """Write :func:`plot_learning_curve` as a PNG (or any format matplotlib knows)."""
-    fig = plot_learning_curve(history, title=title)
+    fig = plot_learning_curve(history, title=title, objective_label=objective_label,
+                              task_id=task_id)
     fig.savefig(os.fspath(path), dpi=dpi)

@@ -9,9 +9,56 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["VIDEO_SUFFIXES", "FrameRecorder", "write_video"]
+__all__ = ["GOAL_CAPTIONS", "VIDEO_SUFFIXES", "FrameRecorder", "caption_frames", "goal_caption",
+           "write_video"]
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
+
+GOAL_CAPTIONS = {
+    "PandaReach": "Goal: bring the gripper to the green sphere and turn it like the sphere's "
+                  "coloured axes",
+    "PandaBoxPush": "Goal: drag the box onto the green square (its notch = box front)",
+    "DualPandaPanelRotate": "Goal: both arms turn the panel onto the green outline",
+}
+"""One line per task saying what a frame shows (keyed by the task's class name)."""
+
+
+def goal_caption(env_id: str) -> str | None:
+    """The caption of a task id (step-based or episodic: ``mp_gym/PandaReach-ProMP-v0``)."""
+    name = env_id.split("/")[-1].rsplit("-v", 1)[0].split("-")[0]
+    return GOAL_CAPTIONS.get(name)
+
+
+def _wrap(text: str, font: object, width: float) -> list[str]:
+    lines: list[str] = []
+    for word in text.split():
+        if lines and font.getlength(f"{lines[-1]} {word}") <= width:  # type: ignore[attr-defined]
+            lines[-1] += f" {word}"
+        else:
+            lines.append(word)
+    return lines
+
+
+def caption_frames(frames: list[np.ndarray], text: str) -> list[np.ndarray]:
+    """Frames (H, W, 3) uint8 with ``text`` on a dark band across the top (Pillow).
+
+    The text is wrapped to the frame width; the font size scales with it (11 px at 320 px).
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    out = []
+    for frame in frames:
+        height, width = frame.shape[:2]
+        size = max(9, round(width / 29))
+        font = ImageFont.load_default(size=size)
+        lines = _wrap(text, font, width - 8)
+        image = Image.fromarray(np.ascontiguousarray(frame[..., :3]))
+        draw = ImageDraw.Draw(image, "RGBA")
+        draw.rectangle((0, 0, width, len(lines) * (size + 3) + 4), fill=(0, 0, 0, 170))
+        for i, line in enumerate(lines):
+            draw.text((4, 2 + i * (size + 3)), line, fill=(255, 255, 255, 255), font=font)
+        out.append(np.asarray(image))
+    return out
 
 
 class FrameRecorder:
@@ -56,10 +103,12 @@ class FrameRecorder:
         del self.env.step  # the instance attribute; the class method is visible again
 
 
-def write_video(path: str | os.PathLike[str], frames: list[np.ndarray], fps: float) -> Path:
+def write_video(path: str | os.PathLike[str], frames: list[np.ndarray], fps: float, *,
+                caption: str | None = None) -> Path:
     """Write RGB frames (H, W, 3) uint8 to a GIF or an MP4 file; returns the path.
 
     MP4 needs the ``imageio-ffmpeg`` package (a dependency of mp_gym), GIF only Pillow.
+    ``caption`` is drawn across the top of every frame (:func:`caption_frames`).
     """
     import imageio
 
@@ -69,6 +118,8 @@ def write_video(path: str | os.PathLike[str], frames: list[np.ndarray], fps: flo
     if not frames:
         raise ValueError("no frames to write")
     path.parent.mkdir(parents=True, exist_ok=True)
+    if caption:
+        frames = caption_frames(frames, caption)
     stack = np.stack(frames)
     if path.suffix.lower() == ".gif":
         imageio.v3.imwrite(path, stack, duration=1000.0 / fps, loop=0)

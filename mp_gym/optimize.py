@@ -398,7 +398,7 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     if plot_path is not None:
         from mp_gym._learning_curve import save_learning_curve
 
-        save_learning_curve(result.history, plot_path, title=config["task_id"])
+        save_learning_curve(result.history, plot_path, task_id=config["task_id"])
     return result
 
 

@@ -52,17 +52,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="frame size (default 320 240; at most 640 480)")
     parser.add_argument("--every", type=int, default=2,
                         help="keep every n-th control step (default 2: 25 frames/s)")
-    parser.add_argument("--camera", default="front", help="scene camera (front, side, top)")
+    parser.add_argument("--camera", default=None,
+                        help="scene camera: task (the task's own view, the default), front, "
+                        "side, top")
     parser.add_argument("--quality", choices=("fast", "high"), default="fast",
                         help="render preset (high: shadows, reflections, antialiasing; slow)")
 
 
-def _render_kwargs(size: tuple[int, int], camera: str, quality: str) -> dict[str, Any]:
-    return {"width": size[0], "height": size[1], "camera": camera, "render_quality": quality}
+def _render_kwargs(size: tuple[int, int], camera: str | None, quality: str) -> dict[str, Any]:
+    kwargs = {"width": size[0], "height": size[1], "render_quality": quality}
+    return kwargs if camera is None else {**kwargs, "camera": camera}
 
 
 def render_demonstrator(env_id: str, seed: int, output: Path, *, size: tuple[int, int],
-                        every: int, camera: str, quality: str) -> tuple[Path, dict]:
+                        every: int, camera: str | None, quality: str) -> tuple[Path, dict]:
     """Run the scripted demonstrator of ``env_id`` and write the video; returns (path, info)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     import importlib
@@ -70,7 +73,7 @@ def render_demonstrator(env_id: str, seed: int, output: Path, *, size: tuple[int
     import gymnasium as gym
 
     import mp_gym  # noqa: F401  (registers the ids)
-    from mp_gym._video import FrameRecorder, write_video
+    from mp_gym._video import FrameRecorder, goal_caption, write_video
     from mp_gym.envs.demonstrator_success import DEMONSTRATORS
 
     if env_id not in DEMONSTRATORS:
@@ -86,17 +89,17 @@ def render_demonstrator(env_id: str, seed: int, output: Path, *, size: tuple[int
         fps = env.metadata["render_fps"] / every
     finally:
         env.close()
-    return write_video(output, recorder.frames, fps), info
+    return write_video(output, recorder.frames, fps, caption=goal_caption(env_id)), info
 
 
 def render_results(env_id: str, results: Path, seed: int, output: Path, *,
-                   size: tuple[int, int], every: int, camera: str, quality: str
+                   size: tuple[int, int], every: int, camera: str | None, quality: str
                    ) -> tuple[Path, dict]:
     """Run the best θ of an ``mp-gym optimize`` results.json closed loop at the context of
     ``reset(seed=seed)`` and write the video; returns (path, info)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from mp_gym._rl._render import record_theta
-    from mp_gym._video import write_video
+    from mp_gym._video import goal_caption, write_video
     from mp_gym.commands.evaluate import check_same_env, results_task, theta_from_results
     from mp_gym.episodic import make_episodic
 
@@ -112,22 +115,22 @@ def render_results(env_id: str, results: Path, seed: int, output: Path, *,
                                          every=every)
     finally:
         episodic.close()
-    return write_video(output, frames, fps), info
+    return write_video(output, frames, fps, caption=goal_caption(env_id)), info
 
 
 def render_model(env_id: str, path: Path, seed: int, output: Path, *, size: tuple[int, int],
-                 every: int, camera: str, quality: str) -> tuple[Path, dict]:
+                 every: int, camera: str | None, quality: str) -> tuple[Path, dict]:
     """Run a saved RL model's deterministic policy at the context of ``reset(seed=seed)`` and
     write the video; returns (path, info)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from mp_gym._rl._render import record_policy
-    from mp_gym._video import write_video
+    from mp_gym._video import goal_caption, write_video
     from mp_gym.commands.evaluate import load_model_for
 
     model, config = load_model_for(env_id, path)
     frames, fps, info = record_policy(model, config, seed, every=every,
                                       render_kwargs=_render_kwargs(size, camera, quality))
-    return write_video(output, frames, fps), info
+    return write_video(output, frames, fps, caption=goal_caption(env_id)), info
 
 
 def run(args: argparse.Namespace) -> int:

@@ -17,8 +17,8 @@ __all__ = ["OBJECTIVE_LABELS", "RunDescription", "describe_run", "plot_learning_
            "save_learning_curve"]
 
 OBJECTIVE_LABELS = {
-    "success": "success objective (10 on success − errors / tolerances)",
-    "return": "episode return (dense task reward)",
+    "success": "success objective\n(10 if success − errors/tolerances)",
+    "return": "episode return\n(dense task reward)",
 }
 """Axis label per ``objective`` of the episodic envs (``mp_gym._episodic._search``)."""
 
@@ -91,7 +91,7 @@ def plot_learning_curve(history: Sequence[Any], *, title: str = "",
     if task_id is not None:
         title, objective_label = describe_run(task_id)
     rows = [h._asdict() if hasattr(h, "_asdict") else dict(h) for h in history]
-    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    fig = Figure(figsize=(7.0, 4.4), layout="constrained")
     ax = fig.add_subplot()
     lines = []
     if rows:
@@ -113,9 +113,9 @@ def plot_learning_curve(history: Sequence[Any], *, title: str = "",
         success.set_ylabel("success rate", color="C1")
     ax.set_xlabel("episodes")
     ax.set_ylabel(objective_label)
-    if lines:
-        ax.legend(lines, [line.get_label() for line in lines], loc="lower right",
-                  fontsize="small", framealpha=0.85)
+    if lines:  # below the axes: the curves run along the top and bottom of the plot
+        fig.legend(lines, [line.get_label() for line in lines], loc="outside lower center",
+                   ncols=2, fontsize="small", frameon=False)
     ax.set_title(title, fontsize="medium")
     return fig
 

@@ -17,8 +17,10 @@ VIDEO_SUFFIXES = (".gif", ".mp4")
 GOAL_CAPTIONS = {
     "PandaReach": "Goal: bring the gripper to the green sphere and turn it like the sphere's "
                   "coloured axes",
-    "PandaBoxPush": "Goal: drag the box onto the green square (its notch = box front)",
-    "DualPandaPanelRotate": "Goal: both arms turn the panel onto the green outline",
+    "PandaBoxPush": "Goal: drag the orange box onto the green square and turn it like the "
+                    "square",
+    "DualPandaPanelRotate": "Goal: both arms turn the blue panel, held at its handles, onto "
+                            "the green outline",
 }
 """One line per task saying what a frame shows (keyed by the task's class name)."""
 

@@ -137,7 +137,7 @@ def test_learning_curve_names_the_objective_and_labels_every_line():
     assert ax.get_title() == ("PandaReach: CartesianDMP, one contextual policy "
                               "(learns weights, goal, duration)")
     lines = [*ax.get_lines(), *right.get_lines()]
-    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert len(legend) == len(lines) == 5 and sorted(legend) == sorted(
         line.get_label() for line in lines)
 

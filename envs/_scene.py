@@ -34,7 +34,6 @@ import mujoco
 import numpy as np
 
 from mp_gym._checks import check_positive, check_real, check_vector
-from mp_gym.envs._visual_meshes import apply_visual_meshes
 from mp_gym.envs._robots import (
     PANDA_HOME,
     RobotConfig,
@@ -44,6 +43,7 @@ from mp_gym.envs._robots import (
     robot_from_mjcf,
     ur5e_like,
 )
+from mp_gym.envs._visual_meshes import apply_visual_meshes
 
 __all__ = [
     "DUAL_ARM_Y",

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import mujoco
 
-__all__ = ["HIDDEN_GROUP", "MESH_LINKS", "apply_visual_meshes", "panda_mesh_dir", "visual_meshes_enabled"]
+__all__ = ["HIDDEN_GROUP", "MESH_LINKS", "apply_visual_meshes", "panda_mesh_dir",
+           "visual_meshes_enabled"]
 
 MESH_LINKS = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand")
 """Bodies of the shipped Panda that get a visual mesh (same name as the STL file)."""

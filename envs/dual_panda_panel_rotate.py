@@ -33,6 +33,7 @@ from mp_gym._checks import check_choice, check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
+from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._panel import (
     HANDLE_HEIGHT,
     PANEL_DEPTH,
@@ -43,7 +44,6 @@ from mp_gym.envs._panel import (
     panel_grasp_frames,
     panel_rotation_trajectory,
 )
-from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
 
 __all__ = [
@@ -124,8 +124,9 @@ class DualPandaPanelRotate(MPGymEnv):
         for prefix in ("left_", "right_"):  # the hands straddle the handles: no contact
             for body in ("hand", "left_finger", "right_finger", "link7"):
                 builder.spec.add_exclude(bodyname1="panel", bodyname2=prefix + body)
+        lift = np.array([0.0, 0.0, PANEL_THICKNESS / 2 + 0.002])  # just above the plate
         goal = builder.worldbody.add_body(  # outline of the panel at the goal angle
-            name="panel_goal", mocap=True, pos=PANEL_CENTRE + [0, 0, PANEL_THICKNESS / 2 + 0.002])
+            name="panel_goal", mocap=True, pos=PANEL_CENTRE + lift)
         add_outline_marker(goal, "panel_goal", max(TRAIN_WIDTHS) / 2, PANEL_DEPTH / 2)
         builder.add_camera("task", pos=(1.8, -1.0, 1.25), lookat=(0.34, 0.0, 0.33), fovy=40)
         scene = builder.compile()

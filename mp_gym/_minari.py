@@ -6,8 +6,8 @@ pointed at a local folder for the duration of each call):
 - :func:`record_demonstrations`: run a task's scripted demonstrator
   (:data:`mp_gym.envs.demonstrator_success.DEMONSTRATORS`) on ``reset(seed=s)`` for N training
   seeds and write every step it takes;
-- :func:`export_demo_set`: re-execute a shipped demonstration set (``assets/demos/*.npz``) in
-  its task, step by step, and write those episodes;
+- :func:`mp_gym._minari_shipped.export_demo_set`: re-execute a shipped demonstration set
+  (``assets/demos/*.npz``) in its task, step by step, and write those episodes;
 - :func:`load_demonstrations`: the pose demonstrations of a dataset (a folder or a dataset id
   under ``MINARI_DATASETS_PATH``), in the layout :func:`mp_gym.pipeline.fit` imitates.
 
@@ -40,8 +40,8 @@ import numpy as np
 
 from mp_gym._checks import check_int
 
-__all__ = ["DEFAULT_FIRST_SEED", "Demonstration", "dataset_id_for", "export_demo_set",
-           "load_demonstrations", "open_dataset", "record_demonstrations", "require_minari"]
+__all__ = ["DEFAULT_FIRST_SEED", "Demonstration", "dataset_id_for", "load_demonstrations",
+           "open_dataset", "record_demonstrations", "require_minari"]
 
 #: First reset seed of :func:`record_demonstrations` (the shipped sets use 1000 + i too).
 DEFAULT_FIRST_SEED = 1000
@@ -273,86 +273,6 @@ def record_demonstrations(env_id: str, n_episodes: int, output: str | os.PathLik
                       f"demonstrator ({DEMONSTRATORS[env_id]})",
                       f"{n_episodes} scripted demonstrations of {env_id} on the contexts of "
                       f"reset(seed={first_seed} + i)")
-    finally:
-        env.close()
-
-
-# ---------------------------------------------------------------------- shipped sets
-def _demo_seed(env_id: str, context_index: int) -> int:
-    """Reset seed under which a shipped demonstration was generated (see ``make_demo_set``)."""
-    if env_id == "mp_gym/PandaBoxPush-v0":
-        from mp_gym.envs.panda_box_push import DEMO_SEEDS
-
-        return int(DEMO_SEEDS[context_index])
-    if env_id == "mp_gym/DualPandaPanelRotate-v0":
-        return 0  # the context is given through the options
-    return DEFAULT_FIRST_SEED + context_index
-
-
-#: Gripper command while a shipped demonstration is replayed (-1 closed ... +1 open).
-_REPLAY_GRIPPER = {"mp_gym/PandaBoxPush-v0": -1.0}
-
-
-def _follow_actions(env: Any, pose: np.ndarray, gripper: float) -> np.ndarray:
-    """Delta action that moves every arm's target to ``pose`` (n_arms, 7) from where it is."""
-    from mp_gym.envs._demo_tools import world_rotvec
-
-    action = np.zeros(env.action_space.shape)
-    col = 0
-    for k, arm in enumerate(env.arms):
-        pos, quat = env.target_pose(k)
-        action[col:col + 3] = pose[k, :3] - pos
-        action[col + 3:col + 6] = world_rotvec(quat, pose[k, 3:])
-        col += 6
-        if arm.gripper_actuator_id >= 0:
-            action[col] = gripper
-            col += 1
-    return action
-
-
-def export_demo_set(env_id: str, output: str | os.PathLike[str], *,
-                    dataset_id: str | None = None) -> Any:
-    """Write a shipped demonstration set (``assets/demos``) as a Minari dataset.
-
-    Each demonstration is executed again in the step-based task, from the reset seed and the
-    context it was generated with: every step's action moves the controller's target to the
-    next recorded pose (delta actions; the gripper is held as the demonstrator held it), so the
-    episodes carry observations, rewards and infos like :func:`record_demonstrations`'
-    (``infos["target_pose"]`` equals the shipped ``Y`` up to round-off).
-
-    Returns
-    -------
-    minari.MinariDataset
-        Id ``mp_gym/<Task>/shipped-v0`` unless ``dataset_id`` is given.
-    """
-    from mp_gym._checks import check_choice
-    from mp_gym.assets import asset_path
-    from mp_gym.pipeline import _DEMO_FILES
-
-    require_minari()
-    check_choice(env_id, "env_id", tuple(_DEMO_FILES))
-    dataset_id = dataset_id or dataset_id_for(env_id, "shipped")
-    _target_path(output, dataset_id)
-    with np.load(asset_path("demos", _DEMO_FILES[env_id]), allow_pickle=False) as data:
-        T, Y, contexts, index = data["T"], data["Y"], data["contexts"], data["context_index"]
-    env = _make(env_id, None)
-    base = env.unwrapped
-    gripper = _REPLAY_GRIPPER.get(env_id, 1.0)
-    poses = Y.reshape(Y.shape[0], Y.shape[1], -1, 7)
-    if T[0] == 0.0:  # the first sample is the start pose itself
-        poses = poses[:, 1:]
-    with _EpisodeRecorder(base) as recorder:
-        for i in range(Y.shape[0]):
-            base.reset(seed=_demo_seed(env_id, int(index[i])),
-                       options={"context": contexts[i]})
-            for pose in poses[i]:
-                _, _, terminated, truncated, _ = base.step(_follow_actions(base, pose, gripper))
-                if terminated or truncated:
-                    break
-    try:
-        return _write(env, recorder.episodes, output, dataset_id, "mp_gym shipped "
-                      f"demonstration set ({_DEMO_FILES[env_id]}), replayed",
-                      f"the {Y.shape[0]} shipped demonstrations of {env_id}, executed again")
     finally:
         env.close()
 

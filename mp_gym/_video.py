@@ -50,7 +50,7 @@ def caption_frames(frames: list[np.ndarray], text: str) -> list[np.ndarray]:
 
     out = []
     for frame in frames:
-        height, width = frame.shape[:2]
+        width = frame.shape[1]
         size = max(9, round(width / 29))
         font = ImageFont.load_default(size=size)
         lines = _wrap(text, font, width - 8)

@@ -266,8 +266,9 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         terminal errors over their tolerances, see ``mp_gym._episodic._search``) or the
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
-        Writes ``results.json``, ``progress.csv``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
-        checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
+        Writes ``results.json``, ``progress.csv``, ``learning_curve.png`` and
+        ``checkpoint.pkl`` there (the checkpoint every 5 generations); ``resume=True``
+        continues from the checkpoint.
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
         demonstrated speed misses).

@@ -54,7 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Record (or export) and print where the dataset went; returns the exit code."""
-    from mp_gym._minari import dataset_id_for, export_demo_set, record_demonstrations
+    from mp_gym._minari import dataset_id_for, record_demonstrations
+    from mp_gym._minari_shipped import export_demo_set
 
     if args.shipped:
         dataset_id = args.dataset_id or dataset_id_for(args.env_id, "shipped")

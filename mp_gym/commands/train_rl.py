@@ -3,8 +3,9 @@
 Episodic RL (``--mode episodic``, PPO by default: one step = one episode, the policy maps the
 context to θ) or residual step-based RL (``--mode residual``, SAC by default: a bounded
 residual on the primitive's set-points at every control step). Both start from the imitation.
-Writes ``results.json``, ``progress.csv``, ``learning_curve.png``, checkpoints and ``model.zip`` + ``model.json``
-to ``--output``; ``mp-gym evaluate --model`` and ``mp-gym render --model`` read the model.
+Writes ``results.json``, ``progress.csv``, ``learning_curve.png``, checkpoints and
+``model.zip`` + ``model.json`` to ``--output``; ``mp-gym evaluate --model`` and
+``mp-gym render --model`` read the model.
 Needs the ``rl`` extra (stable-baselines3 and torch).
 """
 

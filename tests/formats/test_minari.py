@@ -7,18 +7,18 @@ import pytest
 
 pytest.importorskip("minari")
 
-import minari  # noqa: E402
+import minari
 
-from mp_gym._minari import (  # noqa: E402
+from mp_gym._minari import (
     dataset_id_for,
-    export_demo_set,
     load_demonstrations,
     record_demonstrations,
 )
-from mp_gym.assets import asset_path  # noqa: E402
-from mp_gym.cli import main  # noqa: E402
-from mp_gym.errors import PersistenceError  # noqa: E402
-from mp_gym.pipeline import fit  # noqa: E402
+from mp_gym._minari_shipped import export_demo_set
+from mp_gym.assets import asset_path
+from mp_gym.cli import main
+from mp_gym.errors import PersistenceError
+from mp_gym.pipeline import fit
 
 REACH = "mp_gym/PandaReach-v0"
 
@@ -49,7 +49,7 @@ def test_dataset_layout_and_recovered_env(reach_root, monkeypatch):
         # the episode restarts from its seed and options: same first observation and context
         meta = next(iter(dataset.storage.get_episode_metadata([episode.id])))
         assert meta["seed"] == seed
-        obs, info = env.reset(seed=seed, options={"context": episode.infos["context"][0]})
+        obs, _ = env.reset(seed=seed, options={"context": episode.infos["context"][0]})
         np.testing.assert_array_equal(obs, episode.observations[0])
         # replaying the recorded actions reproduces the rewards exactly (deterministic physics)
         rewards = [env.step(a)[1] for a in episode.actions]

@@ -57,7 +57,7 @@ def test_task_camera_is_the_default_and_shows_the_goal(task):
     assert green.sum() >= 40, green.sum()
     # the arms are in the frame: every arm base and TCP projects inside the image
     for k, arm in enumerate(env.arms):
-        for point in (arm.base_pos + [0, 0, 0.3], env.tcp_state(k)[:3]):
+        for point in (arm.base_pos + np.array([0, 0, 0.3]), env.tcp_state(k)[:3]):
             u, v = _project(env.model, env.data, "task", point, 320, 240)
             assert 0 <= u < 320 and 0 <= v < 240, (task.__name__, point, u, v)
     env.close()
@@ -152,7 +152,7 @@ def test_describe_run_reads_options_and_unknown_ids():
 
 def test_reach_camera_frames_every_goal_of_the_context_box():
     env = PandaReach()
-    corners = np.array(np.meshgrid(*zip(env.context_low[:3], env.context_high[:3]))).T
+    corners = np.array(np.meshgrid(*zip(env.context_low[:3], env.context_high[:3], strict=True))).T
     for goal in corners.reshape(-1, 3):
         u, v = _project(env.model, env.data, "task", goal, 320, 240)
         assert 10 <= u < 310 and 30 <= v < 235, (goal, u, v)  # below the caption band

@@ -196,14 +196,15 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         if out is None:
             return
         from mp_gym._files import atomic_write_json
-        from mp_gym._rl._plot import save_rl_learning_curve
+        from mp_gym._rl._plot import rl_title, save_rl_learning_curve
         from mp_gym._run_logs import write_progress_csv
 
         atomic_write_json(out / "results.json", _results_document(
             config, rows, budget, n_eval_contexts, first_eval_seed, "running"), indent=2)
         write_progress_csv(out / "progress.csv", rows)
         save_rl_learning_curve(rows, out / "learning_curve.png",
-                               title=f"{env_id}: {mode} {algo.upper()} (seed {seed})")
+                               objective=objective if mode == "episodic" else None,
+                               title=rl_title(env_id, primitive, context_mode, mode, algo, seed))
 
     def checkpoint(monitor: RunMonitor) -> None:
         if out is not None:

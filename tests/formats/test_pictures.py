@@ -156,3 +156,17 @@ def test_reach_camera_frames_every_goal_of_the_context_box():
     for goal in corners.reshape(-1, 3):
         u, v = _project(env.model, env.data, "task", goal, 320, 240)
         assert 10 <= u < 310 and 30 <= v < 235, (goal, u, v)  # below the caption band
+
+
+def test_rl_learning_curve_labels_every_line_and_names_task_primitive_mode():
+    from mp_gym._rl._plot import plot_rl_learning_curve, rl_title
+
+    title = rl_title("mp_gym/PandaReach-v0", None, "contextual", "episodic", "ppo", 0)
+    assert title == "PandaReach: CartesianDMP, one contextual policy; episodic PPO (seed 0)"
+    rows = [{"episodes": 16 * i, "timesteps": 16 * i, "success_rate": 0.5, "mean_return": i,
+             "train_mean_return": None if i == 0 else i - 0.5} for i in range(3)]
+    fig = plot_rl_learning_curve(rows, title=title, objective="success")
+    ax, right = fig.axes
+    assert ax.get_ylabel() == OBJECTIVE_LABELS["success"] and ax.get_title() == title
+    lines = [*ax.get_lines(), *right.get_lines()]
+    assert len(fig.legends[0].get_texts()) == len(lines) == 3

@@ -84,7 +84,7 @@ def apply_visual_meshes(child: mujoco.MjSpec, xml_path: str) -> bool:
     if not _ENABLED.get():
         return False
     folder = panda_mesh_dir()
-    if folder is None or Path(xml_path).resolve() != Path(asset_path("panda", "panda.xml")):
+    if folder is None or Path(xml_path).resolve() != asset_path("panda", "panda.xml").resolve():
         return False
     for name in MESH_LINKS:
         body = child.body(name)

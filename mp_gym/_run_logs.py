@@ -28,7 +28,7 @@ import numpy as np
 from mp_gym._files import atomic_write_bytes
 
 __all__ = ["OptimizeTensorBoard", "SB3Scalars", "TensorBoardLog", "attach_sb3_tensorboard",
-           "progress_csv_path", "write_progress_csv"]
+           "progress_csv_path", "tensorboard_callback", "write_progress_csv"]
 
 INSTALL = 'pip install "mp_gym[tensorboard]"'
 
@@ -128,6 +128,15 @@ class OptimizeTensorBoard:
     def close(self) -> None:
         """Close the event file."""
         self.log.close()
+
+
+def tensorboard_callback(logdir: str | os.PathLike[str] | None) -> OptimizeTensorBoard | None:
+    """An :class:`OptimizeTensorBoard` for ``logdir``, or None without one (CLI helper).
+
+    Every point is flushed to disk as it is written, so a run that stops early (Ctrl-C, an
+    error) keeps its scalars without an explicit ``close``.
+    """
+    return None if logdir is None else OptimizeTensorBoard(logdir)
 
 
 def attach_sb3_tensorboard(model: Any, logdir: str | os.PathLike[str]) -> None:

@@ -67,6 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the refinement and print a summary; returns the exit code."""
+    from mp_gym._run_logs import tensorboard_callback
     from mp_gym.pipeline import held_out_contexts, refine
 
     mode = args.mode or ("per_context" if args.context_seed is not None else "contextual")
@@ -76,26 +77,18 @@ def run(args: argparse.Namespace) -> int:
         contexts, _ = held_out_contexts(args.env_id, 1, first_seed=args.context_seed,
                                         primitive=args.primitive, env_kwargs=env_kwargs)
         context = contexts[0]
-    from mp_gym._run_logs import OptimizeTensorBoard
-
-    board = None if args.tensorboard is None else OptimizeTensorBoard(args.tensorboard)
+    board = tensorboard_callback(args.tensorboard)  # None without --tensorboard
     start = time.perf_counter()
-    try:
-        result = refine(args.env_id, primitive=args.primitive, mode=mode, learn=tuple(args.learn),
-                        context=context, n_contexts=args.contexts_per_candidate,
-                        budget=args.budget, seed=args.seed, target_success=args.target_success,
-                        sigma0=args.sigma0, output_dir=args.output, resume=args.resume,
-                        evaluator=args.evaluator, n_workers=args.workers,
-                        progress=False if args.no_progress else None, env_kwargs=env_kwargs,
-                        callback=board)
-    finally:
-        if board is not None:
-            board.close()
+    result = refine(args.env_id, primitive=args.primitive, mode=mode, learn=tuple(args.learn),
+                    context=context, n_contexts=args.contexts_per_candidate,
+                    budget=args.budget, seed=args.seed, target_success=args.target_success,
+                    sigma0=args.sigma0, output_dir=args.output, resume=args.resume,
+                    evaluator=args.evaluator, n_workers=args.workers,
+                    progress=False if args.no_progress else None, env_kwargs=env_kwargs,
+                    callback=board)
     print(f"{args.env_id} ({mode}): best success {result.best_success_rate:.2f}, "
           f"return {result.best_return:.3f} after {result.n_episodes} episodes "
           f"({result.n_generations} generations, stop: {result.stop_reason}, "
           f"{time.perf_counter() - start:.1f} s)")
-    print(f"wrote {args.output / 'results.json'}, {args.output / 'progress.csv'} and "
-          f"{args.output / 'learning_curve.png'}"
-          + (f"; TensorBoard: {args.tensorboard}" if args.tensorboard else ""))
+    print(f"wrote {args.output / 'results.json'} and {args.output / 'learning_curve.png'}")
     return 0

@@ -89,7 +89,7 @@ def test_train_rl_writes_sb3_tensorboard_and_progress_csv(tmp_path):
     assert [int(r["timesteps"]) for r in rows] == [r["timesteps"] for r in result.history]
 
 
-def test_cli_optimize_writes_progress_csv_and_tensorboard(tmp_path, capsys):
+def test_cli_optimize_writes_progress_csv_and_tensorboard(tmp_path):
     pytest.importorskip("tensorboard")
     from mp_gym.cli import main
 
@@ -101,4 +101,3 @@ def test_cli_optimize_writes_progress_csv_and_tensorboard(tmp_path, capsys):
     with open(out / "progress.csv", newline="") as file:
         assert len(list(csv.DictReader(file))) == len(history) == 2
     assert [e.step for e in _events(tb)["optimize/best"]] == [h["n_episodes"] for h in history]
-    assert "progress.csv" in capsys.readouterr().out

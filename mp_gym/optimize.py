@@ -301,7 +301,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         shape the search (seed, popsize, sigma0, n_contexts, bounds, theta0) must match; the
         budget and the stop criteria may change (a larger budget extends a finished run).
     results_path, plot_path : path, optional
-        Results JSON (config, best θ, per-generation stats) and learning-curve PNG.
+        Results JSON (config, best θ, per-generation stats) and learning-curve PNG; the
+        per-generation stats also go to ``progress.csv`` next to the results JSON.
     progress : bool, optional
         tqdm progress bar over episodes; default on when stderr is a terminal.
     callback : callable, optional
@@ -394,11 +395,16 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     if results_path is not None:
         write_json(results_path, results_document(config, result._asdict(), popsize_actual,
                                                   time.monotonic() - started))
-    if plot_path is not None:
-        from mp_gym._learning_curve import save_learning_curve
+        from mp_gym._run_logs import progress_csv_path, write_progress_csv
 
+        write_progress_csv(progress_csv_path(results_path), result.history)
+    if plot_path is not None:
+        from mp_gym._learning_curve import describe_run, save_learning_curve
+
+        description = describe_run(config["task_id"])
         save_learning_curve(result.history, plot_path,
-                            title=config["task_id"] if title is None else title)
+                            title=description.title if title is None else title,
+                            objective_label=description.objective_label)
     return result
 
 

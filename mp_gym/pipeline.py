@@ -77,12 +77,15 @@ class FitReport(NamedTuple):
 
 
 def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = None,
-        output: str | os.PathLike[str] | None = None) -> FitReport:
+        output: str | os.PathLike[str] | None = None,
+        dataset: str | os.PathLike[str] | None = None) -> FitReport:
     """Imitate one shipped demonstration of a task with its natural primitive.
 
     Single-arm tasks get a :class:`~mp_gym.policies.CartesianDMP`, the dual-arm panel a
     :class:`~mp_gym.policies.DualCartesianDMP` (state ``[pose_left, pose_right]``). With
     ``output`` the primitive is saved as JSON (:func:`mp_gym.policies.write_json`, atomic).
+    With ``dataset`` (a Minari dataset folder or id, :func:`mp_gym._minari.load_demonstrations`)
+    episode ``demo_index`` of that dataset is imitated instead of the shipped set.
 
     Returns
     -------
@@ -96,14 +99,23 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
 
     check_choice(env_id, "env_id", tuple(spec.env_id for spec in TASKS.values()))
     task = task_spec(env_id)
-    with np.load(asset_path("demos", task.demo_file), allow_pickle=False) as data:
-        T, Y, contexts = data["T"], data["Y"], data["contexts"]
-        index = data["context_index"]
     demo_index = check_int(demo_index, "demo_index", minimum=0)
-    if demo_index >= Y.shape[0]:
-        raise ValueError(f"`demo_index` must be < {Y.shape[0]} (demonstrations shipped for "
-                         f"{env_id}); got {demo_index}")
-    demo = Y[demo_index].reshape(Y.shape[1], -1)
+    if dataset is not None:
+        from mp_gym._minari import load_demonstrations
+
+        demos = load_demonstrations(dataset, env_id)
+        if demo_index >= len(demos):
+            raise ValueError(f"`demo_index` must be < {len(demos)} (episodes in the dataset); "
+                             f"got {demo_index}")
+        T, demo, context = demos[demo_index].T, demos[demo_index].Y, demos[demo_index].context
+    else:
+        with np.load(asset_path("demos", task.demo_file), allow_pickle=False) as data:
+            T, Y, contexts = data["T"], data["Y"], data["contexts"]
+        if demo_index >= Y.shape[0]:
+            raise ValueError(f"`demo_index` must be < {Y.shape[0]} (demonstrations shipped "
+                             f"for {env_id}); got {demo_index}")
+        demo = Y[demo_index].reshape(Y.shape[1], -1)
+        context = contexts[demo_index]  # one row per demonstration
     if n_weights_per_dim is None:
         n_weights_per_dim = task.n_weights_per_dim
     cls = DualCartesianDMP if demo.shape[1] == 14 else CartesianDMP
@@ -117,7 +129,7 @@ def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = Non
     rot_err = max(float(quaternion_angle(R[:n, q], demo[:n, q]).max()) for q in rot)
     if output is not None:
         write_json(output, dmp)
-    return FitReport(dmp, demo_index, contexts[index[demo_index]], pos_err, rot_err)
+    return FitReport(dmp, demo_index, context, pos_err, rot_err)
 
 
 def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ...],
@@ -241,7 +253,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual
            search_scale: str = "task", objective: str = "success",
            output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
            evaluator: str = "serial", n_workers: int | None = None,
-           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None) -> Any:
+           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None,
+           callback: Any = None) -> Any:
     """Refine θ with CMA-ES, starting from the imitation (θ = 0).
 
     Parameters
@@ -272,11 +285,14 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
         Writes ``config.yaml`` (the run spec, unless ``context`` is given), ``results.json``,
-        ``learning_curve.png`` and ``checkpoint.pkl`` there (the checkpoint every 5
+        ``progress.csv``, ``learning_curve.png`` and the checkpoint there (every 5
         generations); ``resume=True`` continues from the checkpoint.
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
         demonstrated speed misses).
+    callback : callable, optional
+        Called with each generation's statistics (e.g.
+        :class:`mp_gym._run_logs.OptimizeTensorBoard`).
 
     Returns
     -------
@@ -287,13 +303,14 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual
                    budget=budget, contexts_per_candidate=n_contexts, sigma0=sigma0,
                    target_success=target_success, search_scale=search_scale)
     return refine_spec(spec, context=context, output_dir=output_dir, resume=resume,
-                       evaluator=evaluator, n_workers=n_workers, progress=progress)
+                       evaluator=evaluator, n_workers=n_workers, progress=progress,
+                       callback=callback)
 
 
 def refine_spec(spec: RunSpec, *, context: npt.ArrayLike | None = None,
                 output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
                 evaluator: str = "serial", n_workers: int | None = None,
-                progress: bool | None = None) -> Any:
+                progress: bool | None = None, callback: Any = None) -> Any:
     """Run the CMA-ES refinement a :class:`~mp_gym.specs.RunSpec` describes (see
     :func:`refine`); ``context`` (instead of the spec's ``context_seed``) refines on that
     one context. The output folder gets the spec's ``config.yaml``; ``results.json`` holds
@@ -345,8 +362,7 @@ def refine_spec(spec: RunSpec, *, context: npt.ArrayLike | None = None,
                               theta_stdevs=stdevs, seed=spec.seed,
                               target_success=spec.target_success, task_id=task_id,
                               resume=resume, progress=progress,
-                              title=f"{task_spec(spec.env_id).name}, {spec.primitive}, "
-                                    f"{spec.mode} ({', '.join(spec.learn)})", **paths)
+                              callback=callback, **paths)
         if output_dir is not None and task_id == spec.run_id:
             spec.write(Path(output_dir) / "config.yaml")  # the run is complete: reproducible
         return result

@@ -89,6 +89,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="stop when the best candidate reaches this success rate "
                         "(default 1.0)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
+                        help="also write TensorBoard scalars per generation to DIR (needs "
+                        "the tensorboard extra)")
 
 
 def run_spec(args: argparse.Namespace) -> object:
@@ -108,13 +111,15 @@ def run_spec(args: argparse.Namespace) -> object:
 
 def run(args: argparse.Namespace) -> int:
     """Run the refinement and print a summary; returns the exit code."""
+    from mp_gym._run_logs import tensorboard_callback
     from mp_gym.pipeline import refine_spec
 
     spec = run_spec(args)
+    board = tensorboard_callback(args.tensorboard)  # None without --tensorboard
     start = time.perf_counter()
     result = refine_spec(spec, output_dir=args.output, resume=args.resume,
                          evaluator=args.evaluator, n_workers=args.workers,
-                         progress=False if args.no_progress else None)
+                         progress=False if args.no_progress else None, callback=board)
     print(f"{spec.env_id} ({spec.mode}): best success {result.best_success_rate:.2f}, "
           f"return {result.best_return:.3f} after {result.n_episodes} episodes "
           f"({result.n_generations} generations, stop: {result.stop_reason}, "

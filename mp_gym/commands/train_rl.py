@@ -3,10 +3,11 @@
 Episodic RL (``--mode episodic``, PPO by default: one step = one episode, the policy maps the
 context to θ) or residual step-based RL (``--mode residual``, SAC by default: a bounded
 residual on the primitive's set-points at every control step). Both start from the imitation.
-Writes ``results.json``, ``learning_curve.png``, checkpoints, ``model.zip`` + ``model.json``
-and the run spec ``config.yaml`` to ``--output``; ``mp-gym evaluate --model`` and
-``mp-gym render --model`` read the model, ``mp-gym train-rl --config RUN/config.yaml`` repeats
-the run. Needs the ``rl`` extra (stable-baselines3 and torch).
+Writes ``results.json``, ``progress.csv``, ``learning_curve.png``, checkpoints,
+``model.zip`` + ``model.json`` and the run spec ``config.yaml`` to ``--output``;
+``mp-gym evaluate --model`` and ``mp-gym render --model`` read the model,
+``mp-gym train-rl --config RUN/config.yaml`` repeats the run. Needs the ``rl`` extra
+(stable-baselines3 and torch).
 """
 
 from __future__ import annotations
@@ -117,6 +118,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (default 1: small networks run slower with more)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
+                        help="stable-baselines3's logger writes TensorBoard scalars per "
+                        "rollout to DIR (needs the tensorboard extra)")
 
 
 def run_spec(args: argparse.Namespace) -> object:
@@ -153,7 +157,8 @@ def run(args: argparse.Namespace) -> int:
                       checkpoint_every=args.checkpoint_every, resume=args.resume,
                       overwrite=args.overwrite,
                       torch_threads=args.torch_threads,
-                      progress=False if args.no_progress else None)
+                      progress=False if args.no_progress else None,
+                      tensorboard=args.tensorboard)
     spec.write(args.output / "config.yaml")  # the run is complete: its spec reproduces it
     first, last = result.history[0], result.history[-1]
     print(f"{spec.env_id} ({spec.rl_mode} {spec.algo.upper()}, seed {spec.seed}): held-out "
@@ -161,8 +166,8 @@ def run(args: argparse.Namespace) -> int:
           f"{last['success_rate']:.2f} at step {last['timesteps']} "
           f"({args.eval_contexts} contexts); {result.timesteps} steps, {result.episodes} "
           f"episodes, {time.perf_counter() - start:.1f} s")
-    files = [args.output / name for name in ("results.json", "learning_curve.png",
-                                             "config.yaml")]
+    files = [args.output / name for name in ("results.json", "progress.csv",
+                                             "learning_curve.png", "config.yaml")]
     if result.model_path is not None:
         files += [result.model_path, result.model_path.with_suffix(".json")]
     print(f"wrote {', '.join(str(f) for f in files)}")

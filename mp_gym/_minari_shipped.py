@@ -36,10 +36,6 @@ def _demo_seed(env_id: str, context_index: int) -> int:
     return DEFAULT_FIRST_SEED + context_index
 
 
-#: Gripper command while a shipped demonstration is replayed (-1 closed ... +1 open).
-_REPLAY_GRIPPER = {"mp_gym/PandaBoxPush-v0": -1.0}
-
-
 def _follow_actions(env: Any, pose: np.ndarray, gripper: float) -> np.ndarray:
     """Delta action that moves every arm's target to ``pose`` (n_arms, 7) from where it is."""
     from mp_gym.envs._demo_tools import world_rotvec
@@ -84,7 +80,7 @@ def export_demo_set(env_id: str, output: str | os.PathLike[str], *,
         T, Y, contexts, index = data["T"], data["Y"], data["contexts"], data["context_index"]
     env = _make(env_id, None)
     base = env.unwrapped
-    gripper = _REPLAY_GRIPPER.get(env_id, 1.0)
+    gripper = task_spec(env_id).gripper  # the constant gripper action of the task
     poses = Y.reshape(Y.shape[0], Y.shape[1], -1, 7)
     if T[0] == 0.0:  # the first sample is the start pose itself
         poses = poses[:, 1:]

@@ -94,7 +94,7 @@ def export_demo_set(env_id: str, output: str | os.PathLike[str], *,
                     break
     try:
         return _write(env, recorder.episodes, output, dataset_id, "mp_gym shipped "
-                      f"demonstration set ({_DEMO_FILES[env_id]}), replayed",
+                      f"demonstration set ({task_spec(env_id).demo_file}), replayed",
                       f"the {Y.shape[0]} shipped demonstrations of {env_id}, executed again")
     finally:
         env.close()

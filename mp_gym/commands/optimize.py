@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 NAME = "optimize"
 HELP = "Refine a task's imitated movement primitive with CMA-ES (results JSON, plot, checkpoints)."

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 NAME = "train-rl"
 HELP = "Refine a task's imitated primitive with RL (episodic PPO or residual SAC)."

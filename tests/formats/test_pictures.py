@@ -130,7 +130,9 @@ def _history(n=4):
 
 
 def test_learning_curve_names_the_objective_and_labels_every_line():
-    task_id = "mp_gym/PandaReach-v0|CartesianDMP|contextual|weights,goal,duration|success"
+    from mp_gym.specs import RunSpec
+
+    task_id = RunSpec("mp_gym/PandaReach-v0").run_id  # what refine stores as config.task_id
     fig = plot_learning_curve(_history(), task_id=task_id)
     ax, right = fig.axes
     assert ax.get_ylabel() == OBJECTIVE_LABELS["success"]

@@ -154,7 +154,7 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
     Files: ``demo_results.json`` (atomic), ``learning_curve.png``, ``trajectory.png``,
     ``episode.gif`` (+ ``episode_frame.png``), ``fitted_cartesian_dmp.json`` and the
     refinement's own ``refine/results.json``, ``refine/learning_curve.png``,
-    ``refine/checkpoint.pkl``. Sets ``MUJOCO_GL=egl`` (headless) unless it is set.
+    ``refine/checkpoint.npz``. Sets ``MUJOCO_GL=egl`` (headless) unless it is set.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco loads (rendering at the end)
     from mp_gym._checks import check_choice, check_int

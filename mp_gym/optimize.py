@@ -16,7 +16,6 @@ any moment and resumed reaches bit for bit the result of an uninterrupted run.
 from __future__ import annotations
 
 import os
-import pickle
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -157,35 +156,75 @@ def _new_state(config: dict[str, Any], lower_x: np.ndarray, upper_x: np.ndarray,
 
 
 def _save(path: Path, task_id: str, config: dict[str, Any], state: dict[str, Any]) -> None:
-    with _cma_random(state):  # pickled with its random state swapped in (see module doc)
-        es_bytes = pickle.dumps(state["es"])
+    from mp_gym._cma_state import encode
+
+    es_tree, arrays = encode(state["es"])
+    numpy_tree, more = encode(state["numpy"])
+    if more:  # numpy's legacy state: (name, keys, pos, has_gauss, cached_gaussian)
+        numpy_tree = _shift_arrays(numpy_tree, len(arrays))
+        arrays = arrays + more
     save_checkpoint(path, task_id, {
-        "config": config, "es": es_bytes, "numpy": state["numpy"],
+        "config": config, "es": es_tree, "numpy": numpy_tree,
         "rng": state["rng"].bit_generator.state,
         "history": [stats._asdict() for stats in state["history"]],
-        **{k: state[k] for k in ("n_episodes", "best", "stop_reason", "since_improvement")}})
+        **{k: state[k] for k in ("n_episodes", "best", "stop_reason", "since_improvement")}},
+        arrays)
 
 
-def _resume(path: Path, task_id: str, config: dict[str, Any]) -> dict[str, Any]:
+def _shift_arrays(tree: Any, offset: int) -> Any:
+    if isinstance(tree, dict):
+        return {k: (v + offset if k in ("array", "scalar") else _shift_arrays(v, offset))
+                for k, v in tree.items()}
+    if isinstance(tree, list):
+        return [_shift_arrays(v, offset) for v in tree]
+    return tree
+
+
+def _resume(path: Path, task_id: str, config: dict[str, Any],
+            fresh: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    from mp_gym._cma_state import decode
+
     document = load_checkpoint(path, task_id)
-    old = document["config"]
+    old = document["config"] if isinstance(document.get("config"), dict) else {}
     changed = [k for k in _RESUME_KEYS if old.get(k) != config[k]]
     if changed:
         raise PersistenceError(
             f"checkpoint {os.fspath(path)!r} was written with other settings "
             f"({', '.join(f'{k}: {old.get(k)!r} != {config[k]!r}' for k in changed)}); "
             "resume with the same settings or start a new run")
-    rng = np.random.default_rng()
-    rng.bit_generator.state = document["rng"]
-    state = {k: document[k] for k in ("numpy", "history", "n_episodes", "best", "stop_reason",
-                                      "since_improvement")}
-    state.update(es=pickle.loads(document["es"]), rng=rng)
-    state["history"] = [GenerationStats(**h) for h in state["history"]]
+    try:
+        state = fresh()  # pycma's strategy for these settings: the template of the saved one
+        arrays = document["arrays"]
+        state["es"] = decode(document["es"], arrays, state["es"])
+        numpy_state = decode(document["numpy"], arrays, None)
+        if numpy_state is not None:
+            np.random.RandomState().set_state(numpy_state)  # noqa: NPY002  (validates it)
+        state["numpy"] = numpy_state
+        state["rng"].bit_generator.state = document["rng"]
+        for key in ("n_episodes", "since_improvement"):
+            state[key] = check_int(document[key], key, minimum=0)
+        state["best"] = _checked_best(document["best"], config["theta_size"])
+        state["stop_reason"] = document["stop_reason"]
+        if state["stop_reason"] is not None and not isinstance(state["stop_reason"], str):
+            raise TypeError("stop_reason must be a string or null")
+        state["history"] = [GenerationStats(**h) for h in document["history"]]
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        raise PersistenceError(f"checkpoint {os.fspath(path)!r} is damaged "
+                               f"({type(exc).__name__}: {exc})") from exc
     if state["stop_reason"] != "all candidates failed":
         # re-check the stop criteria: the same settings stop at once (no random numbers are
         # drawn before that), a larger budget continues as if it had been given from the start
         state["stop_reason"] = None
     return state
+
+
+def _checked_best(best: Any, size: int) -> dict[str, Any] | None:
+    if best is None:
+        return None
+    theta = check_array(best["theta"], "best.theta", (size,))
+    return {"theta": theta.tolist(), "return": check_real(best["return"], "best.return"),
+            "success_rate": check_real(best["success_rate"], "best.success_rate"),
+            "generation": check_int(best["generation"], "best.generation", minimum=0)}
 
 
 def _stop_reason(state: dict[str, Any], config: dict[str, Any], episodes_per_gen: int
@@ -292,9 +331,9 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         Stored in checkpoints and results; a checkpoint of another task is refused.
     checkpoint_path : path, optional
         Checkpoint written atomically (temporary file + :func:`os.replace`) every
-        ``checkpoint_every`` generations and at the end. It is a pickle holding pycma's
-        ``CMAEvolutionStrategy``, the random states, the history, the task id and a format
-        version: a trusted local file, never one to load from elsewhere.
+        ``checkpoint_every`` generations and at the end: an ``.npz`` of a JSON document
+        (pycma's ``CMAEvolutionStrategy`` field by field, the random states, the history,
+        the task id, a format version) and numeric arrays. Loading one runs no code.
     resume : bool
         Continue from ``checkpoint_path`` if it exists, else start afresh. The settings that
         shape the search (seed, popsize, sigma0, n_contexts, bounds, theta0) must match; the
@@ -354,10 +393,13 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
     checkpoint = None if checkpoint_path is None else Path(checkpoint_path)
     if resume and checkpoint is None:
         raise ValueError("`resume=True` needs a `checkpoint_path` to resume from")
+    def fresh() -> dict[str, Any]:
+        return _new_state(config, lower / scale, upper / scale, theta0 / scale)
+
     if resume and checkpoint is not None and checkpoint.exists():
-        state = _resume(checkpoint, config["task_id"], config)
+        state = _resume(checkpoint, config["task_id"], config, fresh)
     else:
-        state = _new_state(config, lower / scale, upper / scale, theta0 / scale)
+        state = fresh()
     popsize_actual = state["es"].popsize
     per_generation = popsize_actual * n_contexts
     if per_generation > config["budget"] and not state["history"]:

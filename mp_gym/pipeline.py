@@ -253,7 +253,7 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         terminal errors over their tolerances, see ``mp_gym._episodic._search``) or the
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
-        Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.pkl`` there (the
+        Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.npz`` there (the
         checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
@@ -282,7 +282,7 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     if output_dir is not None:
         out = Path(output_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {"checkpoint_path": out / "checkpoint.pkl", "results_path": out / "results.json",
+        paths = {"checkpoint_path": out / "checkpoint.npz", "results_path": out / "results.json",
                  "plot_path": out / "learning_curve.png"}
     task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}|{probe.objective}"
     if env_kwargs:

@@ -35,7 +35,7 @@ def test_demo_runs_the_pipeline_end_to_end(tmp_path, monkeypatch, capsys):
     assert 0 < results["refinement"]["n_episodes"] <= 32
     assert 0.0 <= results["refined"]["success_rate"] <= 1.0
     for name in ("learning_curve.png", "trajectory.png", "episode_frame.png",
-                 "refine/results.json", "refine/checkpoint.pkl", "fitted_cartesian_dmp.json"):
+                 "refine/results.json", "refine/checkpoint.npz", "fitted_cartesian_dmp.json"):
         assert (tmp_path / name).stat().st_size > 1000, name
         assert name in results["files"]
     frames = list(imageio.get_reader(tmp_path / "episode.gif"))

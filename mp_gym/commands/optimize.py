@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--target-success", type=float, default=1.0,
                         help="stop when the best candidate reaches this success rate")
     parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/optimize"),
-                        help="folder for results.json, learning_curve.png, checkpoint.pkl")
+                        help="folder for results.json, learning_curve.png, checkpoint.npz")
     parser.add_argument("--resume", action="store_true", help="continue from the checkpoint")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 

@@ -46,12 +46,12 @@ def _document(path: Path) -> dict:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     folder = tmp_path_factory.mktemp("reference")
-    result = toy_run(str(folder / "ckpt.pkl"), str(folder / "results.json"))
+    result = toy_run(str(folder / "ckpt.npz"), str(folder / "results.json"))
     return result, _document(folder / "results.json")
 
 
 def test_killed_run_resumes_to_the_uninterrupted_result(reference, tmp_path):
-    checkpoint, results = tmp_path / "ckpt.pkl", tmp_path / "results.json"
+    checkpoint, results = tmp_path / "ckpt.npz", tmp_path / "results.json"
     # dies right after generation 3; the last checkpoint is from generation 2
     assert _subprocess(checkpoint, results, "3").wait() == 17
     assert checkpoint.exists() and not results.exists()
@@ -66,7 +66,7 @@ def test_killed_run_resumes_to_the_uninterrupted_result(reference, tmp_path):
 
 @pytest.mark.slow
 def test_sigkill_at_an_arbitrary_moment(reference, tmp_path):
-    checkpoint, results = tmp_path / "ckpt.pkl", tmp_path / "results.json"
+    checkpoint, results = tmp_path / "ckpt.npz", tmp_path / "results.json"
     process = _subprocess(checkpoint, results, "-", cost=100)
     while not checkpoint.exists() and process.poll() is None:
         time.sleep(0.05)
@@ -78,7 +78,7 @@ def test_sigkill_at_an_arbitrary_moment(reference, tmp_path):
 
 
 def test_a_failed_write_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
-    path = tmp_path / "ckpt.pkl"
+    path = tmp_path / "ckpt.npz"
     _checkpoint.save_checkpoint(path, "toy-reach", {"history": [1]})
 
     def broken_replace(src, dst):
@@ -93,27 +93,31 @@ def test_a_failed_write_keeps_the_previous_checkpoint(tmp_path, monkeypatch):
 
 
 def test_foreign_corrupt_and_mismatched_checkpoints_are_refused(reference, tmp_path):
-    checkpoint = tmp_path / "ckpt.pkl"
+    checkpoint = tmp_path / "ckpt.npz"
     toy_run(str(checkpoint), None, budget=200)
     with pytest.raises(PersistenceError, match="belongs to task 'toy-reach', not to 'other'"):
         toy_run(str(checkpoint), None, resume=True, task_id="other")
     with pytest.raises(PersistenceError, match=r"other settings \(seed: 7 != 8"):
         toy_run(str(checkpoint), None, resume=True, seed=8)
-    document = pickle.loads(checkpoint.read_bytes())
+    document = _checkpoint.load_checkpoint(checkpoint, "toy-reach")
+    arrays = document.pop("arrays")
     document["format_version"] = 99
-    checkpoint.write_bytes(pickle.dumps(document))
-    with pytest.raises(PersistenceError, match="format version 99; this mp_gym reads version 1"):
+    _checkpoint.save_checkpoint(checkpoint, "toy-reach", document, arrays)
+    with pytest.raises(PersistenceError, match="format version 99; this mp_gym reads version 2"):
         toy_run(str(checkpoint), None, resume=True)
-    checkpoint.write_bytes(b"not a pickle")
+    checkpoint.write_bytes(b"PK\x03\x04 not a zip")
     with pytest.raises(PersistenceError, match="not a readable optimisation checkpoint"):
         toy_run(str(checkpoint), None, resume=True)
-    checkpoint.write_bytes(pickle.dumps({"some": "dict"}))
+    checkpoint.write_bytes(b"not an archive")
     with pytest.raises(PersistenceError, match="not an mp_gym optimisation checkpoint"):
+        toy_run(str(checkpoint), None, resume=True)
+    checkpoint.write_bytes(pickle.dumps({"some": "dict"}))
+    with pytest.raises(PersistenceError, match="is a pickle"):
         toy_run(str(checkpoint), None, resume=True)
 
 
 def test_a_larger_budget_extends_a_finished_run(tmp_path):
-    checkpoint = tmp_path / "ckpt.pkl"
+    checkpoint = tmp_path / "ckpt.npz"
     short = toy_run(str(checkpoint), None, budget=480)
     assert short.stop_reason == "budget" and short.n_episodes == 480
     extended = toy_run(str(checkpoint), None, resume=True, budget=960)

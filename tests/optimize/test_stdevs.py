@@ -47,7 +47,7 @@ def test_theta_stdevs_are_validated_and_part_of_the_resume_settings(tmp_path) ->
         optimize(serial, SPACE, [TASK.context_center], theta_stdevs=np.ones(SPACE.size + 1))
     with pytest.raises(ValueError, match="theta_stdevs"):
         optimize(serial, SPACE, [TASK.context_center], theta_stdevs=np.zeros(SPACE.size))
-    checkpoint = tmp_path / "run.pkl"
+    checkpoint = tmp_path / "run.npz"
     stdevs = 0.05 * (SPACE.upper - SPACE.lower)
     first = toy_run(checkpoint, theta_stdevs=stdevs, budget=96)
     resumed = toy_run(checkpoint, theta_stdevs=stdevs, budget=96, resume=True)

@@ -36,7 +36,7 @@ __all__ = ["ALGOS", "DEFAULT_HYPERPARAMETERS", "MODES", "EpisodicRLEnv", "RLConf
            "RLResult", "ResidualMPEnv", "evaluate_rl", "load_rl_model", "make_env", "train_rl"]
 
 
-def load_rl_model(path: Any) -> tuple[Any, RLConfig]:
+def load_rl_model(path: Any, *, trust_model: bool = False) -> tuple[Any, RLConfig]:
     """A model saved by :func:`train_rl` (``model.zip``, its ``model.json`` or the run folder).
 
     Returns
@@ -45,6 +45,10 @@ def load_rl_model(path: Any) -> tuple[Any, RLConfig]:
     config : RLConfig
         Rebuilds the env with :func:`make_env`.
 
+    Nothing is unpickled: every cloudpickled entry of the zip is rebuilt from the saved config
+    (see :mod:`mp_gym._rl._io`); ``trust_model=True`` lets stable-baselines3 unpickle the
+    entries that cannot be rebuilt (this can run code: only for your own files).
+
     Raises
     ------
     mp_gym.PersistenceError
@@ -52,12 +56,13 @@ def load_rl_model(path: Any) -> tuple[Any, RLConfig]:
     """
     from mp_gym._rl._io import load_model
 
-    model, config, _ = load_model(path)
+    model, config, _ = load_model(path, trust_model=trust_model)
     return model, config
 
 
 def evaluate_rl(path: Any, *, n_contexts: int = 100, first_seed: int = 10_000,
-                evaluator: str = "serial", n_workers: int | None = None) -> dict[str, Any]:
+                evaluator: str = "serial", n_workers: int | None = None,
+                trust_model: bool = False) -> dict[str, Any]:
     """Success rate and returns of a saved model's deterministic policy on held-out contexts.
 
     The contexts are those of ``reset(seed=first_seed + i)``, as for
@@ -73,7 +78,7 @@ def evaluate_rl(path: Any, *, n_contexts: int = 100, first_seed: int = 10_000,
     from mp_gym._rl._evaluate import PolicyEvaluator
 
     n_contexts = check_int(n_contexts, "n_contexts", minimum=1)
-    model, config = load_rl_model(path)
+    model, config = load_rl_model(path, trust_model=trust_model)
     with PolicyEvaluator(config, n_contexts, first_seed=first_seed, evaluator=evaluator,
                          n_workers=n_workers) as scorer:
         returns, task, success, _ = scorer.episodes(model)

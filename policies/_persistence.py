@@ -326,6 +326,12 @@ def _read_bytes(filename: str | os.PathLike[str]) -> bytes:
     return data
 
 
+def _check_size(data: bytes | str, what: str) -> None:
+    if len(data) > MAX_FILE_BYTES:
+        raise PersistenceError(f"{what} data has {len(data)} bytes; the limit is "
+                               f"{MAX_FILE_BYTES}")
+
+
 def _to_payload(obj: Any) -> dict[str, Any]:
     if not isinstance(obj, Persistent):
         raise PersistenceError(f"only registered mp_gym objects can be saved; got "
@@ -347,6 +353,25 @@ def _load(parse: Callable[[bytes], Any], data: bytes, what: str) -> Persistent:
         raise PersistenceError(f"{what} file is nested too deeply") from exc
 
 
+def _check_nesting(data: bytes | str, what: str) -> None:
+    """Refuse ``data`` whose brackets nest deeper than :data:`MAX_DEPTH`, before parsing.
+
+    One vectorised pass over the bytes (brackets inside strings count too: no file mp_gym
+    writes has any). PyYAML needs minutes for 100 kB of nested flow brackets; this takes
+    milliseconds.
+    """
+    raw = np.frombuffer(data.encode("utf-8") if isinstance(data, str) else bytes(data),
+                        dtype=np.uint8)
+    step = (np.isin(raw, _OPENING).astype(np.int32) - np.isin(raw, _CLOSING).astype(np.int32))
+    if step.size and int(np.cumsum(step).max()) > MAX_DEPTH:
+        raise PersistenceError(f"not a valid {what} file: brackets nested deeper than "
+                               f"{MAX_DEPTH} levels")
+
+
+_OPENING = np.frombuffer(b"[{", dtype=np.uint8)
+_CLOSING = np.frombuffer(b"]}", dtype=np.uint8)
+
+
 def _reject_constant(token: str) -> Any:
     raise PersistenceError(f"JSON contains the non-finite constant {token}")
 
@@ -357,7 +382,9 @@ def dumps_json(obj: Persistent) -> bytes:
 
 
 def loads_json(data: bytes | str) -> Persistent:
-    """Inverse of :func:`dumps_json` (validating)."""
+    """Inverse of :func:`dumps_json` (validating; size and nesting checked before parsing)."""
+    _check_size(data, "JSON")
+    _check_nesting(data, "JSON")
     return _load(lambda b: json.loads(b, parse_constant=_reject_constant), data, "JSON")
 
 
@@ -398,7 +425,10 @@ def dumps_yaml(obj: Persistent) -> bytes:
 
 
 def loads_yaml(data: bytes | str) -> Persistent:
-    """Inverse of :func:`dumps_yaml` (safe loader, no tags, no aliases)."""
+    """Inverse of :func:`dumps_yaml` (safe loader, no tags, no aliases; size and nesting
+    checked before parsing)."""
+    _check_size(data, "YAML")
+    _check_nesting(data, "YAML")
     return _load(_safe_yaml, data, "YAML")
 
 

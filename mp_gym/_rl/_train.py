@@ -70,7 +70,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
              first_eval_seed: int | None = None, evaluator: str = "serial",
              n_workers: int | None = None, output_dir: str | os.PathLike[str] | None = None,
              checkpoint_every: int | None = None, resume: bool = False,
-             overwrite: bool = False,
+             overwrite: bool = False, trust_model: bool = False,
              torch_threads: int | None = 1, progress: bool | None = None,
              verbose: int = 0) -> RLResult:
     """Refine a task's imitated primitive with stable-baselines3 PPO or SAC.
@@ -114,6 +114,11 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     resume : bool
         Continue from the checkpoint in ``output_dir`` (same options required); the learning
         curve continues where the checkpoint left it.
+    overwrite : bool
+        Replace a run already in ``output_dir``.
+    trust_model : bool
+        On resume, let stable-baselines3 unpickle the model entries mp_gym cannot rebuild
+        from the config (can run code; see :mod:`mp_gym._rl._io`).
     torch_threads : int, optional
         ``torch.set_num_threads`` (default 1: small networks run far slower with more).
     progress : bool, optional
@@ -174,7 +179,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     history: list[dict[str, Any]] = []
     state: dict[str, Any] = {}
     if resume:
-        model, checkpoint = load_checkpoint(out / "checkpoint", config, vec_env)
+        model, checkpoint = load_checkpoint(out / "checkpoint", config, vec_env,
+                                            trust_model=trust_model)
         history = list(checkpoint.get("history", []))
         state = checkpoint.get("monitor", {})
         vec_env.seed(seed + int(model.num_timesteps))  # fresh training contexts after resume

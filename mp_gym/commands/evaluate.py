@@ -42,11 +42,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--model", type=Path, default=None,
                         help="RL model of mp-gym train-rl: model.zip, model.json or the run "
                         "folder (its saved config fixes primitive, mode and task options)")
+    add_trust_model_argument(parser)
     parser.add_argument("--n", type=int, default=100, help="held-out contexts (default 100)")
     parser.add_argument("--first-seed", type=int, default=10_000,
                         help="seed of the first held-out context (default 10000)")
     parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/evaluation.json"),
                         help="evaluation JSON (default: %(default)s)")
+
+
+def add_trust_model_argument(parser: argparse.ArgumentParser) -> None:
+    """``--trust-model``: let stable-baselines3 unpickle what mp_gym cannot rebuild."""
+    parser.add_argument("--trust-model", action="store_true",
+                        help="--model: also load pickled entries mp_gym cannot rebuild from the "
+                        "saved config (unpickling can run code: only for your own files)")
 
 
 def theta_from_results(path: Path) -> tuple[list[float], dict]:
@@ -87,11 +95,11 @@ def check_same_env(env_id: str, saved: str, path: Path) -> None:
         raise ValueError(f"{path} belongs to task {saved!r}, not to {env_id!r}; pass {saved}")
 
 
-def load_model_for(env_id: str, path: Path) -> tuple[Any, Any]:
+def load_model_for(env_id: str, path: Path, trust_model: bool = False) -> tuple[Any, Any]:
     """``(model, config)`` of a saved RL model; ``ValueError`` if it belongs to another task."""
     from mp_gym.rl import load_rl_model
 
-    model, config = load_rl_model(path)
+    model, config = load_rl_model(path, trust_model=trust_model)
     check_same_env(env_id, config.env_id, path)
     return model, config
 
@@ -107,10 +115,11 @@ def _evaluate_model(args: argparse.Namespace) -> int:
         raise ValueError(f"--model: the model's saved config fixes the task; drop "
                          f"{', '.join('--' + n.replace('_', '-') for n in given)}")
     n = check_int(args.n, "--n", minimum=1)
-    _, config = load_model_for(args.env_id, args.model)
+    _, config = load_model_for(args.env_id, args.model, args.trust_model)
     start = time.perf_counter()
     report = evaluate_rl(args.model, n_contexts=n, first_seed=args.first_seed,
-                         evaluator=args.evaluator, n_workers=args.workers)
+                         evaluator=args.evaluator, n_workers=args.workers,
+                         trust_model=args.trust_model)
     atomic_write_json(args.output, {"env_id": args.env_id, "model": str(args.model),
                                     "config": config.to_json(), "n_contexts": n,
                                     "first_seed": args.first_seed, **report}, indent=2)

@@ -44,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "folder): render its deterministic policy")
     source.add_argument("--results", type=Path, default=None,
                         help="results.json of mp-gym optimize: render its best θ")
+    from mp_gym.commands.evaluate import add_trust_model_argument
+
+    add_trust_model_argument(parser)
     parser.add_argument("--seed", type=int, default=0,
                         help="context seed: the context of reset(seed=S) (default 0)")
     parser.add_argument("--output", type=Path, default=None,
@@ -116,7 +119,8 @@ def render_results(env_id: str, results: Path, seed: int, output: Path, *,
 
 
 def render_model(env_id: str, path: Path, seed: int, output: Path, *, size: tuple[int, int],
-                 every: int, camera: str, quality: str) -> tuple[Path, dict]:
+                 every: int, camera: str, quality: str, trust_model: bool = False
+                 ) -> tuple[Path, dict]:
     """Run a saved RL model's deterministic policy at the context of ``reset(seed=seed)`` and
     write the video; returns (path, info)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -124,7 +128,7 @@ def render_model(env_id: str, path: Path, seed: int, output: Path, *, size: tupl
     from mp_gym._video import write_video
     from mp_gym.commands.evaluate import load_model_for
 
-    model, config = load_model_for(env_id, path)
+    model, config = load_model_for(env_id, path, trust_model)
     frames, fps, info = record_policy(model, config, seed, every=every,
                                       render_kwargs=_render_kwargs(size, camera, quality))
     return write_video(output, frames, fps), info
@@ -141,7 +145,8 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     if args.model is not None:
         what = f"model {args.model}"
-        path, info = render_model(args.env_id, args.model, args.seed, output, **options)
+        path, info = render_model(args.env_id, args.model, args.seed, output, **options,
+                                  trust_model=args.trust_model)
     elif args.results is not None:
         what = f"best θ of {args.results}"
         path, info = render_results(args.env_id, args.results, args.seed, output, **options)

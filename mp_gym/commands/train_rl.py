@@ -108,6 +108,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (default 1: small networks run slower with more)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--trust-model", action="store_true",
+                        help="--resume: also load pickled entries of the checkpoint's model that "
+                        "mp_gym cannot rebuild (unpickling can run code: only your own files)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -129,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
                       n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
                       n_workers=args.workers, output_dir=args.output,
                       checkpoint_every=args.checkpoint_every, resume=args.resume,
-                      overwrite=args.overwrite,
+                      overwrite=args.overwrite, trust_model=args.trust_model,
                       torch_threads=args.torch_threads,
                       progress=False if args.no_progress else None)
     first, last = result.history[0], result.history[-1]

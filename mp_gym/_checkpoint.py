@@ -35,15 +35,17 @@ def write_json(path: str | os.PathLike[str], document: dict[str, Any]) -> None:
 
 
 def results_document(config: dict[str, Any], result: dict[str, Any], popsize: int,
-                     wall_time: float) -> dict[str, Any]:
-    """The results JSON of a run: config, best θ, per-generation statistics.
+                     wall_time: float, status: str = "finished") -> dict[str, Any]:
+    """The results JSON of a run: how it ended, config, best θ, per-generation statistics.
 
     ``result`` is :class:`~mp_gym.optimize.OptimizeResult` as a dict; a NaN best return (no
-    candidate ever succeeded to run) becomes ``null``.
+    candidate ever succeeded to run) becomes ``null``. ``status``: ``"finished"``,
+    ``"interrupted"`` (Ctrl-C/SIGTERM; resumable) or ``"failed"`` (an error; the results are
+    those of the last finished generation).
     """
     best_return = result["best_return"]
     return {
-        "format": "mp_gym.optimize.results", "format_version": 1,
+        "format": "mp_gym.optimize.results", "format_version": 1, "status": status,
         "config": {**config, "popsize": popsize},
         "stop_reason": result["stop_reason"], "n_episodes": result["n_episodes"],
         "n_generations": result["n_generations"],

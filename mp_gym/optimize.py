@@ -19,7 +19,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -28,9 +28,10 @@ import numpy.typing as npt
 
 from mp_gym._checkpoint import load_checkpoint, results_document, save_checkpoint, write_json
 from mp_gym._checks import check_array, check_int, check_positive, check_real
+from mp_gym._files import RunLock
 from mp_gym.errors import PersistenceError
 
-__all__ = ["GenerationStats", "OptimizeResult", "optimize"]
+__all__ = ["GenerationStats", "OptimizeInterrupted", "OptimizeResult", "optimize"]
 
 ContextSource = Callable[[np.random.Generator, int], npt.ArrayLike] | npt.ArrayLike
 _RESUME_KEYS = ("seed", "popsize", "sigma0", "n_contexts", "theta_size", "lower", "upper",
@@ -155,22 +156,6 @@ def _new_state(config: dict[str, Any], lower_x: np.ndarray, upper_x: np.ndarray,
     return state
 
 
-def _save(path: Path, task_id: str, config: dict[str, Any], state: dict[str, Any]) -> None:
-    from mp_gym._cma_state import encode
-
-    es_tree, arrays = encode(state["es"])
-    numpy_tree, more = encode(state["numpy"])
-    if more:  # numpy's legacy state: (name, keys, pos, has_gauss, cached_gaussian)
-        numpy_tree = _shift_arrays(numpy_tree, len(arrays))
-        arrays = arrays + more
-    save_checkpoint(path, task_id, {
-        "config": config, "es": es_tree, "numpy": numpy_tree,
-        "rng": state["rng"].bit_generator.state,
-        "history": [stats._asdict() for stats in state["history"]],
-        **{k: state[k] for k in ("n_episodes", "best", "stop_reason", "since_improvement")}},
-        arrays)
-
-
 def _shift_arrays(tree: Any, offset: int) -> Any:
     if isinstance(tree, dict):
         return {k: (v + offset if k in ("array", "scalar") else _shift_arrays(v, offset))
@@ -292,7 +277,7 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
              checkpoint_every: int = 5, resume: bool = False,
              results_path: str | os.PathLike[str] | None = None,
              plot_path: str | os.PathLike[str] | None = None, progress: bool | None = None,
-             callback: Callable[[GenerationStats], Any] | None = None) -> OptimizeResult:
+             overwrite: bool = False, callback: Callable[[GenerationStats], Any] | None = None) -> OptimizeResult:
     """Refine θ with CMA-ES, starting at θ = 0 (the imitation).
 
     Parameters
@@ -335,19 +320,32 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         (pycma's ``CMAEvolutionStrategy`` field by field, the random states, the history,
         the task id, a format version) and numeric arrays. Loading one runs no code.
     resume : bool
-        Continue from ``checkpoint_path`` if it exists, else start afresh. The settings that
+        Continue from ``checkpoint_path`` (it must exist). The settings that
         shape the search (seed, popsize, sigma0, n_contexts, bounds, theta0) must match; the
         budget and the stop criteria may change (a larger budget extends a finished run).
     results_path, plot_path : path, optional
         Results JSON (config, best θ, per-generation stats) and learning-curve PNG.
     progress : bool, optional
-        tqdm progress bar over episodes; default on when stderr is a terminal.
+        tqdm progress bar over episodes; default on when stderr is a terminal, else one
+        progress line on stdout every 10 s at most (episodes, best, success, ETA).
+    overwrite : bool
+        Replace an existing checkpoint or results file; without it (and without ``resume``)
+        they are refused. The folders of the output files are locked for the run
+        (:class:`mp_gym._files.RunLock`: a second run into them is refused) and orphan
+        temporary files of an interrupted write are removed.
     callback : callable, optional
         Called with each generation's :class:`GenerationStats`.
 
     Returns
     -------
     OptimizeResult
+
+    Raises
+    ------
+    OptimizeInterrupted
+        On Ctrl-C, after writing the checkpoint and results of the last finished generation
+        (``results.json`` says ``"status": "interrupted"``; ``"failed"`` after any other
+        error, ``"finished"`` otherwise).
 
     Examples
     --------
@@ -389,65 +387,140 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         "theta0": theta0.tolist(), "theta_stdevs": theta_stdevs,
         "evaluator": type(evaluator).__name__}
     checkpoint_every = check_int(checkpoint_every, "checkpoint_every", minimum=1)
-    scale = (upper - lower) / 2.0
     checkpoint = None if checkpoint_path is None else Path(checkpoint_path)
     if resume and checkpoint is None:
         raise ValueError("`resume=True` needs a `checkpoint_path` to resume from")
+    if resume and not checkpoint.exists():  # type: ignore[union-attr]
+        raise PersistenceError(f"resume: there is no checkpoint {os.fspath(checkpoint)!r} to "
+                               "continue from; start without resume")
+    if checkpoint is not None and not resume and not overwrite:
+        found = [p for p in (checkpoint, results_path) if p is not None and Path(p).exists()]
+        if found:
+            raise PersistenceError(
+                f"{', '.join(repr(os.fspath(p)) for p in found)} already exist(s); pass "
+                "resume=True (--resume) to continue that run or overwrite=True (--overwrite) "
+                "to replace it")
+    with ExitStack() as stack:
+        for folder in {Path(p).parent for p in (checkpoint, results_path, plot_path)
+                       if p is not None}:
+            stack.enter_context(RunLock(folder))
+        return _run(evaluator, config, sample, n_contexts, lower, upper, theta0, checkpoint,
+                    checkpoint_every, resume, results_path, plot_path, progress, callback)
+
+
+class OptimizeInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM through the CLI) during :func:`optimize`: the checkpoint and the
+    results (``"status": "interrupted"``) of the last finished generation are written.
+
+    Attributes
+    ----------
+    result : OptimizeResult
+        As of the last finished generation.
+    """
+
+    def __init__(self, result: OptimizeResult) -> None:
+        super().__init__(f"interrupted after {result.n_episodes} episodes")
+        self.result = result
+
+
+def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
+         lower: np.ndarray, upper: np.ndarray, theta0: np.ndarray, checkpoint: Path | None,
+         checkpoint_every: int, resume: bool, results_path: Any, plot_path: Any,
+         progress: bool | None, callback: Any) -> OptimizeResult:
+    scale = (upper - lower) / 2.0
+
     def fresh() -> dict[str, Any]:
         return _new_state(config, lower / scale, upper / scale, theta0 / scale)
 
-    if resume and checkpoint is not None and checkpoint.exists():
-        state = _resume(checkpoint, config["task_id"], config, fresh)
-    else:
-        state = fresh()
+    state = _resume(checkpoint, config["task_id"], config, fresh) if resume else fresh()
     popsize_actual = state["es"].popsize
     per_generation = popsize_actual * n_contexts
     if per_generation > config["budget"] and not state["history"]:
-        raise ValueError(f"`budget` ({budget}) is below one generation ({popsize_actual} "
-                         f"candidates × {n_contexts} contexts = {per_generation} episodes)")
+        raise ValueError(f"`budget` ({config['budget']}) is below one generation "
+                         f"({popsize_actual} candidates × {n_contexts} contexts = "
+                         f"{per_generation} episodes)")
     started = time.monotonic()
     from tqdm.auto import tqdm
 
+    from mp_gym._progress import ProgressLine
+
     show = sys.stderr.isatty() if progress is None else bool(progress)
-    with tqdm(total=config["budget"], initial=state["n_episodes"], unit="episode",
-              disable=not show, leave=False) as bar:
-        while state["stop_reason"] is None:
-            state["stop_reason"] = _stop_reason(state, config, per_generation)
-            if state["stop_reason"] is not None:
-                break
-            stats = _generation(evaluator, state, scale, sample, n_contexts, config)
-            if stats is None:
-                state["stop_reason"] = "all candidates failed"
-                break
-            state["history"].append(stats)
-            bar.update(per_generation)
-            bar.set_postfix(best=f"{stats.best_so_far_return:.4g}",
-                            success=f"{state['best']['success_rate']:.0%}")
-            if callback is not None:
-                callback(stats)
-            if checkpoint is not None and len(state["history"]) % checkpoint_every == 0:
-                _save(checkpoint, config["task_id"], config, state)
-    if checkpoint is not None:
-        _save(checkpoint, config["task_id"], config, state)
-    result = _result(state, scale)
-    if results_path is not None:
-        write_json(results_path, results_document(config, result._asdict(), popsize_actual,
-                                                  time.monotonic() - started))
-    if plot_path is not None:
-        from mp_gym._learning_curve import save_learning_curve
+    line = ProgressLine("optimize", config["budget"], enabled=progress is None and not show)
+    snapshot = _snapshot(config, state, scale)  # the last finished generation
 
-        save_learning_curve(result.history, plot_path, title=config["task_id"])
-    return result
+    def finish(status: str, snap: tuple[dict[str, Any], list[np.ndarray]]) -> OptimizeResult:
+        document, arrays = snap
+        result = _snapshot_result(document)
+        if checkpoint is not None:
+            save_checkpoint(checkpoint, config["task_id"], document, arrays)
+        if results_path is not None:
+            write_json(results_path, results_document(config, result._asdict(), popsize_actual,
+                                                      time.monotonic() - started, status))
+        if plot_path is not None and result.history:
+            from mp_gym._learning_curve import save_learning_curve
+
+            save_learning_curve(result.history, plot_path, title=config["task_id"])
+        return result
+
+    try:
+        with tqdm(total=config["budget"], initial=state["n_episodes"], unit="episode",
+                  disable=not show, leave=False) as bar:
+            while state["stop_reason"] is None:
+                state["stop_reason"] = _stop_reason(state, config, per_generation)
+                if state["stop_reason"] is not None:
+                    break
+                stats = _generation(evaluator, state, scale, sample, n_contexts, config)
+                if stats is None:
+                    state["stop_reason"] = "all candidates failed"
+                    break
+                state["history"].append(stats)
+                snapshot = _snapshot(config, state, scale)
+                bar.update(per_generation)
+                bar.set_postfix(best=f"{stats.best_so_far_return:.4g}",
+                                success=f"{state['best']['success_rate']:.0%}")
+                line.update(state["n_episodes"], best=stats.best_so_far_return,
+                            success=state["best"]["success_rate"])
+                if callback is not None:
+                    callback(stats)
+                if checkpoint is not None and len(state["history"]) % checkpoint_every == 0:
+                    save_checkpoint(checkpoint, config["task_id"], *snapshot)
+            snapshot = _snapshot(config, state, scale)  # with the stop reason
+    except KeyboardInterrupt as exc:
+        raise OptimizeInterrupted(finish("interrupted", snapshot)) from exc
+    except BaseException:
+        finish("failed", snapshot)
+        raise
+    return finish("finished", snapshot)
 
 
-def _result(state: dict[str, Any], scale: np.ndarray) -> OptimizeResult:
-    best = state["best"]
+def _snapshot(config: dict[str, Any], state: dict[str, Any], scale: np.ndarray
+              ) -> tuple[dict[str, Any], list[np.ndarray]]:
+    """The checkpoint document and arrays of ``state`` (pure data, taken between
+    generations so that an interruption can write the last finished one)."""
+    from mp_gym._cma_state import encode
+
+    es_tree, arrays = encode(state["es"])
+    numpy_tree, more = encode(state["numpy"])
+    if more:  # numpy's legacy state: (name, keys, pos, has_gauss, cached_gaussian)
+        numpy_tree = _shift_arrays(numpy_tree, len(arrays))
+        arrays = arrays + more
     mean_theta = np.asarray(state["es"].result.xfavorite, dtype=float) * scale
+    return {"config": config, "es": es_tree, "numpy": numpy_tree,
+            "rng": state["rng"].bit_generator.state,
+            "history": [stats._asdict() for stats in state["history"]],
+            "mean_theta": mean_theta.tolist(),
+            **{k: state[k] for k in ("n_episodes", "best", "stop_reason",
+                                     "since_improvement")}}, arrays
+
+
+def _snapshot_result(document: dict[str, Any]) -> OptimizeResult:
+    best = document["best"]
+    mean_theta = np.array(document["mean_theta"], dtype=float)
+    history = [GenerationStats(**h) for h in document["history"]]
     if best is None:
         return OptimizeResult(mean_theta.copy(), mean_theta, float("nan"), 0.0,
-                              state["n_episodes"], len(state["history"]), state["stop_reason"],
-                              list(state["history"]))
+                              document["n_episodes"], len(history), document["stop_reason"],
+                              history)
     return OptimizeResult(np.array(best["theta"]), mean_theta, best["return"],
-                          best["success_rate"], state["n_episodes"], len(state["history"]),
-                          state["stop_reason"], list(state["history"]))
-
+                          best["success_rate"], document["n_episodes"], len(history),
+                          document["stop_reason"], history)

@@ -35,4 +35,4 @@ if __name__ == "__main__":
     # python -m optimize.runs CHECKPOINT RESULTS EXIT_AFTER|- COST_FACTOR
     checkpoint, results, exit_after, cost = sys.argv[1:5]
     toy_run(checkpoint, results, exit_after=None if exit_after == "-" else int(exit_after),
-            task=ToyReachTask(cost_factor=int(cost)), resume=True)
+            task=ToyReachTask(cost_factor=int(cost)), resume=os.path.exists(checkpoint))

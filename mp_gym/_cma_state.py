@@ -227,8 +227,9 @@ def decode(tree: Any, arrays: list[np.ndarray], template: Any) -> Any:
         current = _fields(obj)
         for key, sub in fields.items():
             if depth == 0 and key in TEMPLATE_ONLY:  # the template's, whatever the file says
-                if isinstance(sub, dict) and "template" in sub:
-                    walk(sub, current.get(key, _MISSING), f"{name}.{key}", depth + 1)
+                ident = sub.get("id") if isinstance(sub, dict) else None
+                if isinstance(ident, int) and ident not in memo and key in current:
+                    memo[ident] = current[key]
                 continue
             object.__setattr__(obj, key, walk(sub, current.get(key, _MISSING), f"{name}.{key}",
                                               depth + 1))

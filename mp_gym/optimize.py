@@ -177,24 +177,31 @@ def _resume(path: Path, task_id: str, config: dict[str, Any],
             f"checkpoint {os.fspath(path)!r} was written with other settings "
             f"({', '.join(f'{k}: {old.get(k)!r} != {config[k]!r}' for k in changed)}); "
             "resume with the same settings or start a new run")
+    state = fresh()  # pycma's strategy for these settings: the template of the saved one
+    field = "arrays"
     try:
-        state = fresh()  # pycma's strategy for these settings: the template of the saved one
         arrays = document["arrays"]
+        field = "es"
         state["es"] = decode(document["es"], arrays, state["es"])
+        field = "numpy"
         numpy_state = decode(document["numpy"], arrays, None)
         if numpy_state is not None:
             np.random.RandomState().set_state(numpy_state)  # noqa: NPY002  (validates it)
         state["numpy"] = numpy_state
+        field = "rng"
         state["rng"].bit_generator.state = document["rng"]
-        for key in ("n_episodes", "since_improvement"):
-            state[key] = check_int(document[key], key, minimum=0)
+        for field in ("n_episodes", "since_improvement"):
+            state[field] = check_int(document[field], field, minimum=0)
+        field = "best"
         state["best"] = _checked_best(document["best"], config["theta_size"])
+        field = "stop_reason"
         state["stop_reason"] = document["stop_reason"]
         if state["stop_reason"] is not None and not isinstance(state["stop_reason"], str):
-            raise TypeError("stop_reason must be a string or null")
+            raise TypeError("must be a string or null")
+        field = "history"
         state["history"] = [GenerationStats(**h) for h in document["history"]]
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
-        raise PersistenceError(f"checkpoint {os.fspath(path)!r} is damaged "
+        raise PersistenceError(f"checkpoint {os.fspath(path)!r} is damaged: {field!r} "
                                f"({type(exc).__name__}: {exc})") from exc
     if state["stop_reason"] != "all candidates failed":
         # re-check the stop criteria: the same settings stop at once (no random numbers are
@@ -400,6 +407,11 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
                 f"{', '.join(repr(os.fspath(p)) for p in found)} already exist(s); pass "
                 "resume=True (--resume) to continue that run or overwrite=True (--overwrite) "
                 "to replace it")
+    popsize_actual = config["popsize"] or 4 + int(3 * np.log(theta_size))  # pycma's default
+    if popsize_actual * n_contexts > config["budget"] and not resume:
+        raise ValueError(f"`budget` ({config['budget']}) is below one generation "
+                         f"({popsize_actual} candidates × {n_contexts} contexts = "
+                         f"{popsize_actual * n_contexts} episodes)")
     with ExitStack() as stack:
         for folder in {Path(p).parent for p in (checkpoint, results_path, plot_path)
                        if p is not None}:
@@ -435,10 +447,6 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
     state = _resume(checkpoint, config["task_id"], config, fresh) if resume else fresh()
     popsize_actual = state["es"].popsize
     per_generation = popsize_actual * n_contexts
-    if per_generation > config["budget"] and not state["history"]:
-        raise ValueError(f"`budget` ({config['budget']}) is below one generation "
-                         f"({popsize_actual} candidates × {n_contexts} contexts = "
-                         f"{per_generation} episodes)")
     started = time.monotonic()
     from tqdm.auto import tqdm
 

@@ -26,7 +26,7 @@ __all__ = ["HELD_OUT_SEED", "EvaluationReport", "FitReport", "evaluate", "fit",
 
 #: First seed of the held-out contexts (training samples use the generator of ``refine``).
 HELD_OUT_SEED = 10_000
-EVALUATORS = ("serial", "pool")
+EVALUATORS = ("serial", "pool", "ray")
 
 
 class EvaluationReport(NamedTuple):
@@ -132,16 +132,20 @@ def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ..
     return EpisodeFactory(env_id, primitive, kwargs)
 
 
-def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None) -> Any:
+def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None, *,
+                   ray_address: str | None = None) -> Any:
     """An evaluator of :mod:`mp_gym.evaluators` for an episode factory.
 
     Parameters
     ----------
     factory : EpisodeFactory
-    evaluator : {"serial", "pool"}
-        ``"pool"``: a process pool, one environment per worker built once.
+    evaluator : {"serial", "pool", "ray"}
+        ``"pool"``: a process pool, one environment per worker built once; ``"ray"``: Ray
+        actors (see ``docs/scaling.md``).
     n_workers : int, optional
-        Pool size (default: the number of CPUs).
+        Pool size or number of Ray actors (default: the CPUs of the machine or cluster).
+    ray_address : str, optional
+        ``"ray"``: the cluster to join (``ray.init(address=...)``); default a local Ray.
     """
     from mp_gym.evaluators import ProcessPoolEvaluator, SerialEvaluator
 
@@ -149,6 +153,13 @@ def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | Non
     kwargs = {"theta_size": factory.theta_size, "context_check": factory.check_contexts}
     if evaluator == "serial":
         return SerialEvaluator(factory, **kwargs)
+    if evaluator == "ray":
+        from mp_gym._evaluators._ray import RayEvaluator
+
+        init = {} if ray_address is None else {"address": ray_address}
+        if ray_address is not None:
+            init["num_cpus"] = None  # a running cluster has its own resources
+        return RayEvaluator(factory, n_workers, init_kwargs=init, **kwargs)
     return ProcessPoolEvaluator(factory, n_workers, **kwargs)
 
 
@@ -179,7 +190,8 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
              mode: str = "per_context", learn: tuple[str, ...] = ("weights", "goal", "duration"),
              n_contexts: int = 100, first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
              n_workers: int | None = None, contexts: npt.ArrayLike | None = None,
-             env_kwargs: dict[str, Any] | None = None) -> EvaluationReport:
+             env_kwargs: dict[str, Any] | None = None, ray_address: str | None = None
+             ) -> EvaluationReport:
     """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
 
     The contexts are those of :func:`held_out_contexts` unless ``contexts`` (n, context_size)
@@ -208,7 +220,7 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
                              hint="(one θ per context, or one θ for all)")
     else:
         thetas = np.tile(check_array(theta, "theta", (size,)), (n_contexts, 1))
-    with make_evaluator(factory, evaluator, n_workers) as runner:
+    with make_evaluator(factory, evaluator, n_workers, ray_address=ray_address) as runner:
         result = runner.evaluate(thetas, contexts, np.arange(n_contexts))
     successes = np.array([bool(info.get("is_success", False)) for info in result.infos])
     returns = np.asarray(result.returns, dtype=float)
@@ -223,7 +235,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
            search_scale: str = "task", objective: str = "success",
            output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
            evaluator: str = "serial", n_workers: int | None = None,
-           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None) -> Any:
+           progress: bool | None = None, env_kwargs: dict[str, Any] | None = None,
+           overwrite: bool = False, ray_address: str | None = None) -> Any:
     """Refine θ with CMA-ES, starting from the imitation (θ = 0).
 
     Parameters
@@ -254,7 +267,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
         Writes ``results.json``, ``learning_curve.png`` and ``checkpoint.npz`` there (the
-        checkpoint every 5 generations); ``resume=True`` continues from the checkpoint.
+        checkpoint every 5 generations); ``resume=True`` continues from the checkpoint,
+        ``overwrite=True`` replaces a run already there (otherwise refused).
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
         demonstrated speed misses).
@@ -280,16 +294,15 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "per_contex
     paths: dict[str, Path | None] = {"checkpoint_path": None, "results_path": None,
                                      "plot_path": None}
     if output_dir is not None:
-        out = Path(output_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        out = Path(output_dir)  # created (and locked) by optimize once it starts
         paths = {"checkpoint_path": out / "checkpoint.npz", "results_path": out / "results.json",
                  "plot_path": out / "learning_curve.png"}
     task_id = f"{env_id}|{probe.primitive_name}|{mode}|{','.join(learn)}|{probe.objective}"
     if env_kwargs:
         task_id += f"|{sorted(env_kwargs.items())}"
     stdevs = probe.search_stdevs if search_scale == "task" else None
-    with make_evaluator(factory, evaluator, n_workers) as runner:
+    with make_evaluator(factory, evaluator, n_workers, ray_address=ray_address) as runner:
         return optimize(runner, factory.space, contexts, budget=budget, n_contexts=per_candidate,
                         sigma0=sigma0, theta_stdevs=stdevs, seed=seed,
                         target_success=target_success, task_id=task_id, resume=resume,
-                        progress=progress, **paths)
+                        overwrite=overwrite, progress=progress, **paths)

@@ -14,7 +14,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mp_gym.commands.optimize import add_task_arguments, episode_env_kwargs
+from mp_gym.commands.optimize import (
+    add_task_arguments,
+    check_evaluator_options,
+    episode_env_kwargs,
+)
 
 NAME = "evaluate"
 HELP = ("Success rate of a task's primitive (imitation, CMA-ES θ or RL model) over held-out "
@@ -132,9 +136,11 @@ def _evaluate_model(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Evaluate and print the success rate; returns the exit code."""
-    from mp_gym._files import atomic_write_json
+    from mp_gym._files import atomic_write_json, check_output_file
     from mp_gym.pipeline import evaluate
 
+    check_evaluator_options(args)
+    check_output_file(args.output)
     if args.model is not None:
         return _evaluate_model(args)
     theta, mode = None, args.mode or "per_context"
@@ -148,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     report = evaluate(args.env_id, theta, primitive=args.primitive, mode=mode,
                       learn=tuple(args.learn), n_contexts=args.n, first_seed=args.first_seed,
                       evaluator=args.evaluator, n_workers=args.workers,
-                      env_kwargs=env_kwargs)
+                      env_kwargs=env_kwargs, ray_address=args.ray_address)
     atomic_write_json(args.output, {"env_id": args.env_id, "primitive": args.primitive,
                                     "mode": mode, "theta_from": str(args.results),
                                     **({"env_kwargs": env_kwargs} if env_kwargs else {}),

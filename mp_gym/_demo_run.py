@@ -198,7 +198,7 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
         f"sampled contexts per candidate, {config.evaluator} evaluator")
     result = refine(DEMO_ENV_ID, mode=_MODE, n_contexts=config.contexts_per_candidate,
                     budget=budget, seed=config.seed, target_success=None,
-                    output_dir=out / "refine", evaluator=config.evaluator,
+                    output_dir=out / "refine", overwrite=True, evaluator=config.evaluator,
                     n_workers=2 if config.evaluator == "pool" else None)
     log(f"      {result.n_episodes} episodes, {result.n_generations} generations "
         f"(stop: {result.stop_reason}); best candidate: success "

@@ -30,7 +30,8 @@ class PolicyEvaluator:
     """
 
     def __init__(self, config: Any, n_contexts: int, *, first_seed: int,
-                 evaluator: str = "serial", n_workers: int | None = None) -> None:
+                 evaluator: str = "serial", n_workers: int | None = None,
+                 ray_address: str | None = None) -> None:
         from mp_gym._rl._setup import make_env
         from mp_gym.pipeline import held_out_contexts
 
@@ -47,7 +48,8 @@ class PolicyEvaluator:
             factory = _factory(config.env_id, config.primitive, config.context_mode,
                                ("weights", "goal", "duration"), config.objective,
                                config.env_kwargs)
-            self._runner = make_evaluator(factory, evaluator, n_workers).__enter__()
+            self._runner = make_evaluator(factory, evaluator, n_workers,
+                                          ray_address=ray_address).__enter__()
 
     def __enter__(self) -> PolicyEvaluator:
         return self

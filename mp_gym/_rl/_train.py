@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -71,6 +72,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
              n_workers: int | None = None, output_dir: str | os.PathLike[str] | None = None,
              checkpoint_every: int | None = None, resume: bool = False,
              overwrite: bool = False, trust_model: bool = False,
+             ray_address: str | None = None,
              torch_threads: int | None = 1, progress: bool | None = None,
              verbose: int = 0) -> RLResult:
     """Refine a task's imitated primitive with stable-baselines3 PPO or SAC.
@@ -104,7 +106,7 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     n_eval_contexts : int
         Held-out contexts per evaluation (seeds ``first_eval_seed + i``, default 10000 + i:
         those of :func:`mp_gym.pipeline.evaluate`).
-    evaluator : {"serial", "pool"}
+    evaluator : {"serial", "pool", "ray"}
         Runs the episodic evaluation episodes (as for CMA-ES).
     output_dir : path, optional
         Writes ``results.json`` and ``learning_curve.png`` after every evaluation, a
@@ -116,6 +118,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         curve continues where the checkpoint left it.
     overwrite : bool
         Replace a run already in ``output_dir``.
+    ray_address : str, optional
+        ``evaluator="ray"``: the cluster to join (default: a local Ray).
     trust_model : bool
         On resume, let stable-baselines3 unpickle the model entries mp_gym cannot rebuild
         from the config (can run code; see :mod:`mp_gym._rl._io`).
@@ -173,63 +177,78 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         progress = sys.stderr.isatty()
     torch.manual_seed(seed)
 
-    vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
-    vec_env = make_vec_env(lambda: make_env(config), n_envs=n_envs, seed=seed,
-                           vec_env_cls=vec_cls)
-    history: list[dict[str, Any]] = []
-    state: dict[str, Any] = {}
-    if resume:
-        model, checkpoint = load_checkpoint(out / "checkpoint", config, vec_env,
-                                            trust_model=trust_model)
-        history = list(checkpoint.get("history", []))
-        state = checkpoint.get("monitor", {})
-        vec_env.seed(seed + int(model.num_timesteps))  # fresh training contexts after resume
-    else:
-        model = build_model(config, vec_env, verbose=verbose)
+    def ended(rows: list[dict[str, Any]], status: str) -> None:
+        if out is not None and out.is_dir():
+            from mp_gym._files import atomic_write_json
 
-    def on_row(rows: list[dict[str, Any]]) -> None:
-        if out is None:
-            return
-        from mp_gym._files import atomic_write_json
-        from mp_gym._rl._plot import save_rl_learning_curve
+            atomic_write_json(out / "results.json", _results_document(
+                config, rows, budget, n_eval_contexts, first_eval_seed, status), indent=2)
 
-        atomic_write_json(out / "results.json", _results_document(
-            config, rows, budget, n_eval_contexts, first_eval_seed, "running"), indent=2)
-        save_rl_learning_curve(rows, out / "learning_curve.png",
-                               title=f"{env_id}: {mode} {algo.upper()} (seed {seed})")
+    from mp_gym._files import RunLock
 
-    def checkpoint(monitor: RunMonitor) -> None:
+    with RunLock(out) if out is not None else contextlib.nullcontext():
+        vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
+        vec_env = make_vec_env(lambda: make_env(config), n_envs=n_envs, seed=seed,
+                               vec_env_cls=vec_cls)
+        history: list[dict[str, Any]] = []
+        state: dict[str, Any] = {}
+        if resume:
+            model, checkpoint = load_checkpoint(out / "checkpoint", config, vec_env,
+                                                trust_model=trust_model)
+            history = list(checkpoint.get("history", []))
+            state = checkpoint.get("monitor", {})
+            vec_env.seed(seed + int(model.num_timesteps))  # fresh training contexts after resume
+        else:
+            model = build_model(config, vec_env, verbose=verbose)
+
+        def on_row(rows: list[dict[str, Any]]) -> None:
+            if out is None:
+                return
+            from mp_gym._files import atomic_write_json
+            from mp_gym._rl._plot import save_rl_learning_curve
+
+            atomic_write_json(out / "results.json", _results_document(
+                config, rows, budget, n_eval_contexts, first_eval_seed, "running"), indent=2)
+            save_rl_learning_curve(rows, out / "learning_curve.png",
+                                   title=f"{env_id}: {mode} {algo.upper()} (seed {seed})")
+
+        def checkpoint(monitor: RunMonitor) -> None:
+            if out is not None:
+                save_checkpoint(out / "checkpoint", model, config,
+                                {"history": monitor.history, "monitor": monitor.state()})
+
+        with PolicyEvaluator(config, n_eval_contexts, first_seed=first_eval_seed,
+                             evaluator=evaluator, n_workers=n_workers,
+                             ray_address=ray_address) as scorer:
+            monitor = RunMonitor(budget=budget, evaluate=scorer, eval_every=eval_every,
+                                 checkpoint_every=checkpoint_every, checkpoint=checkpoint,
+                                 on_row=on_row, history=history, state=state, progress=progress)
+            remaining = budget - int(model.num_timesteps)
+            try:
+                if remaining > 0:
+                    model.learn(remaining, callback=monitor, reset_num_timesteps=not resume)
+                elif not history:
+                    monitor.init_callback(model)
+                    monitor.on_training_start(locals(), globals())
+                    monitor.on_training_end()
+            except KeyboardInterrupt:
+                monitor.save_checkpoint()
+                ended(monitor.history, "interrupted")
+                raise
+            except BaseException:
+                ended(monitor.history, "failed")
+                raise
+            finally:
+                vec_env.close()
+        model_path = None
         if out is not None:
-            save_checkpoint(out / "checkpoint", model, config,
-                            {"history": monitor.history, "monitor": monitor.state()})
+            checkpoint(monitor)
+            model_path = save_model(model, out / "model.zip", config,
+                                    {"episodes": monitor.episodes})
+            from mp_gym._files import atomic_write_json
 
-    with PolicyEvaluator(config, n_eval_contexts, first_seed=first_eval_seed,
-                         evaluator=evaluator, n_workers=n_workers) as scorer:
-        monitor = RunMonitor(budget=budget, evaluate=scorer, eval_every=eval_every,
-                             checkpoint_every=checkpoint_every, checkpoint=checkpoint,
-                             on_row=on_row, history=history, state=state, progress=progress)
-        remaining = budget - int(model.num_timesteps)
-        try:
-            if remaining > 0:
-                model.learn(remaining, callback=monitor, reset_num_timesteps=not resume)
-            elif not history:
-                monitor.init_callback(model)
-                monitor.on_training_start(locals(), globals())
-                monitor.on_training_end()
-        except KeyboardInterrupt:
-            monitor.save_checkpoint()
-            raise
-        finally:
-            vec_env.close()
-    model_path = None
-    if out is not None:
-        checkpoint(monitor)
-        model_path = save_model(model, out / "model.zip", config,
-                                {"episodes": monitor.episodes})
-        from mp_gym._files import atomic_write_json
-
-        atomic_write_json(out / "results.json", {**_results_document(
-            config, history, budget, n_eval_contexts, first_eval_seed, "finished"),
-            "model": model_path.name}, indent=2)
-    return RLResult(model, config, history, int(model.num_timesteps), monitor.episodes,
-                    model_path)
+            atomic_write_json(out / "results.json", {**_results_document(
+                config, history, budget, n_eval_contexts, first_eval_seed, "finished"),
+                "model": model_path.name}, indent=2)
+        return RLResult(model, config, history, int(model.num_timesteps), monitor.episodes,
+                        model_path)

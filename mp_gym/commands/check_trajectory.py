@@ -90,7 +90,11 @@ def _plot(report, path: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the check; exit code 0 if feasible, 1 otherwise."""
+    from mp_gym._files import check_output_file
     from mp_gym.envs._feasibility import check_trajectory
+
+    if not args.no_plot:
+        check_output_file(args.plot, "--plot")
 
     poses, times, dt = _load(args)
     report = check_trajectory(poses, times, dt=dt)

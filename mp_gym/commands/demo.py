@@ -71,8 +71,19 @@ def run(args: argparse.Namespace) -> int:
                  if args.budget is not None else None,
                  "evaluator": args.evaluator, "seed": args.seed}
     config = config._replace(**{k: v for k, v in overrides.items() if v is not None})
+    check_demo_output(args.output, "demo_results.json")
     run_demo(args.output, config)
     return 0
+
+
+def check_demo_output(output: Path, marker: str) -> None:
+    """The output folder must be writable; a previous demo run in it is replaced, and said so
+    (the demo's one exception to "an existing run needs --resume or --overwrite")."""
+    from mp_gym._files import check_output_dir
+
+    check_output_dir(output)
+    if (output / marker).exists():
+        print(f"note: replacing the previous demo run in {output}")
 
 
 def demonstration(n_steps: int = 201) -> tuple[np.ndarray, np.ndarray]:
@@ -120,6 +131,7 @@ def run_primitives(args: argparse.Namespace) -> int:
 
     n_weights = check_int(args.n_weights, "--n-weights", minimum=2)
     output: Path = args.output
+    check_demo_output(output, "demo_dmp.json")
     output.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     T, Y = demonstration()

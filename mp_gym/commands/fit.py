@@ -24,9 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Fit, save and print the reproduction error; returns the exit code."""
+    from mp_gym._files import check_output_file
     from mp_gym.pipeline import fit
 
     output = args.output or Path("mp_gym_runs") / f"{args.env_id.split('/')[-1]}_fit.json"
+    check_output_file(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     report = fit(args.env_id, demo_index=args.demo_index, n_weights_per_dim=args.n_weights,
                  output=output)

@@ -138,8 +138,11 @@ def run(args: argparse.Namespace) -> int:
     """Render and report; returns the exit code."""
     from mp_gym._checks import check_int
 
+    from mp_gym._files import check_output_file
+
     every = check_int(args.every, "--every", minimum=1)
     output = args.output or Path(f"{args.env_id.split('/')[-1]}_seed{args.seed}.gif")
+    check_output_file(output)
     options = {"size": tuple(args.size), "every": every, "camera": args.camera,
                "quality": args.quality}
     start = time.perf_counter()

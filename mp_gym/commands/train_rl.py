@@ -101,10 +101,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "so it stays at zero unless that pays (default 0.5)")
     parser.add_argument("--episode-duration", type=float, default=None,
                         help="episode length of the step-based task, s (default: the task's)")
-    parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
-                        help="episodic mode: run the evaluation episodes in this process or "
-                        "in a process pool")
-    parser.add_argument("--workers", type=int, default=None, help="pool size (default: CPUs)")
+    parser.add_argument("--evaluator", choices=("serial", "pool", "ray"), default="serial",
+                        help="episodic mode: run the evaluation episodes in this process, in "
+                        "a process pool or on Ray")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="pool size or Ray actors (default: CPUs)")
+    parser.add_argument("--ray-address", default=None,
+                        help="--evaluator ray: address of a running cluster (default: a local "
+                        "Ray)")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (default 1: small networks run slower with more)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -116,25 +120,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Train, then print the held-out success before and after; returns the exit code."""
     from mp_gym._checks import check_int
-    from mp_gym.commands.optimize import episode_env_kwargs
-    from mp_gym.rl import train_rl
+    from mp_gym._files import check_output_dir
+    from mp_gym.commands.optimize import check_evaluator_options, episode_env_kwargs
 
     budget = check_int(args.budget, "--budget", minimum=1)
+    check_output_dir(args.output, run_files=("results.json", "checkpoint/checkpoint.json"),
+                     resume=args.resume, overwrite=args.overwrite,
+                     checkpoint="checkpoint/checkpoint.json")
+    check_evaluator_options(args)
+    if args.evaluator == "ray" and args.mode != "episodic":
+        raise ValueError("--evaluator ray needs --mode episodic (residual RL evaluates in "
+                         "this process)")
     algo = args.algo or DEFAULT_ALGO[args.mode]
     env_kwargs = episode_env_kwargs(args)
     start = time.perf_counter()
-    result = train_rl(args.env_id, algo=algo, mode=args.mode, budget=budget, seed=args.seed,
-                      primitive=args.primitive, context_mode=args.context_mode,
-                      objective=args.objective, residual_position=args.residual_position,
-                      residual_rotation=args.residual_rotation,
-                      residual_cost=args.residual_cost, env_kwargs=env_kwargs,
-                      n_envs=args.n_envs, eval_every=args.eval_every,
-                      n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
-                      n_workers=args.workers, output_dir=args.output,
-                      checkpoint_every=args.checkpoint_every, resume=args.resume,
-                      overwrite=args.overwrite, trust_model=args.trust_model,
-                      torch_threads=args.torch_threads,
-                      progress=False if args.no_progress else None)
+    try:
+        result = _train(args, algo, budget, env_kwargs)
+    except KeyboardInterrupt:
+        from mp_gym.commands.optimize import continue_command
+
+        print(f"interrupted; the checkpoint in {args.output / 'checkpoint'} keeps the last "
+              f"finished rollout; continue with: {continue_command(args)}", file=sys.stderr)
+        return 130
     first, last = result.history[0], result.history[-1]
     print(f"{args.env_id} ({args.mode} {algo.upper()}, seed {args.seed}): held-out success "
           f"{first['success_rate']:.2f} at step {first['timesteps']} -> "
@@ -146,3 +153,21 @@ def run(args: argparse.Namespace) -> int:
         files += [result.model_path, result.model_path.with_suffix(".json")]
     print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
+
+
+def _train(args: argparse.Namespace, algo: str, budget: int, env_kwargs: Any) -> Any:
+    from mp_gym.rl import train_rl
+
+    return train_rl(args.env_id, algo=algo, mode=args.mode, budget=budget, seed=args.seed,
+                     primitive=args.primitive, context_mode=args.context_mode,
+                     objective=args.objective, residual_position=args.residual_position,
+                     residual_rotation=args.residual_rotation,
+                     residual_cost=args.residual_cost, env_kwargs=env_kwargs,
+                     n_envs=args.n_envs, eval_every=args.eval_every,
+                     n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
+                     n_workers=args.workers, output_dir=args.output,
+                     checkpoint_every=args.checkpoint_every, resume=args.resume,
+                     overwrite=args.overwrite, trust_model=args.trust_model,
+                     ray_address=args.ray_address,
+                     torch_threads=args.torch_threads,
+                     progress=False if args.no_progress else None)

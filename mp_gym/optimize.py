@@ -426,12 +426,15 @@ class OptimizeInterrupted(KeyboardInterrupt):
 
     Attributes
     ----------
-    result : OptimizeResult
-        As of the last finished generation.
+    result : OptimizeResult or None
+        As of the last finished generation; None when the interrupt came before the run
+        started (nothing was written).
+    n_episodes : int
     """
 
-    def __init__(self, result: OptimizeResult) -> None:
-        super().__init__(f"interrupted after {result.n_episodes} episodes")
+    def __init__(self, result: OptimizeResult | None) -> None:
+        self.n_episodes = 0 if result is None else result.n_episodes
+        super().__init__(f"interrupted after {self.n_episodes} episodes")
         self.result = result
 
 
@@ -444,7 +447,13 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
     def fresh() -> dict[str, Any]:
         return _new_state(config, lower / scale, upper / scale, theta0 / scale)
 
-    state = _resume(checkpoint, config["task_id"], config, fresh) if resume else fresh()
+    try:
+        state = _resume(checkpoint, config["task_id"], config, fresh) if resume else fresh()
+        snapshot = _snapshot(config, state, scale)  # the last finished generation
+        if checkpoint is not None and not resume:  # resumable from the very start
+            save_checkpoint(checkpoint, config["task_id"], *snapshot)
+    except KeyboardInterrupt as exc:
+        raise OptimizeInterrupted(None) from exc
     popsize_actual = state["es"].popsize
     per_generation = popsize_actual * n_contexts
     started = time.monotonic()
@@ -454,7 +463,6 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
 
     show = sys.stderr.isatty() if progress is None else bool(progress)
     line = ProgressLine("optimize", config["budget"], enabled=progress is None and not show)
-    snapshot = _snapshot(config, state, scale)  # the last finished generation
 
     def finish(status: str, snap: tuple[dict[str, Any], list[np.ndarray]]) -> OptimizeResult:
         document, arrays = snap

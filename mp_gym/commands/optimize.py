@@ -124,8 +124,12 @@ def run(args: argparse.Namespace) -> int:
                         ray_address=args.ray_address,
                         progress=False if args.no_progress else None, env_kwargs=env_kwargs)
     except OptimizeInterrupted as exc:
-        print(f"interrupted after {exc.result.n_episodes} episodes; continue with: "
-              f"{continue_command(args)}", file=sys.stderr)
+        if exc.result is None:
+            print("interrupted before the refinement started; nothing was written",
+                  file=sys.stderr)
+        else:
+            print(f"interrupted after {exc.n_episodes} episodes; continue with: "
+                  f"{continue_command(args)}", file=sys.stderr)
         return 130
     print(f"{args.env_id} ({mode}): best success {result.best_success_rate:.2f}, "
           f"return {result.best_return:.3f} after {result.n_episodes} episodes "

@@ -20,7 +20,11 @@ def toy_run(checkpoint: str | None = None, results: str | None = None, *,
     evaluator = evaluator or SerialEvaluator(task, theta_size=space.size,
                                              context_check=task.check_contexts)
 
+    callback = kwargs.pop("callback", None)
+
     def die(stats: Any) -> None:
+        if callback is not None:
+            callback(stats)
         if exit_after is not None and stats.generation + 1 >= exit_after:
             sys.stdout.flush()
             os._exit(17)  # no cleanup, no final checkpoint: as abrupt as a kill

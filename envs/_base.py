@@ -464,7 +464,9 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if self._renderer is None:
             if self.render_quality == "fast":
                 self.model.vis.quality.offsamples = 0  # no antialiasing
-            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+            from mp_gym._gl import open_renderer  # one clear error without OpenGL
+
+            self._renderer = open_renderer(self.model, self.height, self.width)
             if self.render_mode == "depth_array":
                 self._renderer.enable_depth_rendering()
         renderer = self._renderer

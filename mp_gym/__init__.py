@@ -8,12 +8,18 @@ The package has three pillars:
 - this package: the glue (episodic environments, fit-then-optimize pipelines, the ``mp-gym``
   command).
 
-Importing :mod:`mp_gym` has no side effect beyond registering the Gymnasium environment ids.
+Importing :mod:`mp_gym` registers the Gymnasium environment ids and, on a Linux machine
+without a display and without ``MUJOCO_GL``, sets ``MUJOCO_GL=egl`` (or ``osmesa``) so that
+``render()`` works headless (:mod:`mp_gym._gl`; a ``MUJOCO_GL`` of your own always wins).
 """
 
-from mp_gym import _registration  # noqa: F401  (registers the Gymnasium ids)
-from mp_gym._version import __version__
-from mp_gym.errors import (
+from mp_gym import _gl
+
+_gl.select_platform()  # before anything imports mujoco
+
+from mp_gym import _registration  # noqa: E402, F401  (registers the Gymnasium ids)
+from mp_gym._version import __version__  # noqa: E402
+from mp_gym.errors import (  # noqa: E402
     MPGymError,
     NonFiniteStateError,
     NotImitatedError,

@@ -239,17 +239,27 @@ def call_episodes(episodes: Episodes, batch: list[tuple[int, np.ndarray, np.ndar
                   ) -> list[tuple[float, dict[str, Any]] | str]:
     """Run a batch: through ``run_batch`` when the object has one, else episode by episode.
 
-    If ``run_batch`` raises, the batch runs again episode by episode, so that an error is
-    attributed to the episode that caused it.
+    If ``run_batch`` raises (or returns the wrong number of results), the batch runs again
+    episode by episode, so that an error is attributed to the episode that caused it. If
+    then every episode runs, the batch failure had no culprit (a bug of ``run_batch``): every
+    episode of the batch fails with that error instead of hiding it.
     """
     run_batch = getattr(episodes, "run_batch", None)
-    if run_batch is not None and len(batch) > 1:
-        try:
-            outcomes = run_batch(np.array([t[1] for t in batch]), np.array([t[2] for t in batch]),
-                                 np.array([t[3] for t in batch]))
-            results = [(float(value), dict(info)) for value, info in outcomes]
-            if len(results) == len(batch):
-                return results
-        except Exception:
-            pass
-    return [call_episode(episodes, theta, context, seed) for _, theta, context, seed in batch]
+    if run_batch is None or len(batch) <= 1:
+        return [call_episode(episodes, theta, context, seed) for _, theta, context, seed in batch]
+    try:
+        outcomes = run_batch(np.array([t[1] for t in batch]), np.array([t[2] for t in batch]),
+                             np.array([t[3] for t in batch]))
+        results: list[tuple[float, dict[str, Any]] | str] = [
+            (float(value), dict(info)) for value, info in outcomes]
+    except Exception as exc:
+        batch_error = format_exception(exc)
+    else:
+        if len(results) == len(batch):
+            return results
+        batch_error = f"run_batch returned {len(results)} results for {len(batch)} episodes"
+    singles = [call_episode(episodes, theta, context, seed) for _, theta, context, seed in batch]
+    if any(isinstance(outcome, str) for outcome in singles):
+        return singles  # the culprits fail, the others keep their results
+    return [f"run_batch failed ({batch_error}) although each episode runs alone: a bug in "
+            "run_batch"] * len(batch)

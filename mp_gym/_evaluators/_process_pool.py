@@ -12,11 +12,10 @@ import numpy as np
 from mp_gym._checks import check_choice, check_int, check_positive
 from mp_gym._evaluators._base import (
     EpisodeFactory,
-    Evaluator,
     call_episodes,
     format_exception,
 )
-from mp_gym._evaluators._scheduler import DIED, INIT_ERROR, READY, RESULT, Backend, run_on_slots
+from mp_gym._evaluators._scheduler import DIED, INIT_ERROR, READY, RESULT, Backend, SlotEvaluator
 
 __all__ = ["ProcessPoolEvaluator"]
 
@@ -129,7 +128,7 @@ class _ProcessBackend(Backend):
             self.kill(slot)
 
 
-class ProcessPoolEvaluator(Evaluator):
+class ProcessPoolEvaluator(SlotEvaluator):
     """Runs the episodes in a pool of local processes.
 
     Each process calls ``factory()`` once when it starts (load the MuJoCo model there, not per
@@ -177,20 +176,10 @@ class ProcessPoolEvaluator(Evaluator):
         self.start_timeout = None if start_timeout is None else check_positive(
             start_timeout, "start_timeout")
         self.start_method = check_choice(start_method, "start_method", _START_METHODS)
-        self._backend: _ProcessBackend | None = None
+        self._backend = None
 
-    def _run(self, tasks: list[tuple[int, np.ndarray, np.ndarray, int]]
-             ) -> list[tuple[float, dict[str, Any]]]:
-        if self._backend is None:
-            self._backend = _ProcessBackend(self.factory, self.n_workers, self.start_method)
-        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size,
-                            self.start_timeout)
-
-    def close(self) -> None:
-        """Stop the worker processes."""
-        if self._backend is not None:
-            self._backend.shutdown()
-            self._backend = None
+    def _new_backend(self) -> _ProcessBackend:
+        return _ProcessBackend(self.factory, self.n_workers, self.start_method)
 
     def __del__(self) -> None:
         try:

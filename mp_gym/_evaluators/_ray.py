@@ -9,11 +9,10 @@ import numpy as np
 from mp_gym._checks import check_int, check_positive
 from mp_gym._evaluators._base import (
     EpisodeFactory,
-    Evaluator,
     call_episodes,
     format_exception,
 )
-from mp_gym._evaluators._scheduler import DIED, INIT_ERROR, READY, RESULT, Backend, run_on_slots
+from mp_gym._evaluators._scheduler import DIED, INIT_ERROR, READY, RESULT, Backend, SlotEvaluator
 
 __all__ = ["RayEvaluator"]
 
@@ -106,7 +105,7 @@ class _RayBackend(Backend):
             self.kill(slot)
 
 
-class RayEvaluator(Evaluator):
+class RayEvaluator(SlotEvaluator):
     """Runs the episodes on Ray actors, each holding one worker object built once.
 
     Parameters
@@ -157,18 +156,12 @@ class RayEvaluator(Evaluator):
         if n_workers is None:
             n_workers = max(1, int(self._ray.cluster_resources().get("CPU", 1)))
         self.n_workers = n_workers
-        self._backend: _RayBackend | None = None
+        self._backend = None
 
-    def _run(self, tasks: list[tuple[int, np.ndarray, np.ndarray, int]]
-             ) -> list[tuple[float, dict[str, Any]]]:
-        if self._backend is None:
-            self._backend = _RayBackend(self._ray, self.factory, self.n_workers,
-                                        {"num_cpus": self.num_cpus_per_worker})
-        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size,
-                            self.start_timeout)
+    def _new_backend(self) -> _RayBackend:
+        return _RayBackend(self._ray, self.factory, self.n_workers,
+                           {"num_cpus": self.num_cpus_per_worker})
 
     def close(self) -> None:
         """Kill the actors (Ray itself keeps running)."""
-        if self._backend is not None:
-            self._backend.shutdown()
-            self._backend = None
+        super().close()

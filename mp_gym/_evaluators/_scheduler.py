@@ -16,13 +16,41 @@ from typing import Any
 
 import numpy as np
 
-from mp_gym._evaluators._base import failure_info
+from mp_gym._evaluators._base import Evaluator, failure_info
 from mp_gym.errors import EvaluatorError
 
-__all__ = ["Backend", "run_on_slots"]
+__all__ = ["Backend", "SlotEvaluator", "run_on_slots"]
 
 Task = tuple[int, np.ndarray, np.ndarray, int]
 Result = tuple[float, dict[str, Any]]
+
+
+class SlotEvaluator(Evaluator):
+    """An :class:`Evaluator` whose episodes run on the slots of a :class:`Backend`.
+
+    Subclasses set ``timeout``, ``start_timeout`` and implement :meth:`_new_backend`; the
+    backend starts on the first :meth:`evaluate` and lives until :meth:`close`.
+    """
+
+    timeout: float | None
+    start_timeout: float | None
+    _backend: Backend | None = None
+
+    @abc.abstractmethod
+    def _new_backend(self) -> Backend:
+        """The workers (started lazily)."""
+
+    def _run(self, tasks: list[Task]) -> list[Result]:
+        if self._backend is None:
+            self._backend = self._new_backend()
+        return run_on_slots(self._backend, tasks, self._finish, self.timeout, self.batch_size,
+                            self.start_timeout)
+
+    def close(self) -> None:
+        """Stop the workers."""
+        if self._backend is not None:
+            self._backend.shutdown()
+            self._backend = None
 
 #: Events a backend reports: (slot, kind, payload) with kind one of these.
 READY, INIT_ERROR, RESULT, DIED = "ready", "init_error", "result", "died"

@@ -81,3 +81,30 @@ class FlatTask:
     def run(self, theta: np.ndarray, context: np.ndarray, seed: int
             ) -> tuple[float, dict[str, Any]]:
         return self.scale * float(theta[0]), {"is_success": False}
+
+
+class _BrokenBatchEpisodes:
+    def __init__(self, spec: BrokenBatchTask) -> None:
+        self.spec = spec
+        self.inner = spec.task()
+
+    def run(self, theta: np.ndarray, context: np.ndarray, seed: int
+            ) -> tuple[float, dict[str, Any]]:
+        return self.inner.run(theta, context, seed)
+
+    def run_batch(self, thetas: np.ndarray, contexts: np.ndarray, seeds: np.ndarray
+                  ) -> list[tuple[float, dict[str, Any]]]:
+        if self.spec.short:
+            return [self.inner.run(thetas[0], contexts[0], int(seeds[0]))]
+        raise RuntimeError("run_batch is broken")
+
+
+@dataclass(frozen=True)
+class BrokenBatchTask:
+    """Episodes whose ``run`` works and whose ``run_batch`` raises (or drops results)."""
+
+    task: ToyReachTask = field(default_factory=ToyReachTask)
+    short: bool = False
+
+    def __call__(self) -> _BrokenBatchEpisodes:
+        return _BrokenBatchEpisodes(self)

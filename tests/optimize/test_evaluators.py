@@ -190,3 +190,17 @@ def test_a_worker_killed_between_calls_is_replaced(pool):
     after = pool.evaluate(thetas, contexts, seeds)
     np.testing.assert_array_equal(after.returns, before.returns)
     assert pool._backend.processes[0].pid != victim.pid
+
+
+@pytest.mark.parametrize(("short", "message"), [
+    (False, "RuntimeError: run_batch is broken"),
+    (True, "run_batch returned 1 results for 4 episodes")])
+def test_a_broken_run_batch_is_reported_not_hidden(short, message):
+    from optimize.faulty_tasks import BrokenBatchTask
+
+    thetas, contexts, seeds = _batch(4)
+    result = SerialEvaluator(BrokenBatchTask(short=short), batch_size=4, retries=0).evaluate(
+        thetas, contexts, seeds)
+    assert np.isnan(result.returns).all()  # no silent fallback to the one-by-one results
+    for info in result.infos:
+        assert message in info["error"] and "a bug in run_batch" in info["error"]

@@ -34,6 +34,11 @@ class _FaultyEpisodes:
                 raise RuntimeError(f"injected flaky failure for seed {seed}")
         if seed in spec.crash_on:
             os._exit(3)
+        if seed in spec.crash_once_on:  # the worker dies on the first attempt only
+            marker = Path(spec.marker_dir) / f"crashed-{seed}"
+            if not marker.exists():
+                marker.touch()
+                os._exit(4)
         if seed in spec.hang_on:
             time.sleep(3600)
         if seed in spec.nan_on:
@@ -49,6 +54,7 @@ class FaultyTask:
     raise_on: frozenset[int] = frozenset()
     flaky_on: frozenset[int] = frozenset()
     crash_on: frozenset[int] = frozenset()
+    crash_once_on: frozenset[int] = frozenset()
     hang_on: frozenset[int] = frozenset()
     nan_on: frozenset[int] = frozenset()
     marker_dir: str = ""

@@ -46,7 +46,8 @@ class ProgressLine:
 
     def __init__(self, what: str, total: int, *, enabled: bool = True, interval: float = 10.0,
                  unit: str = "episodes", stream: IO[str] | None = None,
-                 clock: Any = time.monotonic) -> None:
+                 clock: Any = None) -> None:
+        clock = clock or (lambda: time.monotonic())
         self.what, self.total, self.enabled = what, int(total), bool(enabled)
         self.interval, self.unit, self.stream, self.clock = float(interval), unit, stream, clock
         self.started = clock()

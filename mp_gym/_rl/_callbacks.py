@@ -54,7 +54,7 @@ class RunMonitor(BaseCallback):
                  checkpoint: Callable[[RunMonitor], None] | None,
                  on_row: Callable[[list[dict[str, Any]]], None],
                  history: list[dict[str, Any]], state: dict[str, Any] | None = None,
-                 progress: bool = False) -> None:
+                 progress: bool | None = False) -> None:
         super().__init__()
         state = state or {}
         self.budget = budget
@@ -71,6 +71,7 @@ class RunMonitor(BaseCallback):
         self._progress = progress
         self._due_eval = self._due_checkpoint = False
         self._bar: Any = None
+        self._line: Any = None  # progress=None: one line every 10 s at most (no terminal)
         self._running: np.ndarray | None = None
 
     # ------------------------------------------------------------------ state
@@ -96,6 +97,10 @@ class RunMonitor(BaseCallback):
 
             self._bar = tqdm(total=self.budget, initial=done, unit="step", desc="train-rl",
                              dynamic_ncols=True)
+        elif self._progress is None:
+            from mp_gym._progress import ProgressLine
+
+            self._line = ProgressLine("train-rl", self.budget, unit="steps")
         if not self.history:
             self._row()
 
@@ -113,6 +118,11 @@ class RunMonitor(BaseCallback):
             if self.history:
                 self._bar.set_postfix(success=f"{self.history[-1]['success_rate']:.2f}",
                                       episodes=self.episodes, refresh=False)
+        if self._line is not None:
+            fields = {"episodes": float(self.episodes)}
+            if self.history:
+                fields["success"] = float(self.history[-1]["success_rate"])
+            self._line.update(int(self.num_timesteps), **fields)
         if self.num_timesteps >= self._next_eval:
             self._due_eval = True
             self._next_eval += self.eval_every * max(

@@ -126,7 +126,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
     torch_threads : int, optional
         ``torch.set_num_threads`` (default 1: small networks run far slower with more).
     progress : bool, optional
-        Progress bar (default: when stderr is a terminal).
+        Progress bar; default: a bar when stderr is a terminal, else one line on stdout
+        every 10 s at most (steps, episodes, held-out success, ETA).
 
     Returns
     -------
@@ -173,8 +174,8 @@ def train_rl(env_id: str, *, algo: str = "ppo", mode: str = "episodic", budget: 
         checkpoint_every = check_int(checkpoint_every, "checkpoint_every", minimum=1)
     if torch_threads is not None:
         torch.set_num_threads(check_int(torch_threads, "torch_threads", minimum=1))
-    if progress is None:
-        progress = sys.stderr.isatty()
+    if progress is None:  # a bar on a terminal, else one line every 10 s (None)
+        progress = True if sys.stderr.isatty() else None
     torch.manual_seed(seed)
 
     def ended(rows: list[dict[str, Any]], status: str) -> None:

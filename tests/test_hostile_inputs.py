@@ -301,3 +301,65 @@ def test_a_damaged_replay_buffer_is_refused(tmp_path):
     buffer.observations = buffer.observations.copy()
     _load_replay_buffer(buffer, tmp_path / "good.npz")
     assert (buffer.pos, buffer.full, buffer.observations.sum()) == (3, True, 12.0)
+
+
+@pytest.fixture(scope="module")
+def ppo_checkpoint(tmp_path_factory):
+    pytest.importorskip("stable_baselines3")
+    from mp_gym.rl import train_rl
+
+    out = tmp_path_factory.mktemp("ppo_run")
+    kwargs = {"algo": "ppo", "budget": 16, "seed": 2, "eval_every": 8, "n_eval_contexts": 1,
+              "algo_kwargs": {"n_steps": 8, "batch_size": 8, "n_epochs": 1}, "output_dir": out}
+    train_rl("mp_gym/PandaReach-v0", **kwargs)
+    return out, kwargs
+
+
+def _copy_run(source: Path, target: Path) -> Path:
+    import shutil
+
+    shutil.copytree(source, target)
+    return target
+
+
+@pytest.mark.parametrize("damage", ["folder", "escape", "pickled_buffer", "truncated_zip"])
+def test_damaged_rl_checkpoints_are_persistence_errors(ppo_checkpoint, tmp_path, damage):
+    from mp_gym.rl import train_rl
+
+    source, kwargs = ppo_checkpoint
+    out = _copy_run(source, tmp_path / "run")
+    state_path = out / "checkpoint" / "checkpoint.json"
+    state = json.loads(state_path.read_text())
+    if damage == "folder":  # IsADirectoryError before
+        state_path.unlink()
+        state_path.mkdir()
+        match = "is a folder"
+    elif damage == "escape":
+        state["folder"] = "../../elsewhere"
+        state_path.write_text(json.dumps(state))
+        match = "bad checkpoint folder"
+    elif damage == "pickled_buffer":
+        (out / "checkpoint" / state["folder"] / "replay_buffer.pkl").write_bytes(
+            pickle.dumps(_Payload(tmp_path / "pwned")))
+        match = "pickled replay buffer"
+    else:
+        zip_path = out / "checkpoint" / state["folder"] / "model.zip"
+        zip_path.write_bytes(zip_path.read_bytes()[:100])
+        match = "not a readable PPO model"
+    with pytest.raises(PersistenceError, match=match):
+        train_rl("mp_gym/PandaReach-v0", **{**kwargs, "output_dir": out, "budget": 24},
+                 resume=True)
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_cli_train_rl_resume_of_a_damaged_checkpoint_is_one_line(ppo_checkpoint, tmp_path):
+    source, _ = ppo_checkpoint
+    out = _copy_run(source, tmp_path / "run")
+    (out / "checkpoint" / "checkpoint.json").write_text('{"format": "mp_gym.rl.checkpoint"')
+    process = subprocess.run(
+        [sys.executable, "-m", "mp_gym.cli", "train-rl", "mp_gym/PandaReach-v0", "--budget",
+         "24", "--output", str(out), "--resume", "--no-progress"],
+        capture_output=True, text=True, env={**os.environ, "MUJOCO_GL": "egl"}, timeout=300)
+    assert process.returncode == 2, process.stderr
+    assert process.stderr.count("\n") == 1 and "Traceback" not in process.stderr
+    assert "not readable JSON" in process.stderr

@@ -201,6 +201,9 @@ def _load_replay_buffer(buffer: Any, path: Path) -> None:
 def _read_json(path: Path, what: str) -> dict[str, Any]:
     if path.is_dir():
         raise PersistenceError(f"{what} {os.fspath(path)!r} is a folder, not a file")
+    if path.is_file() and path.stat().st_size > MAX_DATA_BYTES:
+        raise PersistenceError(f"{what} {os.fspath(path)!r} has {path.stat().st_size} bytes "
+                               f"(limit {MAX_DATA_BYTES}); not an mp_gym file")
     try:
         document = json.loads(path.read_text())
     except FileNotFoundError as exc:

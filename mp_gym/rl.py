@@ -62,7 +62,7 @@ def load_rl_model(path: Any, *, trust_model: bool = False) -> tuple[Any, RLConfi
 
 def evaluate_rl(path: Any, *, n_contexts: int = 100, first_seed: int = 10_000,
                 evaluator: str = "serial", n_workers: int | None = None,
-                trust_model: bool = False) -> dict[str, Any]:
+                trust_model: bool = False, ray_address: str | None = None) -> dict[str, Any]:
     """Success rate and returns of a saved model's deterministic policy on held-out contexts.
 
     The contexts are those of ``reset(seed=first_seed + i)``, as for
@@ -80,7 +80,7 @@ def evaluate_rl(path: Any, *, n_contexts: int = 100, first_seed: int = 10_000,
     n_contexts = check_int(n_contexts, "n_contexts", minimum=1)
     model, config = load_rl_model(path, trust_model=trust_model)
     with PolicyEvaluator(config, n_contexts, first_seed=first_seed, evaluator=evaluator,
-                         n_workers=n_workers) as scorer:
+                         n_workers=n_workers, ray_address=ray_address) as scorer:
         returns, task, success, _ = scorer.episodes(model)
         return {"success_rate": float(success.mean()), "mean_return": float(returns.mean()),
                 "mean_task_return": float(task.mean()), "returns": returns.tolist(),

@@ -266,3 +266,11 @@ def test_every_help_shows_the_defaults():
                 assert "default" in shown, (name, action.dest, shown)
     text = " ".join(sub.choices["optimize"].format_help().split())
     assert "stop when the best candidate reaches this success rate (default: 1.0)" in text
+
+
+def test_the_demo_replaces_its_own_run_and_says_so(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--primitives-only", "--output", str(out)]) == 0
+    assert "replacing" not in capsys.readouterr().out
+    assert main(["demo", "--primitives-only", "--output", str(out)]) == 0
+    assert f"note: replacing the previous demo run in {out}" in capsys.readouterr().out

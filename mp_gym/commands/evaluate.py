@@ -123,7 +123,7 @@ def _evaluate_model(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     report = evaluate_rl(args.model, n_contexts=n, first_seed=args.first_seed,
                          evaluator=args.evaluator, n_workers=args.workers,
-                         trust_model=args.trust_model)
+                         trust_model=args.trust_model, ray_address=args.ray_address)
     atomic_write_json(args.output, {"env_id": args.env_id, "model": str(args.model),
                                     "config": config.to_json(), "n_contexts": n,
                                     "first_seed": args.first_seed, **report}, indent=2)

@@ -72,7 +72,10 @@ def run(args: argparse.Namespace) -> int:
                  "evaluator": args.evaluator, "seed": args.seed}
     config = config._replace(**{k: v for k, v in overrides.items() if v is not None})
     check_demo_output(args.output, "demo_results.json")
-    run_demo(args.output, config)
+    from mp_gym._files import RunLock
+
+    with RunLock(args.output):  # a second demo into the same folder is refused
+        run_demo(args.output, config)
     return 0
 
 

@@ -3,7 +3,8 @@
 Batches of ``--batch`` episodes (random θ near the imitation, fresh held-out contexts) run
 round-robin over the episodic tasks (PandaReach, PandaBoxPush, DualPandaPanelRotate) and the
 evaluators (serial, a 2-worker process pool), until ``--episodes`` episodes ran or
-``--time-budget`` seconds passed. After every batch it records the resident memory (RSS) of
+``--time-budget`` seconds passed (``--tasks`` picks the tasks; the first round over all
+pairs, which loads the models, is left out of the statistics). After every batch it records the resident memory (RSS) of
 this process and of all its pool workers, and the wall time per episode. The report compares
 the first and the last 10 % of the batches: mean time per episode of each (task, evaluator)
 pair (so the mix is the same in both windows) and the RSS at the end of each window.
@@ -61,10 +62,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                         help="stop after this many seconds instead (default: no limit)")
     parser.add_argument("--batch", type=int, default=16, help="episodes per batch")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tasks", nargs="+", default=list(TASKS), help="episodic task ids")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     load_before = os.getloadavg()[0]
-    factories = {env_id: EpisodeFactory(env_id) for env_id in TASKS}
+    factories = {env_id: EpisodeFactory(env_id) for env_id in args.tasks}
     envs = {env_id: f.make_env() for env_id, f in factories.items()}
     evaluators: dict[tuple[str, str], Any] = {}
     for env_id, factory in factories.items():
@@ -102,6 +104,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for env in envs.values():
             env.close()
     elapsed = time.monotonic() - start
+    warmup, rows = rows[:len(evaluators)], rows[len(evaluators):]  # first round: model loads
     tenth = max(len(evaluators), len(rows) // 10 // len(evaluators) * len(evaluators))
     first, last = rows[:tenth], rows[-tenth:]
 
@@ -114,7 +117,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     t_first, t_last = per_pair(first), per_pair(last)
     change = {pair: t_last[pair] / t_first[pair] - 1.0 for pair in t_first}
     summary = {
-        "episodes": done, "batches": len(rows), "wall_time_s": elapsed,
+        "episodes": done, "batches": len(rows), "warmup_batches": len(warmup),
+        "window_batches": tenth, "wall_time_s": elapsed,
+        "tasks": list(args.tasks),
         "failed_episodes": sum(r["failed"] for r in rows),
         "time_per_episode_first_s": t_first, "time_per_episode_last_s": t_last,
         "time_change": change,

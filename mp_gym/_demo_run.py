@@ -161,14 +161,14 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
     from mp_gym._files import atomic_write_json
     from mp_gym._learning_curve import save_learning_curve
     from mp_gym.episodic import make_episodic
-    from mp_gym.pipeline import EVALUATORS, evaluate, held_out_contexts, refine
+    from mp_gym.pipeline import evaluate, held_out_contexts, refine
     from mp_gym.policies import write_json
 
     config = DemoConfig() if config is None else config
     n_contexts = check_int(config.n_contexts, "n_contexts", minimum=1)
     budget = check_int(config.budget, "budget", minimum=1)
     check_int(config.contexts_per_candidate, "contexts_per_candidate", minimum=1)
-    check_choice(config.evaluator, "evaluator", EVALUATORS)
+    check_choice(config.evaluator, "evaluator", ("serial", "pool"))  # the demo: one machine
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()

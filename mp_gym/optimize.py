@@ -26,17 +26,15 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checkpoint import load_checkpoint, results_document, save_checkpoint, write_json
+from mp_gym._checkpoint import results_document, save_checkpoint, write_json
 from mp_gym._checks import check_array, check_int, check_positive, check_real
 from mp_gym._files import RunLock
+from mp_gym._run_state import restore, snapshot, snapshot_result
 from mp_gym.errors import PersistenceError
 
 __all__ = ["GenerationStats", "OptimizeInterrupted", "OptimizeResult", "optimize"]
 
 ContextSource = Callable[[np.random.Generator, int], npt.ArrayLike] | npt.ArrayLike
-_RESUME_KEYS = ("seed", "popsize", "sigma0", "n_contexts", "theta_size", "lower", "upper",
-                "theta0", "theta_stdevs")
-
 
 class GenerationStats(NamedTuple):
     """Statistics of one generation; a candidate's return is its mean over its contexts.
@@ -154,69 +152,6 @@ def _new_state(config: dict[str, Any], lower_x: np.ndarray, upper_x: np.ndarray,
     state.update(rng=np.random.default_rng(config["seed"]), history=[], n_episodes=0,
                  best=None, stop_reason=None, since_improvement=0)
     return state
-
-
-def _shift_arrays(tree: Any, offset: int) -> Any:
-    if isinstance(tree, dict):
-        return {k: (v + offset if k in ("array", "scalar") else _shift_arrays(v, offset))
-                for k, v in tree.items()}
-    if isinstance(tree, list):
-        return [_shift_arrays(v, offset) for v in tree]
-    return tree
-
-
-def _resume(path: Path, task_id: str, config: dict[str, Any],
-            fresh: Callable[[], dict[str, Any]]) -> dict[str, Any]:
-    from mp_gym._cma_state import decode
-
-    document = load_checkpoint(path, task_id)
-    old = document["config"] if isinstance(document.get("config"), dict) else {}
-    changed = [k for k in _RESUME_KEYS if old.get(k) != config[k]]
-    if changed:
-        raise PersistenceError(
-            f"checkpoint {os.fspath(path)!r} was written with other settings "
-            f"({', '.join(f'{k}: {old.get(k)!r} != {config[k]!r}' for k in changed)}); "
-            "resume with the same settings or start a new run")
-    state = fresh()  # pycma's strategy for these settings: the template of the saved one
-    field = "arrays"
-    try:
-        arrays = document["arrays"]
-        field = "es"
-        state["es"] = decode(document["es"], arrays, state["es"])
-        field = "numpy"
-        numpy_state = decode(document["numpy"], arrays, None)
-        if numpy_state is not None:
-            np.random.RandomState().set_state(numpy_state)  # noqa: NPY002  (validates it)
-        state["numpy"] = numpy_state
-        field = "rng"
-        state["rng"].bit_generator.state = document["rng"]
-        for field in ("n_episodes", "since_improvement"):
-            state[field] = check_int(document[field], field, minimum=0)
-        field = "best"
-        state["best"] = _checked_best(document["best"], config["theta_size"])
-        field = "stop_reason"
-        state["stop_reason"] = document["stop_reason"]
-        if state["stop_reason"] is not None and not isinstance(state["stop_reason"], str):
-            raise TypeError("must be a string or null")
-        field = "history"
-        state["history"] = [GenerationStats(**h) for h in document["history"]]
-    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
-        raise PersistenceError(f"checkpoint {os.fspath(path)!r} is damaged: {field!r} "
-                               f"({type(exc).__name__}: {exc})") from exc
-    if state["stop_reason"] != "all candidates failed":
-        # re-check the stop criteria: the same settings stop at once (no random numbers are
-        # drawn before that), a larger budget continues as if it had been given from the start
-        state["stop_reason"] = None
-    return state
-
-
-def _checked_best(best: Any, size: int) -> dict[str, Any] | None:
-    if best is None:
-        return None
-    theta = check_array(best["theta"], "best.theta", (size,))
-    return {"theta": theta.tolist(), "return": check_real(best["return"], "best.return"),
-            "success_rate": check_real(best["success_rate"], "best.success_rate"),
-            "generation": check_int(best["generation"], "best.generation", minimum=0)}
 
 
 def _stop_reason(state: dict[str, Any], config: dict[str, Any], episodes_per_gen: int
@@ -448,10 +383,10 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
         return _new_state(config, lower / scale, upper / scale, theta0 / scale)
 
     try:
-        state = _resume(checkpoint, config["task_id"], config, fresh) if resume else fresh()
-        snapshot = _snapshot(config, state, scale)  # the last finished generation
+        state = restore(checkpoint, config["task_id"], config, fresh) if resume else fresh()
+        last = snapshot(config, state, scale)  # the last finished generation
         if checkpoint is not None and not resume:  # resumable from the very start
-            save_checkpoint(checkpoint, config["task_id"], *snapshot)
+            save_checkpoint(checkpoint, config["task_id"], *last)
     except KeyboardInterrupt as exc:
         raise OptimizeInterrupted(None) from exc
     popsize_actual = state["es"].popsize
@@ -466,7 +401,7 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
 
     def finish(status: str, snap: tuple[dict[str, Any], list[np.ndarray]]) -> OptimizeResult:
         document, arrays = snap
-        result = _snapshot_result(document)
+        result = snapshot_result(document)
         if checkpoint is not None:
             save_checkpoint(checkpoint, config["task_id"], document, arrays)
         if results_path is not None:
@@ -490,7 +425,7 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
                     state["stop_reason"] = "all candidates failed"
                     break
                 state["history"].append(stats)
-                snapshot = _snapshot(config, state, scale)
+                last = snapshot(config, state, scale)
                 bar.update(per_generation)
                 bar.set_postfix(best=f"{stats.best_so_far_return:.4g}",
                                 success=f"{state['best']['success_rate']:.0%}")
@@ -499,44 +434,11 @@ def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
                 if callback is not None:
                     callback(stats)
                 if checkpoint is not None and len(state["history"]) % checkpoint_every == 0:
-                    save_checkpoint(checkpoint, config["task_id"], *snapshot)
-            snapshot = _snapshot(config, state, scale)  # with the stop reason
+                    save_checkpoint(checkpoint, config["task_id"], *last)
+            last = snapshot(config, state, scale)  # with the stop reason
     except KeyboardInterrupt as exc:
-        raise OptimizeInterrupted(finish("interrupted", snapshot)) from exc
+        raise OptimizeInterrupted(finish("interrupted", last)) from exc
     except BaseException:
-        finish("failed", snapshot)
+        finish("failed", last)
         raise
-    return finish("finished", snapshot)
-
-
-def _snapshot(config: dict[str, Any], state: dict[str, Any], scale: np.ndarray
-              ) -> tuple[dict[str, Any], list[np.ndarray]]:
-    """The checkpoint document and arrays of ``state`` (pure data, taken between
-    generations so that an interruption can write the last finished one)."""
-    from mp_gym._cma_state import encode
-
-    es_tree, arrays = encode(state["es"])
-    numpy_tree, more = encode(state["numpy"])
-    if more:  # numpy's legacy state: (name, keys, pos, has_gauss, cached_gaussian)
-        numpy_tree = _shift_arrays(numpy_tree, len(arrays))
-        arrays = arrays + more
-    mean_theta = np.asarray(state["es"].result.xfavorite, dtype=float) * scale
-    return {"config": config, "es": es_tree, "numpy": numpy_tree,
-            "rng": state["rng"].bit_generator.state,
-            "history": [stats._asdict() for stats in state["history"]],
-            "mean_theta": mean_theta.tolist(),
-            **{k: state[k] for k in ("n_episodes", "best", "stop_reason",
-                                     "since_improvement")}}, arrays
-
-
-def _snapshot_result(document: dict[str, Any]) -> OptimizeResult:
-    best = document["best"]
-    mean_theta = np.array(document["mean_theta"], dtype=float)
-    history = [GenerationStats(**h) for h in document["history"]]
-    if best is None:
-        return OptimizeResult(mean_theta.copy(), mean_theta, float("nan"), 0.0,
-                              document["n_episodes"], len(history), document["stop_reason"],
-                              history)
-    return OptimizeResult(np.array(best["theta"]), mean_theta, best["return"],
-                          best["success_rate"], document["n_episodes"], len(history),
-                          document["stop_reason"], history)
+    return finish("finished", last)

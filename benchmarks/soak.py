@@ -63,6 +63,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--batch", type=int, default=16, help="episodes per batch")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tasks", nargs="+", default=list(TASKS), help="episodic task ids")
+    parser.add_argument("--warmup-rounds", type=int, default=1,
+                        help="rounds over all pairs left out of the statistics")
+    parser.add_argument("--context-pool", type=int, default=10_000,
+                        help="contexts are those of reset(seed=s), s < this; below 512 the "
+                        "per-context imitation cache (512 per env) fills in the warm-up and "
+                        "memory must then stay flat")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     load_before = os.getloadavg()[0]
@@ -84,7 +90,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             env_id, _ = key
             env = envs[env_id]
             contexts = np.array([env.reset(seed=int(s))[0]
-                                 for s in rng.integers(0, 10_000, size=args.batch)])
+                                 for s in rng.integers(0, args.context_pool, size=args.batch)])
             stdevs = np.asarray(env.search_stdevs)
             thetas = rng.normal(0.0, 0.5, size=(args.batch, env.theta_size)) * stdevs
             t0 = time.perf_counter()
@@ -104,7 +110,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for env in envs.values():
             env.close()
     elapsed = time.monotonic() - start
-    warmup, rows = rows[:len(evaluators)], rows[len(evaluators):]  # first round: model loads
+    skip = len(evaluators) * max(1, args.warmup_rounds)
+    warmup, rows = rows[:skip], rows[skip:]  # first rounds: model loads, caches fill
     tenth = max(len(evaluators), len(rows) // 10 // len(evaluators) * len(evaluators))
     first, last = rows[:tenth], rows[-tenth:]
 

@@ -8,14 +8,20 @@ The package has three pillars:
 - this package: the glue (episodic environments, fit-then-optimize pipelines, the ``mp-gym``
   command).
 
-Importing :mod:`mp_gym` imports neither gymnasium nor mujoco; its one side effect is that the
+Importing :mod:`mp_gym` imports neither gymnasium nor mujoco. Its side effects: the
 Gymnasium ids (``mp_gym/PandaReach-v0``, ...) are registered, at once if gymnasium is already
-imported, else when it is (see :mod:`mp_gym._registration`).
+imported, else when it is (see :mod:`mp_gym._registration`); and on a Linux machine without a
+display and without ``MUJOCO_GL`` it sets ``MUJOCO_GL=egl`` (or ``osmesa``) so that
+``render()`` works headless (:mod:`mp_gym._gl`; a ``MUJOCO_GL`` of your own always wins).
 """
 
-from mp_gym import _registration
-from mp_gym._version import __version__
-from mp_gym.errors import (
+from mp_gym import _gl
+
+_gl.select_platform()  # before anything imports mujoco
+
+from mp_gym import _registration  # noqa: E402, F401  (registers the Gymnasium ids)
+from mp_gym._version import __version__  # noqa: E402
+from mp_gym.errors import (  # noqa: E402
     MPGymError,
     NonFiniteStateError,
     NotImitatedError,

@@ -154,21 +154,21 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
     Files: ``demo_results.json`` (atomic), ``learning_curve.png``, ``trajectory.png``,
     ``episode.gif`` (+ ``episode_frame.png``), ``fitted_cartesian_dmp.json`` and the
     refinement's own ``refine/results.json``, ``refine/learning_curve.png``,
-    ``refine/checkpoint.pkl``. Sets ``MUJOCO_GL=egl`` (headless) unless it is set.
+    ``refine/checkpoint.npz``. Sets ``MUJOCO_GL=egl`` (headless) unless it is set.
     """
     os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco loads (rendering at the end)
     from mp_gym._checks import check_choice, check_int
     from mp_gym._files import atomic_write_json
     from mp_gym._learning_curve import OBJECTIVE_LABELS, save_learning_curve
     from mp_gym.episodic import make_episodic
-    from mp_gym.pipeline import EVALUATORS, evaluate, held_out_contexts, refine
+    from mp_gym.pipeline import evaluate, held_out_contexts, refine
     from mp_gym.policies import write_json
 
     config = DemoConfig() if config is None else config
     n_contexts = check_int(config.n_contexts, "n_contexts", minimum=1)
     budget = check_int(config.budget, "budget", minimum=1)
     check_int(config.contexts_per_candidate, "contexts_per_candidate", minimum=1)
-    check_choice(config.evaluator, "evaluator", EVALUATORS)
+    check_choice(config.evaluator, "evaluator", ("serial", "pool"))  # the demo: one machine
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
@@ -198,7 +198,7 @@ def run_demo(output: str | os.PathLike[str], config: DemoConfig | None = None, *
         f"sampled contexts per candidate, {config.evaluator} evaluator")
     result = refine(DEMO_ENV_ID, mode=_MODE, n_contexts=config.contexts_per_candidate,
                     budget=budget, seed=config.seed, target_success=None,
-                    output_dir=out / "refine", evaluator=config.evaluator,
+                    output_dir=out / "refine", overwrite=True, evaluator=config.evaluator,
                     n_workers=2 if config.evaluator == "pool" else None)
     log(f"      {result.n_episodes} episodes, {result.n_generations} generations "
         f"(stop: {result.stop_reason}); best candidate: success "

@@ -16,27 +16,25 @@ any moment and resumed reaches bit for bit the result of an uninterrupted run.
 from __future__ import annotations
 
 import os
-import pickle
 import sys
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checkpoint import load_checkpoint, results_document, save_checkpoint, write_json
+from mp_gym._checkpoint import results_document, save_checkpoint, write_json
 from mp_gym._checks import check_array, check_int, check_positive, check_real
+from mp_gym._files import RunLock
+from mp_gym._run_state import restore, snapshot, snapshot_result
 from mp_gym.errors import PersistenceError
 
-__all__ = ["GenerationStats", "OptimizeResult", "optimize"]
+__all__ = ["GenerationStats", "OptimizeInterrupted", "OptimizeResult", "optimize"]
 
 ContextSource = Callable[[np.random.Generator, int], npt.ArrayLike] | npt.ArrayLike
-_RESUME_KEYS = ("seed", "popsize", "sigma0", "n_contexts", "theta_size", "lower", "upper",
-                "theta0", "theta_stdevs")
-
 
 class GenerationStats(NamedTuple):
     """Statistics of one generation; a candidate's return is its mean over its contexts.
@@ -156,38 +154,6 @@ def _new_state(config: dict[str, Any], lower_x: np.ndarray, upper_x: np.ndarray,
     return state
 
 
-def _save(path: Path, task_id: str, config: dict[str, Any], state: dict[str, Any]) -> None:
-    with _cma_random(state):  # pickled with its random state swapped in (see module doc)
-        es_bytes = pickle.dumps(state["es"])
-    save_checkpoint(path, task_id, {
-        "config": config, "es": es_bytes, "numpy": state["numpy"],
-        "rng": state["rng"].bit_generator.state,
-        "history": [stats._asdict() for stats in state["history"]],
-        **{k: state[k] for k in ("n_episodes", "best", "stop_reason", "since_improvement")}})
-
-
-def _resume(path: Path, task_id: str, config: dict[str, Any]) -> dict[str, Any]:
-    document = load_checkpoint(path, task_id)
-    old = document["config"]
-    changed = [k for k in _RESUME_KEYS if old.get(k) != config[k]]
-    if changed:
-        raise PersistenceError(
-            f"checkpoint {os.fspath(path)!r} was written with other settings "
-            f"({', '.join(f'{k}: {old.get(k)!r} != {config[k]!r}' for k in changed)}); "
-            "resume with the same settings or start a new run")
-    rng = np.random.default_rng()
-    rng.bit_generator.state = document["rng"]
-    state = {k: document[k] for k in ("numpy", "history", "n_episodes", "best", "stop_reason",
-                                      "since_improvement")}
-    state.update(es=pickle.loads(document["es"]), rng=rng)
-    state["history"] = [GenerationStats(**h) for h in state["history"]]
-    if state["stop_reason"] != "all candidates failed":
-        # re-check the stop criteria: the same settings stop at once (no random numbers are
-        # drawn before that), a larger budget continues as if it had been given from the start
-        state["stop_reason"] = None
-    return state
-
-
 def _stop_reason(state: dict[str, Any], config: dict[str, Any], episodes_per_gen: int
                  ) -> str | None:
     best = state["best"]
@@ -253,8 +219,8 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
              checkpoint_every: int = 5, resume: bool = False,
              results_path: str | os.PathLike[str] | None = None,
              plot_path: str | os.PathLike[str] | None = None, progress: bool | None = None,
-             callback: Callable[[GenerationStats], Any] | None = None,
-             title: str | None = None) -> OptimizeResult:
+             overwrite: bool = False,
+             callback: Callable[[GenerationStats], Any] | None = None) -> OptimizeResult:
     """Refine θ with CMA-ES, starting at θ = 0 (the imitation).
 
     Parameters
@@ -293,26 +259,37 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         Stored in checkpoints and results; a checkpoint of another task is refused.
     checkpoint_path : path, optional
         Checkpoint written atomically (temporary file + :func:`os.replace`) every
-        ``checkpoint_every`` generations and at the end. It is a pickle holding pycma's
-        ``CMAEvolutionStrategy``, the random states, the history, the task id and a format
-        version: a trusted local file, never one to load from elsewhere.
+        ``checkpoint_every`` generations and at the end: an ``.npz`` of a JSON document
+        (pycma's ``CMAEvolutionStrategy`` field by field, the random states, the history,
+        the task id, a format version) and numeric arrays. Loading one runs no code.
     resume : bool
-        Continue from ``checkpoint_path`` if it exists, else start afresh. The settings that
+        Continue from ``checkpoint_path`` (it must exist). The settings that
         shape the search (seed, popsize, sigma0, n_contexts, bounds, theta0) must match; the
         budget and the stop criteria may change (a larger budget extends a finished run).
     results_path, plot_path : path, optional
         Results JSON (config, best θ, per-generation stats) and learning-curve PNG; the
         per-generation stats also go to ``progress.csv`` next to the results JSON.
     progress : bool, optional
-        tqdm progress bar over episodes; default on when stderr is a terminal.
+        tqdm progress bar over episodes; default on when stderr is a terminal, else one
+        progress line on stdout every 10 s at most (episodes, best, success, ETA).
+    overwrite : bool
+        Replace an existing checkpoint or results file; without it (and without ``resume``)
+        they are refused. The folders of the output files are locked for the run
+        (:class:`mp_gym._files.RunLock`: a second run into them is refused) and orphan
+        temporary files of an interrupted write are removed.
     callback : callable, optional
         Called with each generation's :class:`GenerationStats`.
-    title : str, optional
-        Title of the learning curve (default ``task_id``).
 
     Returns
     -------
     OptimizeResult
+
+    Raises
+    ------
+    OptimizeInterrupted
+        On Ctrl-C, after writing the checkpoint and results of the last finished generation
+        (``results.json`` says ``"status": "interrupted"``; ``"failed"`` after any other
+        error, ``"finished"`` otherwise).
 
     Examples
     --------
@@ -354,68 +331,122 @@ def optimize(evaluator: Any, space: Any, contexts: ContextSource, *, budget: int
         "theta0": theta0.tolist(), "theta_stdevs": theta_stdevs,
         "evaluator": type(evaluator).__name__}
     checkpoint_every = check_int(checkpoint_every, "checkpoint_every", minimum=1)
-    scale = (upper - lower) / 2.0
     checkpoint = None if checkpoint_path is None else Path(checkpoint_path)
     if resume and checkpoint is None:
         raise ValueError("`resume=True` needs a `checkpoint_path` to resume from")
-    if resume and checkpoint is not None and checkpoint.exists():
-        state = _resume(checkpoint, config["task_id"], config)
-    else:
-        state = _new_state(config, lower / scale, upper / scale, theta0 / scale)
+    if resume and not checkpoint.exists():  # type: ignore[union-attr]
+        raise PersistenceError(f"resume: there is no checkpoint {os.fspath(checkpoint)!r} to "
+                               "continue from; start without resume")
+    if checkpoint is not None and not resume and not overwrite:
+        found = [p for p in (checkpoint, results_path) if p is not None and Path(p).exists()]
+        if found:
+            raise PersistenceError(
+                f"{', '.join(repr(os.fspath(p)) for p in found)} already exist(s); pass "
+                "resume=True (--resume) to continue that run or overwrite=True (--overwrite) "
+                "to replace it")
+    popsize_actual = config["popsize"] or 4 + int(3 * np.log(theta_size))  # pycma's default
+    if popsize_actual * n_contexts > config["budget"] and not resume:
+        raise ValueError(f"`budget` ({config['budget']}) is below one generation "
+                         f"({popsize_actual} candidates × {n_contexts} contexts = "
+                         f"{popsize_actual * n_contexts} episodes)")
+    with ExitStack() as stack:
+        for folder in {Path(p).parent for p in (checkpoint, results_path, plot_path)
+                       if p is not None}:
+            stack.enter_context(RunLock(folder))
+        return _run(evaluator, config, sample, n_contexts, lower, upper, theta0, checkpoint,
+                    checkpoint_every, resume, results_path, plot_path, progress, callback)
+
+
+class OptimizeInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM through the CLI) during :func:`optimize`: the checkpoint and the
+    results (``"status": "interrupted"``) of the last finished generation are written.
+
+    Attributes
+    ----------
+    result : OptimizeResult or None
+        As of the last finished generation; None when the interrupt came before the run
+        started (nothing was written).
+    n_episodes : int
+    """
+
+    def __init__(self, result: OptimizeResult | None) -> None:
+        self.n_episodes = 0 if result is None else result.n_episodes
+        super().__init__(f"interrupted after {self.n_episodes} episodes")
+        self.result = result
+
+
+def _run(evaluator: Any, config: dict[str, Any], sample: Any, n_contexts: int,
+         lower: np.ndarray, upper: np.ndarray, theta0: np.ndarray, checkpoint: Path | None,
+         checkpoint_every: int, resume: bool, results_path: Any, plot_path: Any,
+         progress: bool | None, callback: Any) -> OptimizeResult:
+    scale = (upper - lower) / 2.0
+
+    def fresh() -> dict[str, Any]:
+        return _new_state(config, lower / scale, upper / scale, theta0 / scale)
+
+    try:
+        state = restore(checkpoint, config["task_id"], config, fresh) if resume else fresh()
+        last = snapshot(config, state, scale)  # the last finished generation
+        if checkpoint is not None and not resume:  # resumable from the very start
+            save_checkpoint(checkpoint, config["task_id"], *last)
+    except KeyboardInterrupt as exc:
+        raise OptimizeInterrupted(None) from exc
     popsize_actual = state["es"].popsize
     per_generation = popsize_actual * n_contexts
-    if per_generation > config["budget"] and not state["history"]:
-        raise ValueError(f"`budget` ({budget}) is below one generation ({popsize_actual} "
-                         f"candidates × {n_contexts} contexts = {per_generation} episodes)")
     started = time.monotonic()
     from tqdm.auto import tqdm
 
+    from mp_gym._progress import ProgressLine
+
     show = sys.stderr.isatty() if progress is None else bool(progress)
-    with tqdm(total=config["budget"], initial=state["n_episodes"], unit="episode",
-              disable=not show, leave=False) as bar:
-        while state["stop_reason"] is None:
-            state["stop_reason"] = _stop_reason(state, config, per_generation)
-            if state["stop_reason"] is not None:
-                break
-            stats = _generation(evaluator, state, scale, sample, n_contexts, config)
-            if stats is None:
-                state["stop_reason"] = "all candidates failed"
-                break
-            state["history"].append(stats)
-            bar.update(per_generation)
-            bar.set_postfix(best=f"{stats.best_so_far_return:.4g}",
-                            success=f"{state['best']['success_rate']:.0%}")
-            if callback is not None:
-                callback(stats)
-            if checkpoint is not None and len(state["history"]) % checkpoint_every == 0:
-                _save(checkpoint, config["task_id"], config, state)
-    if checkpoint is not None:
-        _save(checkpoint, config["task_id"], config, state)
-    result = _result(state, scale)
-    if results_path is not None:
-        write_json(results_path, results_document(config, result._asdict(), popsize_actual,
-                                                  time.monotonic() - started))
-        from mp_gym._run_logs import progress_csv_path, write_progress_csv
+    line = ProgressLine("optimize", config["budget"], enabled=progress is None and not show)
 
-        write_progress_csv(progress_csv_path(results_path), result.history)
-    if plot_path is not None:
-        from mp_gym._learning_curve import describe_run, save_learning_curve
+    def finish(status: str, snap: tuple[dict[str, Any], list[np.ndarray]]) -> OptimizeResult:
+        document, arrays = snap
+        result = snapshot_result(document)
+        if checkpoint is not None:
+            save_checkpoint(checkpoint, config["task_id"], document, arrays)
+        if results_path is not None:
+            write_json(results_path, results_document(config, result._asdict(), popsize_actual,
+                                                      time.monotonic() - started, status))
+            from mp_gym._run_logs import progress_csv_path, write_progress_csv
 
-        description = describe_run(config["task_id"])
-        save_learning_curve(result.history, plot_path,
-                            title=description.title if title is None else title,
-                            objective_label=description.objective_label)
-    return result
+            write_progress_csv(progress_csv_path(results_path), result.history)
+        if plot_path is not None and result.history:
+            from mp_gym._learning_curve import describe_run, save_learning_curve
 
+            description = describe_run(config["task_id"])
+            save_learning_curve(result.history, plot_path,
+                                title=description.title,
+                                objective_label=description.objective_label)
+        return result
 
-def _result(state: dict[str, Any], scale: np.ndarray) -> OptimizeResult:
-    best = state["best"]
-    mean_theta = np.asarray(state["es"].result.xfavorite, dtype=float) * scale
-    if best is None:
-        return OptimizeResult(mean_theta.copy(), mean_theta, float("nan"), 0.0,
-                              state["n_episodes"], len(state["history"]), state["stop_reason"],
-                              list(state["history"]))
-    return OptimizeResult(np.array(best["theta"]), mean_theta, best["return"],
-                          best["success_rate"], state["n_episodes"], len(state["history"]),
-                          state["stop_reason"], list(state["history"]))
-
+    try:
+        with tqdm(total=config["budget"], initial=state["n_episodes"], unit="episode",
+                  disable=not show, leave=False) as bar:
+            while state["stop_reason"] is None:
+                state["stop_reason"] = _stop_reason(state, config, per_generation)
+                if state["stop_reason"] is not None:
+                    break
+                stats = _generation(evaluator, state, scale, sample, n_contexts, config)
+                if stats is None:
+                    state["stop_reason"] = "all candidates failed"
+                    break
+                state["history"].append(stats)
+                last = snapshot(config, state, scale)
+                bar.update(per_generation)
+                bar.set_postfix(best=f"{stats.best_so_far_return:.4g}",
+                                success=f"{state['best']['success_rate']:.0%}")
+                line.update(state["n_episodes"], best=stats.best_so_far_return,
+                            success=state["best"]["success_rate"])
+                if callback is not None:
+                    callback(stats)
+                if checkpoint is not None and len(state["history"]) % checkpoint_every == 0:
+                    save_checkpoint(checkpoint, config["task_id"], *last)
+            last = snapshot(config, state, scale)  # with the stop reason
+    except KeyboardInterrupt as exc:
+        raise OptimizeInterrupted(finish("interrupted", last)) from exc
+    except BaseException:
+        finish("failed", last)
+        raise
+    return finish("finished", last)

@@ -31,7 +31,7 @@ __all__ = ["HELD_OUT_SEED", "EvaluationReport", "FitReport", "evaluate", "fit",
 
 #: First seed of the held-out contexts (training samples use the generator of ``refine``).
 HELD_OUT_SEED = 10_000
-EVALUATORS = ("serial", "pool")
+EVALUATORS = ("serial", "pool", "ray")
 
 
 class EvaluationReport(NamedTuple):
@@ -144,16 +144,20 @@ def _factory(env_id: str, primitive: str | None, mode: str, learn: tuple[str, ..
     return EpisodicFactory(env_id, primitive, kwargs)
 
 
-def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None) -> Any:
+def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | None = None, *,
+                   ray_address: str | None = None) -> Any:
     """An evaluator of :mod:`mp_gym.evaluators` for an episode factory.
 
     Parameters
     ----------
     factory : EpisodicFactory
-    evaluator : {"serial", "pool"}
-        ``"pool"``: a process pool, one environment per worker built once.
+    evaluator : {"serial", "pool", "ray"}
+        ``"pool"``: a process pool, one environment per worker built once; ``"ray"``: Ray
+        actors (see ``docs/scaling.md``).
     n_workers : int, optional
-        Pool size (default: the number of CPUs).
+        Pool size or number of Ray actors (default: the CPUs of the machine or cluster).
+    ray_address : str, optional
+        ``"ray"``: the cluster to join (``ray.init(address=...)``); default a local Ray.
     """
     from mp_gym.evaluators import ProcessPoolEvaluator, SerialEvaluator
 
@@ -161,6 +165,13 @@ def make_evaluator(factory: Any, evaluator: str = "serial", n_workers: int | Non
     kwargs = {"theta_size": factory.theta_size, "context_check": factory.check_contexts}
     if evaluator == "serial":
         return SerialEvaluator(factory, **kwargs)
+    if evaluator == "ray":
+        from mp_gym._evaluators._ray import RayEvaluator
+
+        init = {} if ray_address is None else {"address": ray_address}
+        if ray_address is not None:
+            init["num_cpus"] = None  # a running cluster has its own resources
+        return RayEvaluator(factory, n_workers, init_kwargs=init, **kwargs)
     return ProcessPoolEvaluator(factory, n_workers, **kwargs)
 
 
@@ -195,7 +206,7 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
              first_seed: int = HELD_OUT_SEED, evaluator: str = "serial",
              n_workers: int | None = None, contexts: npt.ArrayLike | None = None,
              env_kwargs: dict[str, Any] | None = None,
-             objective: str = "return") -> EvaluationReport:
+             objective: str = "return", ray_address: str | None = None) -> EvaluationReport:
     """Success rate and returns of θ (default 0: the imitation) over held-out contexts.
 
     The contexts are those of :func:`held_out_contexts` unless ``contexts`` (n, context_size)
@@ -213,15 +224,15 @@ def evaluate(env_id: str, theta: npt.ArrayLike | None = None, *, primitive: str 
     factory = _factory(env_id, primitive, mode, learn, objective, env_kwargs=env_kwargs)
     try:
         return _evaluate(factory, env_id, theta, primitive, n_contexts, first_seed, evaluator,
-                         n_workers, contexts, env_kwargs)
+                         n_workers, contexts, env_kwargs, ray_address)
     finally:
         factory.close()
 
 
 def _evaluate(factory: Any, env_id: str, theta: npt.ArrayLike | None, primitive: str | None,
               n_contexts: int, first_seed: int, evaluator: str, n_workers: int | None,
-              contexts: npt.ArrayLike | None, env_kwargs: dict[str, Any] | None
-              ) -> EvaluationReport:
+              contexts: npt.ArrayLike | None, env_kwargs: dict[str, Any] | None,
+              ray_address: str | None = None) -> EvaluationReport:
     if contexts is None:
         contexts, seeds = held_out_contexts(env_id, n_contexts, first_seed=first_seed,
                                             primitive=primitive, env_kwargs=env_kwargs)
@@ -238,7 +249,7 @@ def _evaluate(factory: Any, env_id: str, theta: npt.ArrayLike | None, primitive:
                              hint="(one θ per context, or one θ for all)")
     else:
         thetas = np.tile(check_array(theta, "theta", (size,)), (n_contexts, 1))
-    with make_evaluator(factory, evaluator, n_workers) as runner:
+    with make_evaluator(factory, evaluator, n_workers, ray_address=ray_address) as runner:
         result = runner.evaluate(thetas, contexts, np.arange(n_contexts))
     successes = np.array([bool(info.get("is_success", False)) for info in result.infos])
     returns = np.asarray(result.returns, dtype=float)
@@ -254,7 +265,8 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual
            output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
            evaluator: str = "serial", n_workers: int | None = None,
            progress: bool | None = None, env_kwargs: dict[str, Any] | None = None,
-           callback: Any = None) -> Any:
+           callback: Any = None, overwrite: bool = False,
+           ray_address: str | None = None) -> Any:
     """Refine θ with CMA-ES, starting from the imitation (θ = 0).
 
     Parameters
@@ -285,8 +297,9 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual
         task's dense episode return (which can rise while success falls).
     output_dir : path, optional
         Writes ``config.yaml`` (the run spec, unless ``context`` is given), ``results.json``,
-        ``progress.csv``, ``learning_curve.png`` and the checkpoint there (every 5
-        generations); ``resume=True`` continues from the checkpoint.
+        ``progress.csv``, ``learning_curve.png`` and ``checkpoint.npz`` there (the checkpoint
+        every 5 generations); ``resume=True`` continues from the checkpoint,
+        ``overwrite=True`` replaces a run already there (otherwise refused).
     env_kwargs : dict, optional
         Options of the step-based task, e.g. ``{"episode_duration": 2.0}`` (a deadline the
         demonstrated speed misses).
@@ -304,13 +317,14 @@ def refine(env_id: str, *, primitive: str | None = None, mode: str = "contextual
                    target_success=target_success, search_scale=search_scale)
     return refine_spec(spec, context=context, output_dir=output_dir, resume=resume,
                        evaluator=evaluator, n_workers=n_workers, progress=progress,
-                       callback=callback)
+                       callback=callback, overwrite=overwrite, ray_address=ray_address)
 
 
 def refine_spec(spec: RunSpec, *, context: npt.ArrayLike | None = None,
                 output_dir: str | os.PathLike[str] | None = None, resume: bool = False,
                 evaluator: str = "serial", n_workers: int | None = None,
-                progress: bool | None = None, callback: Any = None) -> Any:
+                progress: bool | None = None, callback: Any = None, overwrite: bool = False,
+                ray_address: str | None = None) -> Any:
     """Run the CMA-ES refinement a :class:`~mp_gym.specs.RunSpec` describes (see
     :func:`refine`); ``context`` (instead of the spec's ``context_seed``) refines on that
     one context. The output folder gets the spec's ``config.yaml``; ``results.json`` holds
@@ -350,18 +364,17 @@ def refine_spec(spec: RunSpec, *, context: npt.ArrayLike | None = None,
         paths: dict[str, Path | None] = {"checkpoint_path": None, "results_path": None,
                                          "plot_path": None}
         if output_dir is not None:
-            out = Path(output_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            paths = {"checkpoint_path": out / "checkpoint.pkl",
+            out = Path(output_dir)  # created (and locked) by optimize once it starts
+            paths = {"checkpoint_path": out / "checkpoint.npz",
                      "results_path": out / "results.json",
                      "plot_path": out / "learning_curve.png"}
         stdevs = probe.search_stdevs if spec.search_scale == "task" else None
-        with make_evaluator(factory, evaluator, n_workers) as runner:
+        with make_evaluator(factory, evaluator, n_workers, ray_address=ray_address) as runner:
             result = optimize(runner, factory.space, contexts, budget=spec.budget,
                               n_contexts=per_candidate, sigma0=spec.sigma0,
                               theta_stdevs=stdevs, seed=spec.seed,
                               target_success=spec.target_success, task_id=task_id,
-                              resume=resume, progress=progress,
+                              resume=resume, overwrite=overwrite, progress=progress,
                               callback=callback, **paths)
         if output_dir is not None and task_id == spec.run_id:
             spec.write(Path(output_dir) / "config.yaml")  # the run is complete: reproducible

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_array, check_positive, check_real
+from mp_gym._checks import check_array, check_real
 
 __all__ = ["check_demonstration", "demo_derivatives", "ridge_regression"]
 

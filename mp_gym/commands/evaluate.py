@@ -13,7 +13,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mp_gym.commands.optimize import add_task_arguments, episode_env_kwargs
+from mp_gym.commands.optimize import (
+    add_task_arguments,
+    check_evaluator_options,
+    episode_env_kwargs,
+)
 
 NAME = "evaluate"
 HELP = ("Success rate of a task's primitive (imitation, CMA-ES θ or RL model) over held-out "
@@ -41,11 +45,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--model", type=Path, default=None,
                         help="RL model of mp-gym train-rl: model.zip, model.json or the run "
                         "folder (its saved config fixes primitive, mode and task options)")
+    add_trust_model_argument(parser)
     parser.add_argument("--n", type=int, default=100, help="held-out contexts (default 100)")
     parser.add_argument("--first-seed", type=int, default=10_000,
                         help="seed of the first held-out context (default 10000)")
     parser.add_argument("--output", type=Path, default=Path("mp_gym_runs/evaluation.json"),
                         help="evaluation JSON (default: %(default)s)")
+
+
+def add_trust_model_argument(parser: argparse.ArgumentParser) -> None:
+    """``--trust-model``: let stable-baselines3 unpickle what mp_gym cannot rebuild."""
+    parser.add_argument("--trust-model", action="store_true",
+                        help="--model: also load pickled entries mp_gym cannot rebuild from the "
+                        "saved config (unpickling can run code: only for your own files)")
 
 
 def theta_from_results(path: Path) -> tuple[list[float], Any]:
@@ -91,11 +103,11 @@ def check_same_env(env_id: str, saved: str, path: Path) -> None:
                          f"pass {saved}")
 
 
-def load_model_for(env_id: str, path: Path) -> tuple[Any, Any]:
+def load_model_for(env_id: str, path: Path, trust_model: bool = False) -> tuple[Any, Any]:
     """``(model, config)`` of a saved RL model; ``ValueError`` if it belongs to another task."""
     from mp_gym.rl import load_rl_model
 
-    model, config = load_rl_model(path)
+    model, config = load_rl_model(path, trust_model=trust_model)
     check_same_env(env_id, config.env_id, path)
     return model, config
 
@@ -111,10 +123,11 @@ def _evaluate_model(args: argparse.Namespace) -> int:
         raise ValueError(f"--model: the model's saved config fixes the task; drop "
                          f"{', '.join('--' + n.replace('_', '-') for n in given)}")
     n = check_int(args.n, "--n", minimum=1)
-    _, config = load_model_for(args.env_id, args.model)
+    _, config = load_model_for(args.env_id, args.model, args.trust_model)
     start = time.perf_counter()
     report = evaluate_rl(args.model, n_contexts=n, first_seed=args.first_seed,
-                         evaluator=args.evaluator, n_workers=args.workers)
+                         evaluator=args.evaluator, n_workers=args.workers,
+                         trust_model=args.trust_model, ray_address=args.ray_address)
     atomic_write_json(args.output, {"env_id": args.env_id, "model": str(args.model),
                                     "config": config.to_json(), "n_contexts": n,
                                     "first_seed": args.first_seed, **report}, indent=2)
@@ -132,10 +145,12 @@ def run(args: argparse.Namespace) -> int:
     objective and env options (``--mode`` and ``--episode-duration`` override its values;
     ``--primitive`` or ``--learn`` that disagree with it are refused).
     """
-    from mp_gym._files import atomic_write_json
+    from mp_gym._files import atomic_write_json, check_output_file
     from mp_gym.pipeline import evaluate
     from mp_gym.specs import RunSpec
 
+    check_evaluator_options(args)
+    check_output_file(args.output)
     if args.model is not None:
         return _evaluate_model(args)
     theta = None
@@ -160,7 +175,8 @@ def run(args: argparse.Namespace) -> int:
     report = evaluate(args.env_id, theta, primitive=spec.primitive, mode=spec.mode,
                       learn=spec.learn, n_contexts=args.n, first_seed=args.first_seed,
                       evaluator=args.evaluator, n_workers=args.workers,
-                      env_kwargs=env_kwargs or None, objective=spec.objective)
+                      env_kwargs=env_kwargs or None, objective=spec.objective,
+                      ray_address=args.ray_address)
     atomic_write_json(args.output, {"env_id": args.env_id, "primitive": spec.primitive,
                                     "mode": spec.mode, "held_out": spec.mode == "contextual",
                                     "theta_from": str(args.results),

@@ -2,23 +2,28 @@
 
 Per-context refinement (``--context-seed S``: the context of ``reset(seed=S)``) or one
 contextual policy over contexts sampled per generation (default). Writes
-``results.json`` (config, best θ, per-generation statistics), ``learning_curve.png``, a
-checkpoint every 5 generations and the run spec ``config.yaml`` to ``--output``;
-``--resume`` continues a killed run and reaches the result of an uninterrupted one.
-``--config run.yaml`` reads the run spec (options given override its fields), so
-``mp-gym optimize --config RUN/config.yaml`` repeats a run.
+``results.json`` (config, best θ, per-generation statistics), ``progress.csv``,
+``learning_curve.png``, a checkpoint every 5 generations and the run spec ``config.yaml`` to
+``--output``; ``--resume`` continues a killed run and reaches the result of an uninterrupted
+one. ``--config run.yaml`` reads the run spec (options given override its fields), so
+``mp-gym optimize --config RUN/config.yaml`` repeats a run. Ctrl-C or SIGTERM writes the
+checkpoint of the last finished generation and prints the command that continues the run
+(exit code 130). An output folder that already holds a run needs ``--resume`` or
+``--overwrite``.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
 NAME = "optimize"
 HELP = "Refine a task's imitated movement primitive with CMA-ES (results JSON, plot, checkpoints)."
 
-__all__ = ["HELP", "NAME", "add_arguments", "add_task_arguments", "episode_env_kwargs", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "add_task_arguments", "check_evaluator_options",
+           "continue_command", "episode_env_kwargs", "run"]
 
 
 MODE_HELP = ("contextual (default): one shared imitation whose start and goal follow the "
@@ -44,9 +49,14 @@ def add_task_arguments(parser: argparse.ArgumentParser, *, env_id_optional: bool
                         help="parts of θ (default: weights goal duration)")
     parser.add_argument("--episode-duration", type=float, default=None,
                         help="episode length of the step-based task, s (default: the task's)")
-    parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
-                        help="run episodes in this process or in a process pool")
-    parser.add_argument("--workers", type=int, default=None, help="pool size (default: CPUs)")
+    parser.add_argument("--evaluator", choices=("serial", "pool", "ray"), default="serial",
+                        help="run episodes in this process, a local process pool or on Ray "
+                        '(pip install "mp_gym[ray]")')
+    parser.add_argument("--workers", type=int, default=None,
+                        help="pool size or Ray actors (default: CPUs of the machine/cluster)")
+    parser.add_argument("--ray-address", default=None,
+                        help="--evaluator ray: address of a running cluster, e.g. auto or "
+                        "HOST:6379 (default: start Ray on this machine)")
 
 
 def _mode(text: str) -> str:
@@ -72,7 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     add_task_arguments(parser, env_id_optional=True)
     add_run_arguments(parser, output="mp_gym_runs/optimize",
-                      files="results.json, learning_curve.png, checkpoint.pkl")
+                      files="results.json, progress.csv, learning_curve.png, checkpoint.npz")
     parser.add_argument("--objective", choices=("success", "return"), default=None,
                         help="what CMA-ES maximises (default success: the success-aligned "
                         "objective)")
@@ -89,6 +99,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--target-success", type=float, default=None,
                         help="stop when the best candidate reaches this success rate "
                         "(default 1.0)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace a run already in --output")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
                         help="also write TensorBoard scalars per generation to DIR (needs "
@@ -110,17 +122,50 @@ def run_spec(args: argparse.Namespace) -> object:
         "env_kwargs": None if env_kwargs is None else env_kwargs})
 
 
+def check_evaluator_options(args: argparse.Namespace) -> None:
+    """``--workers`` and ``--ray-address`` (before any computation)."""
+    from mp_gym._checks import check_int
+
+    if args.workers is not None:
+        check_int(args.workers, "--workers", minimum=1)
+    if args.ray_address is not None and args.evaluator != "ray":
+        raise ValueError("--ray-address needs --evaluator ray")
+
+
+def continue_command(args: argparse.Namespace) -> str:
+    """The command line that resumes this run."""
+    import shlex
+
+    words = [w for w in getattr(args, "_argv", []) if w not in ("--overwrite", "--resume")]
+    return "mp-gym " + " ".join(shlex.quote(w) for w in [*words, "--resume"])
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the refinement and print a summary; returns the exit code."""
+    from mp_gym._files import check_output_dir
     from mp_gym._run_logs import tensorboard_callback
+    from mp_gym.optimize import OptimizeInterrupted
     from mp_gym.pipeline import refine_spec
 
     spec = run_spec(args)
+    check_evaluator_options(args)
+    check_output_dir(args.output, run_files=("checkpoint.npz", "results.json"),
+                     resume=args.resume, overwrite=args.overwrite, checkpoint="checkpoint.npz")
     board = tensorboard_callback(args.tensorboard)  # None without --tensorboard
     start = time.perf_counter()
-    result = refine_spec(spec, output_dir=args.output, resume=args.resume,
-                         evaluator=args.evaluator, n_workers=args.workers,
-                         progress=False if args.no_progress else None, callback=board)
+    try:
+        result = refine_spec(spec, output_dir=args.output, resume=args.resume,
+                             overwrite=args.overwrite, evaluator=args.evaluator,
+                             n_workers=args.workers, ray_address=args.ray_address,
+                             progress=False if args.no_progress else None, callback=board)
+    except OptimizeInterrupted as exc:
+        if exc.result is None:
+            print("interrupted before the refinement started; nothing was written",
+                  file=sys.stderr)
+        else:
+            print(f"interrupted after {exc.n_episodes} episodes; continue with: "
+                  f"{continue_command(args)}", file=sys.stderr)
+        return 130
     print(f"{spec.env_id} ({spec.mode}): best success {result.best_success_rate:.2f}, "
           f"return {result.best_return:.3f} after {result.n_episodes} episodes "
           f"({result.n_generations} generations, stop: {result.stop_reason}, "

@@ -13,6 +13,7 @@ Writes ``results.json``, ``progress.csv``, ``learning_curve.png``, checkpoints,
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -112,16 +113,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "so it stays at zero unless that pays (default 0.5)")
     parser.add_argument("--episode-duration", type=float, default=None,
                         help="episode length of the step-based task, s (default: the task's)")
-    parser.add_argument("--evaluator", choices=("serial", "pool"), default="serial",
-                        help="episodic mode: run the evaluation episodes in this process or "
-                        "in a process pool")
-    parser.add_argument("--workers", type=int, default=None, help="pool size (default: CPUs)")
+    parser.add_argument("--evaluator", choices=("serial", "pool", "ray"), default="serial",
+                        help="episodic mode: run the evaluation episodes in this process, in "
+                        "a process pool or on Ray")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="pool size or Ray actors (default: CPUs)")
+    parser.add_argument("--ray-address", default=None,
+                        help="--evaluator ray: address of a running cluster (default: a local "
+                        "Ray)")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (default 1: small networks run slower with more)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
                         help="stable-baselines3's logger writes TensorBoard scalars per "
                         "rollout to DIR (needs the tensorboard extra)")
+    parser.add_argument("--trust-model", action="store_true",
+                        help="--resume: also load pickled entries of the checkpoint's model that "
+                        "mp_gym cannot rebuild (unpickling can run code: only your own files)")
 
 
 def run_spec(args: argparse.Namespace) -> object:
@@ -141,25 +149,41 @@ def run_spec(args: argparse.Namespace) -> object:
 
 def run(args: argparse.Namespace) -> int:
     """Train, then print the held-out success before and after; returns the exit code."""
+    from mp_gym._files import check_output_dir
+    from mp_gym.commands.optimize import check_evaluator_options
     from mp_gym.rl import train_rl
 
     spec = run_spec(args)
+    check_output_dir(args.output, run_files=("results.json", "checkpoint/checkpoint.json"),
+                     resume=args.resume, overwrite=args.overwrite,
+                     checkpoint="checkpoint/checkpoint.json")
+    check_evaluator_options(args)
+    if args.evaluator == "ray" and spec.rl_mode != "episodic":
+        raise ValueError("--evaluator ray needs --mode episodic (residual RL evaluates in "
+                         "this process)")
     start = time.perf_counter()
-    result = train_rl(spec.env_id, algo=spec.algo, mode=spec.rl_mode, budget=spec.budget,
-                      seed=spec.seed, primitive=spec.primitive, context_mode=spec.mode,
-                      objective=spec.objective, residual_position=spec.residual_position,
-                      residual_rotation=spec.residual_rotation,
-                      residual_cost=spec.residual_cost,
-                      algo_kwargs=dict(spec.algo_kwargs) or None,
-                      env_kwargs=dict(spec.env_kwargs) or None,
-                      n_envs=args.n_envs, eval_every=args.eval_every,
-                      n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
-                      n_workers=args.workers, output_dir=args.output,
-                      checkpoint_every=args.checkpoint_every, resume=args.resume,
-                      overwrite=args.overwrite,
-                      torch_threads=args.torch_threads,
-                      progress=False if args.no_progress else None,
-                      tensorboard=args.tensorboard)
+    try:
+        result = train_rl(spec.env_id, algo=spec.algo, mode=spec.rl_mode, budget=spec.budget,
+                          seed=spec.seed, primitive=spec.primitive, context_mode=spec.mode,
+                          objective=spec.objective, residual_position=spec.residual_position,
+                          residual_rotation=spec.residual_rotation,
+                          residual_cost=spec.residual_cost,
+                          algo_kwargs=dict(spec.algo_kwargs) or None,
+                          env_kwargs=dict(spec.env_kwargs) or None,
+                          n_envs=args.n_envs, eval_every=args.eval_every,
+                          n_eval_contexts=args.eval_contexts, evaluator=args.evaluator,
+                          n_workers=args.workers, output_dir=args.output,
+                          checkpoint_every=args.checkpoint_every, resume=args.resume,
+                          overwrite=args.overwrite, trust_model=args.trust_model,
+                          ray_address=args.ray_address, torch_threads=args.torch_threads,
+                          progress=False if args.no_progress else None,
+                          tensorboard=args.tensorboard)
+    except KeyboardInterrupt:
+        from mp_gym.commands.optimize import continue_command
+
+        print(f"interrupted; the checkpoint in {args.output / 'checkpoint'} keeps the last "
+              f"finished rollout; continue with: {continue_command(args)}", file=sys.stderr)
+        return 130
     spec.write(args.output / "config.yaml")  # the run is complete: its spec reproduces it
     first, last = result.history[0], result.history[-1]
     print(f"{spec.env_id} ({spec.rl_mode} {spec.algo.upper()}, seed {spec.seed}): held-out "

@@ -34,6 +34,11 @@ class _FaultyEpisodes:
                 raise RuntimeError(f"injected flaky failure for seed {seed}")
         if seed in spec.crash_on:
             os._exit(3)
+        if seed in spec.crash_once_on:  # the worker dies on the first attempt only
+            marker = Path(spec.marker_dir) / f"crashed-{seed}"
+            if not marker.exists():
+                marker.touch()
+                os._exit(4)
         if seed in spec.hang_on:
             time.sleep(3600)
         if seed in spec.nan_on:
@@ -49,6 +54,7 @@ class FaultyTask:
     raise_on: frozenset[int] = frozenset()
     flaky_on: frozenset[int] = frozenset()
     crash_on: frozenset[int] = frozenset()
+    crash_once_on: frozenset[int] = frozenset()
     hang_on: frozenset[int] = frozenset()
     nan_on: frozenset[int] = frozenset()
     marker_dir: str = ""
@@ -81,3 +87,30 @@ class FlatTask:
     def run(self, theta: np.ndarray, context: np.ndarray, seed: int
             ) -> tuple[float, dict[str, Any]]:
         return self.scale * float(theta[0]), {"is_success": False}
+
+
+class _BrokenBatchEpisodes:
+    def __init__(self, spec: BrokenBatchTask) -> None:
+        self.spec = spec
+        self.inner = spec.task()
+
+    def run(self, theta: np.ndarray, context: np.ndarray, seed: int
+            ) -> tuple[float, dict[str, Any]]:
+        return self.inner.run(theta, context, seed)
+
+    def run_batch(self, thetas: np.ndarray, contexts: np.ndarray, seeds: np.ndarray
+                  ) -> list[tuple[float, dict[str, Any]]]:
+        if self.spec.short:
+            return [self.inner.run(thetas[0], contexts[0], int(seeds[0]))]
+        raise RuntimeError("run_batch is broken")
+
+
+@dataclass(frozen=True)
+class BrokenBatchTask:
+    """Episodes whose ``run`` works and whose ``run_batch`` raises (or drops results)."""
+
+    task: ToyReachTask = field(default_factory=ToyReachTask)
+    short: bool = False
+
+    def __call__(self) -> _BrokenBatchEpisodes:
+        return _BrokenBatchEpisodes(self)

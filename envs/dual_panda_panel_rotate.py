@@ -1,25 +1,37 @@
-"""``DualPandaPanelRotate``: two Pandas rotate a held panel about its normal.
+"""``DualPandaPanelRotate``: two Pandas pinch a panel by friction, lift it and rotate it.
 
-The panel (width ``w`` along its x axis, 0.2 m deep) starts horizontal, centred at
-``PANEL_CENTRE``, held at its two handles by soft weld equalities between each arm's TCP site and
-the grasp sites (pre-attached grasps, :class:`~mp_gym.envs._panel.WeldGrasps`). The task is to
-rotate it by ``direction * angle`` about its normal (z) without moving its centre and without
-squeezing or stretching it: the welds break (the panel drops) when the internal grasp force
-exceeds 50 N.
+The panel (width ``w`` along its x axis, 0.2 m deep, 12 mm thick; mass and inertia follow the
+width, :func:`~mp_gym.envs._panel.panel_inertial`) rests on a support column under its centre,
+``PANEL_CENTRE``. Each hand starts open around one handle block. Nothing but friction holds
+the panel: the finger pads (:mod:`mp_gym.envs._grasp`, condim 4, μ = 1.0 nominal) squeeze the
+5 cm handles with the gripper actuator's force (ctrl 0: 800 N/m × 5 cm = 40 N per pad, inside
+the Franka Hand's 70 N). The task: close both grippers, lift the panel by ``LIFT`` (3 cm), and
+rotate it by ``direction * angle`` about its normal without moving its centre, without
+squeezing, stretching or twisting it between the hands and without letting it slip.
 
 Context ``(width, angle, direction)``: width (m) from ``widths`` (training set 0.30/0.40/0.50;
 ``widths="test"`` gives 0.35/0.45), angle uniform in [60°, 90°] (rad), direction −1 (cw) or +1
-(ccw). The panel geometry follows the width at reset (grasp sites, handles and plate are moved
-in the compiled model; mass and inertia stay those of the widest panel).
+(ccw). The panel geometry, mass and inertia follow the width at reset (written into the
+compiled model).
 
-Success (held for 0.5 s at the end): angle error < 3°, panel centre moved < 2 cm, welds never
-broken (internal force ≤ 50 N at every control step, sampled at 50 Hz).
+Randomised physics (:mod:`mp_gym.envs._randomise`, on by default, ``randomise=False`` or
+``reset(options={"physics": ...})`` to fix): ``panel_mass_scale`` ∈ [0.8, 1.25] (plate mass),
+``pad_friction`` ∈ [0.7, 1.2] (sliding μ of the pads), ``joint_noise`` ∈ [0, 0.003] rad
+(standard deviation of the start-configuration noise of every arm joint, bounded to ±2σ).
 
-Demonstrator (:func:`demonstration`, replayed with :func:`demo_actions`): rotate the panel frame
-about its normal with a minimum-jerk angle over 3 s; both grasp poses are constant in the panel
-frame. Measured success rate (``DEMO_SUCCESS_RATE``): 100 % on 100 seeded contexts with the
-training widths (seeds 0..99) and 100 % on 100 with the test widths; the peak internal force
-stayed below 2.3 N.
+Success (held for 0.5 s at the end): angle error < 3°, panel centre < 2 cm from the lifted goal
+``PANEL_CENTRE + (0, 0, LIFT)``, both grasps closed and never lost since they closed, slip of
+the panel relative to each TCP < 1 cm and < 0.1 rad, internal force ≤ 50 N and internal torque
+≤ 3 N·m (Uchiyama–Dauchez decomposition, :func:`~mp_gym.envs._grasp.internal_wrench`). The
+wrench and slip are measured at every control step (``# sensor_peaks``). ``info`` reports
+``grasp_failed`` when a hand has not closed on its handle ``GRASP_DEADLINE`` s after the start or
+lost it later (a drop): the episode then fails; it never raises.
+
+Demonstrator (:func:`demonstration`, replayed with :func:`demo_actions`): hold still for
+``CLOSE_TIME`` while the grippers close, lift with a minimum-jerk profile over ``LIFT_TIME``,
+then rotate the panel frame about its normal with a minimum-jerk angle over
+``ROTATION_TIME``; both grasp poses are constant in the panel frame. Measured success rate:
+see ``DEMO_SUCCESS_RATE``.
 """
 
 from __future__ import annotations
@@ -33,22 +45,31 @@ from mp_gym._checks import check_choice, check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
+from mp_gym.envs._grasp import (
+    GraspMonitor,
+    configure_friction_solver,
+    configure_pads,
+    internal_wrench,
+    pad_geom_ids,
+)
 from mp_gym.envs._panel import (
-    HANDLE_HEIGHT,
+    HANDLE_SIZE,
     PANEL_THICKNESS,
-    WeldGrasps,
     add_panel,
     grasp_offset,
     panel_grasp_frames,
-    panel_rotation_trajectory,
+    panel_inertial,
 )
+from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
 from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
+from mp_gym.policies._rotations import minimum_jerk
 
 __all__ = [
     "DEMO_SUCCESS_RATE",
     "DualPandaPanelRotate",
     "demo_actions",
     "demonstration",
+    "grasp_pose_trajectory",
     "make_demo_set",
     "run_demonstrator",
 ]
@@ -57,12 +78,20 @@ TRAIN_WIDTHS = (0.30, 0.40, 0.50)
 TEST_WIDTHS = (0.35, 0.45)
 PANEL_CENTRE = np.array([0.42, 0.0, 0.2])
 GRASP_YAW = -np.pi / 4  # hand yaw in the panel frame: joint 7 starts near the middle of its range
+LIFT = 0.03
 FORCE_LIMIT = 50.0
+TORQUE_LIMIT = 3.0
+SLIP_POSITION_TOL = 0.01
+SLIP_ANGLE_TOL = 0.1
 ANGLE_TOL = np.deg2rad(3.0)
 CENTRE_TOL = 0.02
-ROTATION_TIME = 3.0
-DEMO_SUCCESS_RATE = 1.0
-"""Demonstrator success rate measured over 100 seeded contexts (seeds 0..99, training widths)."""
+CLOSE_TIME = 0.3
+LIFT_TIME = 0.5
+ROTATION_TIME = 2.5
+MOVE_TIME = CLOSE_TIME + LIFT_TIME + ROTATION_TIME
+GRASP_DEADLINE = 0.5
+DEMO_SUCCESS_RATE = float("nan")
+"""Demonstrator success rate over 100 seeded contexts (seeds 0..99, training widths)."""
 
 # Panel frame at rest: x along world +y (left arm side), normal up.
 _PANEL_ROT0 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
@@ -75,25 +104,33 @@ def _panel_pose0() -> np.ndarray:
     return pose
 
 
-class DualPandaPanelRotate(MPGymEnv):
-    """Two Pandas rotate a panel held by pre-attached weld grasps (see the module docstring).
+class DualPandaPanelRotate(RandomisedPhysics, MPGymEnv):
+    """Two Pandas lift and rotate a panel held by friction grasps (see the module docstring).
 
     Parameters
     ----------
     widths : {"train", "test"} or sequence of float
         Panel widths sampled at reset.
-    force_limit : float
-        Internal force (N) that breaks the welds.
+    force_limit, torque_limit : float
+        Limits of the internal force (N) and torque (N·m) of the grasp.
+    randomise : bool
+        Draw the physics parameters at every reset (default); ``False`` uses the nominal ones.
     **kwargs
         Passed to :class:`~mp_gym.envs._base.MPGymEnv`.
     """
 
-    default_episode_duration: ClassVar[float] = 4.5
+    default_episode_duration: ClassVar[float] = 4.0
     context_low: ClassVar[np.ndarray] = np.array([0.30, np.deg2rad(60.0), -1.0])
     context_high: ClassVar[np.ndarray] = np.array([0.50, np.deg2rad(90.0), 1.0])
     context_names: ClassVar[tuple[str, ...]] = ("width", "angle", "direction")
+    physics_ranges = PhysicsRanges({
+        "panel_mass_scale": (0.8, 1.25, 1.0),
+        "pad_friction": (0.7, 1.2, 1.0),
+        "joint_noise": (0.0, 0.003, 0.0),
+    })
 
-    def __init__(self, *, widths: Any = "train", force_limit: float = FORCE_LIMIT, **kwargs: Any):
+    def __init__(self, *, widths: Any = "train", force_limit: float = FORCE_LIMIT,
+                 torque_limit: float = TORQUE_LIMIT, randomise: bool = True, **kwargs: Any):
         if isinstance(widths, str):
             check_choice(widths, "widths", ("train", "test"))
             widths = TRAIN_WIDTHS if widths == "train" else TEST_WIDTHS
@@ -102,14 +139,21 @@ class DualPandaPanelRotate(MPGymEnv):
             not (self.context_low[0] <= w <= self.context_high[0]) for w in self.widths
         ):
             raise ValueError(f"`widths` must lie in [0.30, 0.50] m; got {widths!r}")
-        force_limit = check_positive(force_limit, "force_limit")
-        self.grasps = WeldGrasps(
-            ("left_tcp", "right_tcp"), ("panel_grasp_left", "panel_grasp_right"), limit=force_limit
-        )
-        self._force, self._peak_force, self._broken = 0.0, 0.0, False
+        self.force_limit = check_positive(force_limit, "force_limit")
+        self.torque_limit = check_positive(torque_limit, "torque_limit")
+        self._init_physics(randomise)
+        self._clear_grasp_metrics()
         self._err = (0.0, 0.0)
         super().__init__(**kwargs)
-        self._init_kwargs.update(widths=self.widths, force_limit=force_limit)
+        self._init_kwargs.update(widths=self.widths, force_limit=self.force_limit,
+                                 torque_limit=self.torque_limit, randomise=self.randomise)
+
+    def _clear_grasp_metrics(self) -> None:
+        self._wrench = (0.0, 0.0)
+        self._peak = [0.0, 0.0]
+        self._slip = (0.0, 0.0)
+        self._closed = False
+        self._failed = False
 
     # ------------------------------------------------------------------ scene
     def _build_scene(self) -> Scene:
@@ -118,29 +162,54 @@ class DualPandaPanelRotate(MPGymEnv):
         builder.add_arm(panda(), prefix="right_", pos=(0.0, -DUAL_ARM_Y, 0.0))
         add_panel(builder.worldbody, max(TRAIN_WIDTHS), pos=PANEL_CENTRE,
                   quat=mat_to_quat(_PANEL_ROT0), grasp_yaw=GRASP_YAW)
-        self.grasps.add(builder.spec)
-        for prefix in ("left_", "right_"):  # the hands straddle the handles: no contact
-            for body in ("hand", "left_finger", "right_finger", "link7"):
-                builder.spec.add_exclude(bodyname1="panel", bodyname2=prefix + body)
+        for prefix in ("left_", "right_"):
+            configure_pads(builder.spec, prefix)
+        configure_friction_solver(builder.spec)
         scene = builder.compile()
         model = scene.model
-        self.grasps.bind(model)
         self._panel_body = model.body("panel").id
         self._panel_qadr = int(model.jnt_qposadr[model.joint("panel_free").id])
         self._geom = {
             n: model.geom(f"panel_{n}").id for n in ("plate", "handle_left", "handle_right")
         }
-        self._sites = [model.site(s).id for s in self.grasps.grasp_sites]
+        self._sites = [model.site(f"panel_grasp_{s}").id for s in ("left", "right")]
+        self.monitors = (GraspMonitor(model, "left_", "panel"),
+                         GraspMonitor(model, "right_", "panel"))
+        self._pads = np.array([pad_geom_ids(model, p) for p in ("left_", "right_")]).ravel()
+        self._state_buf = np.zeros(
+            mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
         return scene
 
-    def _set_width(self, width: float) -> None:
-        m, off = self.model, grasp_offset(width)
-        m.geom_size[self._geom["plate"], 0] = width / 2
-        m.geom_rbound[self._geom["plate"]] = np.linalg.norm(m.geom_size[self._geom["plate"]])
-        sides = ((1.0, "handle_left", self._sites[0]), (-1.0, "handle_right", self._sites[1]))
-        for sign, side, site in sides:
-            m.geom_pos[self._geom[side], 0] = sign * off
-            m.site_pos[site] = (sign * off, 0.0, PANEL_THICKNESS / 2 + 0.75 * HANDLE_HEIGHT)
+    def _set_width(self, width: float, mass_scale: float = 1.0) -> None:
+        """Write the panel of ``width`` (geometry, mass, inertia) into the compiled model."""
+        m = self.model
+        plate = self._geom["plate"]
+        m.geom_size[plate, 0] = width / 2
+        m.geom_aabb[plate, 3] = width / 2
+        m.geom_rbound[plate] = np.linalg.norm(m.geom_size[plate])
+        frames = panel_grasp_frames(width, GRASP_YAW)
+        for k, side in enumerate(("handle_left", "handle_right")):
+            m.geom_pos[self._geom[side], :2] = frames[k, :2, 3]
+            m.site_pos[self._sites[k]] = frames[k, :3, 3]
+        mass, com, inertia = panel_inertial(width, GRASP_YAW, mass_scale)
+        values, vectors = np.linalg.eigh(inertia)
+        if np.linalg.det(vectors) < 0:
+            vectors[:, 0] *= -1.0
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, vectors.ravel())
+        b = self._panel_body
+        m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = (
+            mass, com, values, quat)
+
+    def _apply_physics(self, params: dict[str, float]) -> None:
+        self._set_width(float(self.context[0]), params["panel_mass_scale"])
+        self.model.geom_friction[self._pads, 0] = params["pad_friction"]
+        # masses changed: refresh the model's derived constants (mj_setConst uses the data as
+        # scratch, so the state is saved around it); no rebuild
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        mujoco.mj_getState(self.model, self.data, self._state_buf, kind)
+        mujoco.mj_setConst(self.model, self.data)
+        mujoco.mj_setState(self.model, self.data, self._state_buf, kind)
 
     # ------------------------------------------------------------------ hooks
     def _sample_context(self) -> np.ndarray:
@@ -152,57 +221,90 @@ class DualPandaPanelRotate(MPGymEnv):
     def _reset_task(self) -> None:
         width, _, direction = self.context
         if direction not in (-1.0, 1.0):
-            raise ValueError(f"context `direction` must be -1 (cw) or +1 (ccw); got {direction}")
-        self._set_width(width)
+            raise ValueError(
+                f"context `direction` must be -1 (cw) or +1 (ccw); got {direction}")
+        n_joints = sum(arm.n_joints for arm in self.arms)
+        physics = self._draw_physics(n_joints)
         poses = _panel_pose0() @ panel_grasp_frames(width, GRASP_YAW)
+        start = 0
         for k in range(2):
             arm = self.arms[k]
             q, _ = solve_ik(self.controller, k, poses[k, :3, 3], poses[k, :3, :3],
                             np.asarray(arm.home_qpos))
+            q = q + physics["joint_noise"] * self.start_noise[start : start + arm.n_joints]
+            start += arm.n_joints
             self.data.qpos[arm.qpos_adr] = q
             self.data.ctrl[arm.actuator_ids] = q
         adr = self._panel_qadr
         self.data.qpos[adr : adr + 3] = PANEL_CENTRE
         self.data.qpos[adr + 3 : adr + 7] = mat_to_quat(_PANEL_ROT0)
-        self.data.eq_active[self.grasps.eq_ids] = 1
-        self._force, self._peak_force, self._broken = 0.0, 0.0, False
+        for monitor in self.monitors:
+            monitor.reset()
+        self._clear_grasp_metrics()
+
+    def _allowed_contact_geoms(self) -> set[int]:
+        return {self._geom["handle_left"], self._geom["handle_right"]}
 
     def _panel_state(self) -> tuple[np.ndarray, float]:
         """Panel centre (3,) and rotation angle about the initial normal (rad)."""
         rot = self.data.xmat[self._panel_body].reshape(3, 3)
         rel = _PANEL_ROT0.T @ rot
-        return self.data.xpos[self._panel_body].copy(), float(np.arctan2(rel[1, 0], rel[0, 0]))
+        centre = self.data.xpos[self._panel_body]  # body frame origin: the plate centre
+        return centre.copy(), float(np.arctan2(rel[1, 0], rel[0, 0]))
 
     def _after_observe(self) -> None:
-        # after every physics step (and at reset): measure the grasp force, break the welds
-        # above the limit, and cache the errors used by success, rewards and metrics
-        self._force, broke = self.grasps.enforce_limit(self.data)
-        self._broken = self._broken or broke or not self.grasps.attached(self.data)
-        self._peak_force = max(self._peak_force, self._force)
+        # once per control step (# sensor_peaks: per physics step once the base env records
+        # the peaks): the grasp wrench, closure and slip of both hands
+        (f_l, t_l, closed_l, slip_l), (f_r, t_r, closed_r, slip_r) = (
+            m.update(self.model, self.data) for m in self.monitors)
+        self._wrench = internal_wrench(f_l, t_l, f_r, t_r)
+        self._peak = [max(self._peak[0], self._wrench[0]), max(self._peak[1], self._wrench[1])]
+        self._closed = closed_l and closed_r
+        self._slip = (max(slip_l[0], slip_r[0]), max(slip_l[1], slip_r[1]))
+        lost = any(m.lost for m in self.monitors)
+        late = self.data.time >= GRASP_DEADLINE and any(
+            m.reference is None for m in self.monitors)
+        self._failed = self._failed or lost or late
         centre, angle = self._panel_state()
         goal = self.context[1] * self.context[2]
-        self._err = (float(np.linalg.norm(centre - PANEL_CENTRE)), float(abs(angle - goal)))
+        target = PANEL_CENTRE + np.array([0.0, 0.0, LIFT])
+        self._err = (float(np.linalg.norm(centre - target)), float(abs(angle - goal)))
+
+    def _slip_ok(self) -> bool:
+        return max(m.max_slip[0] for m in self.monitors) < SLIP_POSITION_TOL and max(
+            m.max_slip[1] for m in self.monitors) < SLIP_ANGLE_TOL
 
     def _success(self) -> bool:
         moved, angle_err = self._err
-        return (not self._broken) and angle_err < ANGLE_TOL and moved < CENTRE_TOL
+        return (not self._failed and self._closed and self._slip_ok()
+                and self._peak[0] <= self.force_limit and self._peak[1] <= self.torque_limit
+                and angle_err < ANGLE_TOL and moved < CENTRE_TOL)
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
         moved, angle_err = self._err
-        force = float(rewards.tolerance(self._force, (0.0, 0.5 * FORCE_LIMIT), FORCE_LIMIT))
+        force, torque = self._wrench
+        slip = float(rewards.tolerance(self._slip[0], (0.0, SLIP_POSITION_TOL), 0.02))
+        angle = float(rewards.tolerance(angle_err, (0.0, ANGLE_TOL), 0.5))
+        centre = float(rewards.tolerance(moved, (0.0, CENTRE_TOL), 0.05))
         dense = {
-            "angle": float(rewards.tolerance(angle_err, (0.0, ANGLE_TOL), 0.5)),
-            "centre": float(rewards.tolerance(moved, (0.0, CENTRE_TOL), 0.05)),
-            "force": force - 1.0,
-            "dropped": -1.0 if self._broken else 0.0,
+            "angle": angle,
+            "centre": centre,
+            "force": float(rewards.tolerance(force, (0.0, 0.5 * self.force_limit),
+                                             self.force_limit)) - 1.0,
+            "torque": float(rewards.tolerance(torque, (0.0, 0.5 * self.torque_limit),
+                                              self.torque_limit)) - 1.0,
+            "slip": slip - 1.0,
+            "grasp_failed": -1.0 if self._failed else 0.0,
         }
         terminal = {
-            "angle": float(rewards.tolerance(angle_err, (0.0, ANGLE_TOL), 0.5)),
-            "centre": float(rewards.tolerance(moved, (0.0, CENTRE_TOL), 0.05)),
-            "peak_force": float(
-                rewards.tolerance(self._peak_force, (0.0, FORCE_LIMIT), FORCE_LIMIT)
-            ) - 1.0,
-            "dropped": -1.0 if self._broken else 0.0,
+            "angle": angle,
+            "centre": centre,
+            "peak_force": float(rewards.tolerance(self._peak[0], (0.0, self.force_limit),
+                                                  self.force_limit)) - 1.0,
+            "peak_torque": float(rewards.tolerance(self._peak[1], (0.0, self.torque_limit),
+                                                   self.torque_limit)) - 1.0,
+            "slip": slip - 1.0,
+            "grasp_failed": -1.0 if self._failed else 0.0,
         }
         return dense, terminal
 
@@ -216,48 +318,85 @@ class DualPandaPanelRotate(MPGymEnv):
         return {
             "angle_error": angle_err,
             "position_error": moved,
-            "internal_force": self._force,
-            "peak_internal_force": self._peak_force,
-            "weld_broken": self._broken,
+            "internal_force": self._wrench[0],
+            "internal_torque": self._wrench[1],
+            "peak_internal_force": self._peak[0],
+            "peak_internal_torque": self._peak[1],
+            "slip_position": max(m.max_slip[0] for m in self.monitors),
+            "slip_angle": max(m.max_slip[1] for m in self.monitors),
+            "grasp_closed": self._closed,
+            "grasp_failed": self._failed,
         }
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
-        state["grasp"] = (self._force, self._peak_force, self._broken, self._err)
+        state["grasp"] = (self._wrench, list(self._peak), self._slip, self._closed,
+                          self._failed, self._err, [m.state() for m in self.monitors])
+        state["physics"] = self._physics_state()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
-        self._force, self._peak_force, self._broken, self._err = state["grasp"]
-        self._set_width(float(self.context[0]))
+        self._restore_physics(state["physics"])
         mujoco.mj_forward(self.model, self.data)
+        (self._wrench, self._peak, self._slip, self._closed, self._failed, self._err,
+         monitors) = state["grasp"]
+        self._peak = list(self._peak)
+        for m, s in zip(self.monitors, monitors, strict=True):
+            m.set_state(s)
+
+
+def grasp_pose_trajectory(context: np.ndarray, times: np.ndarray,
+                          close_time: float = CLOSE_TIME, lift_time: float = LIFT_TIME,
+                          rotation_time: float = ROTATION_TIME) -> np.ndarray:
+    """Both TCP poses (n, 2, 7) (position, quaternion wxyz, canonical signs) at ``times``.
+
+    The panel frame holds still until ``close_time``, rises by ``LIFT`` with a minimum-jerk
+    profile over ``lift_time``, then turns about its normal by ``direction * angle`` with a
+    minimum-jerk angle over ``rotation_time``:
+    :math:`T_{W,G_i}(t) = T_{W,P_0}\,\mathrm{Trans}_z(h(t))\,R_z(\theta(t))\,T_{P,G_i}`.
+    """
+    width, angle, direction = (float(v) for v in np.asarray(context, dtype=float))
+    times = np.asarray(times, dtype=float)
+    h = LIFT * minimum_jerk((times - close_time) / lift_time)[0]
+    theta = direction * angle * minimum_jerk(
+        (times - close_time - lift_time) / rotation_time)[0]
+    grasps = panel_grasp_frames(width, GRASP_YAW)
+    out = np.zeros((len(times), 2, 7))
+    pose0 = _panel_pose0()
+    for i in range(len(times)):
+        c, s = np.cos(theta[i]), np.sin(theta[i])
+        panel = np.eye(4)
+        panel[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+        panel[2, 3] = h[i]
+        frames = pose0 @ panel @ grasps
+        for k in range(2):
+            out[i, k, :3] = frames[k, :3, 3]
+            out[i, k, 3:] = mat_to_quat(frames[k, :3, :3])
+    for k in range(2):
+        out[:, k, 3:] = canonical_quaternions(out[:, k, 3:])
+    return out
 
 
 def demonstration(
-    context: np.ndarray, dt: float = 0.02, duration: float = 4.5,
+    context: np.ndarray, dt: float = 0.02, duration: float = 4.0,
     rotation_time: float = ROTATION_TIME,
 ) -> np.ndarray:
     """Scripted demonstration for ``context = (width, angle, direction)``.
 
     Returns the TCP poses of both arms, shape (n, 2, 7) (position, quaternion wxyz), one per
-    control step after reset (``n = round(duration / dt)``).
+    control step after reset (``n = round(duration / dt)``); the grippers close from the first
+    step (:func:`demo_actions`) and the poses hold still for ``CLOSE_TIME``.
     """
-    width, angle, direction = np.asarray(context, dtype=float)
     times = dt * np.arange(1, round(duration / dt) + 1)
-    poses, _, _ = panel_rotation_trajectory(
-        _panel_pose0(), panel_grasp_frames(width, GRASP_YAW), direction * angle, rotation_time,
-        times,
-    )
-    out = np.zeros((len(times), 2, 7))
-    out[..., :3] = poses[..., :3, 3]
-    for i in range(len(times)):
-        for k in range(2):
-            out[i, k, 3:] = mat_to_quat(poses[i, k, :3, :3])
-    return out
+    return grasp_pose_trajectory(context, times, rotation_time=rotation_time)
 
 
-def demo_actions(env: MPGymEnv, poses: np.ndarray) -> np.ndarray:
-    """Delta actions (n, action_dim) that make ``env``'s targets follow ``poses`` (n, narm, 7)."""
+def demo_actions(env: MPGymEnv, poses: np.ndarray, gripper: float = -1.0) -> np.ndarray:
+    """Delta actions (n, action_dim) that make ``env``'s targets follow ``poses`` (n, narm, 7).
+
+    ``gripper`` is the constant gripper action (−1: closed from the first step).
+    """
     n_arms = poses.shape[1]
     actions = np.zeros((len(poses), env.action_space.shape[0]))
     previous = [env.target_pose(k) for k in range(n_arms)]
@@ -268,7 +407,7 @@ def demo_actions(env: MPGymEnv, poses: np.ndarray) -> np.ndarray:
             actions[i, col + 3 : col + 6] = world_rotvec(previous[k][1], poses[i, k, 3:])
             col += 6
             if env.arms[k].gripper_actuator_id >= 0:
-                actions[i, col] = 1.0
+                actions[i, col] = gripper
                 col += 1
             previous[k] = (poses[i, k, :3], poses[i, k, 3:])
     return actions

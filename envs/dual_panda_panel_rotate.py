@@ -53,10 +53,7 @@ from mp_gym.envs._grasp import (
     pad_geom_ids,
 )
 from mp_gym.envs._panel import (
-    HANDLE_SIZE,
-    PANEL_THICKNESS,
     add_panel,
-    grasp_offset,
     panel_grasp_frames,
     panel_inertial,
 )
@@ -349,7 +346,7 @@ class DualPandaPanelRotate(RandomisedPhysics, MPGymEnv):
 def grasp_pose_trajectory(context: np.ndarray, times: np.ndarray,
                           close_time: float = CLOSE_TIME, lift_time: float = LIFT_TIME,
                           rotation_time: float = ROTATION_TIME) -> np.ndarray:
-    """Both TCP poses (n, 2, 7) (position, quaternion wxyz, canonical signs) at ``times``.
+    r"""Both TCP poses (n, 2, 7) (position, quaternion wxyz, canonical signs) at ``times``.
 
     The panel frame holds still until ``close_time``, rises by ``LIFT`` with a minimum-jerk
     profile over ``lift_time``, then turns about its normal by ``direction * angle`` with a
@@ -428,26 +425,32 @@ def run_demonstrator(env: DualPandaPanelRotate, seed: int) -> dict[str, Any]:
 def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
     """The recorded demonstration set ``assets/demos/dual_panda_panel_rotate.npz``.
 
-    Contexts: every training width, both directions, 75°; each demo rotates by the context
-    angle plus N(0, 0.5°) over 3 s × (1 + N(0, 0.03)) (seeded, deterministic). Arrays: ``T``
-    (n,), ``Y`` (N, n, 2, 7) commanded TCP poses of both arms (left, right; position and
-    quaternion wxyz), ``Y_measured`` (N, n, 2, 7) executed TCP poses, ``contexts`` (N, 3),
-    ``context_index`` (N,), ``success`` (N,).
+    Training contexts only (:mod:`mp_gym.envs.protocol`): every training width, both
+    directions, 75°; each demo resets with its own training seed (randomised physics and start
+    noise) and rotates by the context angle plus N(0, 0.5°) over 2.5 s × (1 + N(0, 0.03))
+    (seeded, deterministic). Arrays: ``T`` (n,), ``Y`` (N, n, 2, 7) commanded TCP poses of both
+    arms (left, right; position and quaternion wxyz), ``Y_measured`` (N, n, 2, 7) executed TCP
+    poses, ``contexts`` (N, 3), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
     """
+    from mp_gym.envs.protocol import train_seeds
+
     rng = np.random.default_rng(seed)
     env = DualPandaPanelRotate()
-    keys = ("Y", "Y_measured", "contexts", "context_index", "success")
+    keys = ("Y", "Y_measured", "contexts", "context_index", "seeds", "success")
     arrays: dict[str, list] = {k: [] for k in keys}
     index = 0
+    seeds = iter(train_seeds(len(TRAIN_WIDTHS) * 2 * demos_per_context))
     for width in TRAIN_WIDTHS:
         for direction in (-1.0, 1.0):
             context = np.array([width, np.deg2rad(75.0), direction])
             for _ in range(demos_per_context):
-                env.reset(seed=0, options={"context": context})
+                episode_seed = next(seeds)
+                env.reset(seed=episode_seed, options={"context": context})
                 noisy = context.copy()
                 noisy[1] += np.deg2rad(0.5) * rng.standard_normal()
                 scale = 1.0 + 0.03 * rng.standard_normal()
-                poses = demonstration(noisy, env.dt, 4.5, rotation_time=ROTATION_TIME * scale)
+                poses = demonstration(noisy, env.dt, env.episode_steps * env.dt,
+                                      rotation_time=ROTATION_TIME * scale)
                 measured = np.zeros_like(poses)
                 for i, action in enumerate(demo_actions(env, poses)):
                     _, _, _, _, info = env.step(action)
@@ -459,6 +462,7 @@ def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.nda
                 arrays["Y_measured"].append(measured)
                 arrays["contexts"].append(context)
                 arrays["context_index"].append(index)
+                arrays["seeds"].append(episode_seed)
                 arrays["success"].append(bool(info["is_success"]))
             index += 1
     env.close()

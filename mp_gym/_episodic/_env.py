@@ -295,7 +295,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
             execution, "execution", EXECUTIONS)
         poses = self._poses(theta, context)
         env = self.env
-        env.reset(options={"context": context})
+        from mp_gym.envs.protocol import context_seed  # physics fixed per context (#11)
+
+        env.reset(seed=context_seed(context), options={"context": context})
         actions = poses_to_actions(env, poses, self.adapter.gripper)
         runner = run_fast if execution == "fast" else run_closed_loop
         outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)

@@ -118,21 +118,24 @@ class PandaReachAdapter(TaskAdapter):
 
 
 class DualPandaPanelRotateAdapter(TaskAdapter):
-    """DualPandaPanelRotate: the panel-frame rotation demonstrator of both grasps.
+    """DualPandaPanelRotate: close, lift and rotate; both grasps fixed in the panel frame.
 
-    The coupling term :class:`~mp_gym.policies.CouplingTermDualCartesianPose` holds the
-    right-in-left hand pose of the panel width (both grasps are fixed in the panel frame); the
-    contextual goal is the demonstrator's final grasp pose pair for the context.
+    The grippers are closed from the first step (the movement holds still while they close);
+    the coupling term :class:`~mp_gym.policies.CouplingTermDualCartesianPose` holds the
+    right-in-left hand pose of the panel width; the contextual goal is the demonstrator's final
+    grasp pose pair for the context.
     """
 
     env_id = "mp_gym/DualPandaPanelRotate-v0"
     primitives = ("DualCartesianDMP",)
+    gripper = -1.0  # closed: the friction grasp
     coupling_lf = (0.5, 0.5)
     """Leader/follower weights of the coupling (both arms share the correction)."""
-    # angle 3°, centre 2 cm, peak internal force 50 N (ANGLE_TOL, CENTRE_TOL, FORCE_LIMIT)
+    # angle 3°, centre 2 cm, peak internal force 50 N and torque 3 N·m, slip 1 cm
+    # (ANGLE_TOL, CENTRE_TOL, FORCE_LIMIT, TORQUE_LIMIT, SLIP_POSITION_TOL)
     success_tolerances: ClassVar[dict[str, float]] = {
         "angle_error": float(np.deg2rad(3.0)), "position_error": 0.02,
-        "peak_internal_force": 50.0}
+        "peak_internal_force": 50.0, "peak_internal_torque": 3.0, "slip_position": 0.01}
     search_scales: ClassVar[dict[str, float]] = {
         "goal_position": 0.004, "goal_rotation": 0.01, "weights": 0.05, "duration": 0.03}
 
@@ -144,33 +147,20 @@ class DualPandaPanelRotateAdapter(TaskAdapter):
         return np.array([0.40, np.deg2rad(75.0), 1.0 if context[2] > 0 else -1.0])
 
     def _poses(self, context: np.ndarray, times: np.ndarray) -> np.ndarray:
-        from mp_gym.envs import dual_panda_panel_rotate as task
-        from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat
-        from mp_gym.envs._panel import panel_grasp_frames, panel_rotation_trajectory
+        from mp_gym.envs.dual_panda_panel_rotate import grasp_pose_trajectory
 
-        width, angle, direction = (float(v) for v in context)
-        frames, _, _ = panel_rotation_trajectory(
-            task._panel_pose0(), panel_grasp_frames(width, task.GRASP_YAW), direction * angle,
-            task.ROTATION_TIME, times)
-        out = np.zeros((len(times), 2, 7))
-        out[..., :3] = frames[..., :3, 3]
-        for i in range(len(times)):
-            for k in range(2):
-                out[i, k, 3:] = mat_to_quat(frames[i, k, :3, :3])
-        for k in range(2):
-            out[:, k, 3:] = canonical_quaternions(out[:, k, 3:])
-        return out
+        return grasp_pose_trajectory(context, times)
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from mp_gym.envs.dual_panda_panel_rotate import ROTATION_TIME
+        from mp_gym.envs.dual_panda_panel_rotate import MOVE_TIME
 
-        T = env.dt * np.arange(round(ROTATION_TIME / env.dt) + 1)
+        T = env.dt * np.arange(round(MOVE_TIME / env.dt) + 1)
         return T, self._poses(context, T).reshape(len(T), 14)
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
-        from mp_gym.envs.dual_panda_panel_rotate import ROTATION_TIME
+        from mp_gym.envs.dual_panda_panel_rotate import MOVE_TIME
 
-        return self._poses(context, np.array([ROTATION_TIME]))[0].reshape(14)
+        return self._poses(context, np.array([MOVE_TIME]))[0].reshape(14)
 
     def start(self, env: Any, context: np.ndarray) -> np.ndarray:
         return self._poses(context, np.array([0.0]))[0].reshape(14)

@@ -1,4 +1,4 @@
-"""DualPandaPanelRotate: weld grasps, internal force, demonstrator, Gymnasium contract."""
+"""DualPandaPanelRotate: friction grasp physics, internal wrench, slip, demonstrator, contract."""
 
 import pickle
 
@@ -7,82 +7,18 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from mp_gym.envs._panel import (
-    WeldGrasps,
-    add_panel,
-    minimum_jerk,
-    panel_grasp_frames,
-    panel_rotation_trajectory,
-)
+from mp_gym.envs._panel import add_panel, panel_grasp_frames, panel_inertial
 from mp_gym.envs.dual_panda_panel_rotate import (
+    CLOSE_TIME,
+    LIFT,
+    LIFT_TIME,
+    PANEL_CENTRE,
     DualPandaPanelRotate,
     demo_actions,
     demonstration,
 )
 
-
-def _held_panel(limit: float = 50.0):
-    """Panel held by two rigid (mocap) holders through the project's weld grasps."""
-    spec = mujoco.MjSpec()
-    spec.option.timestep = 0.002
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    for name, y in (("left", 0.2), ("right", -0.2)):
-        holder = spec.worldbody.add_body(name=f"{name}_holder", pos=[0.5, y, 0.5], mocap=True)
-        holder.add_site(name=f"{name}_tcp")
-    panel = spec.worldbody.add_body(name="panel", pos=[0.5, 0.0, 0.5])
-    panel.add_freejoint()
-    panel.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.05, 0.25, 0.005], mass=1.0)
-    panel.add_site(name="grasp_left", pos=[0, 0.2, 0])
-    panel.add_site(name="grasp_right", pos=[0, -0.2, 0])
-    grasps = WeldGrasps(("left_tcp", "right_tcp"), ("grasp_left", "grasp_right"), limit=limit)
-    grasps.add(spec)
-    model = spec.compile()
-    grasps.bind(model)
-    return model, mujoco.MjData(model), grasps
-
-
-def test_weld_forces_carry_the_weight_and_measure_the_stretch():
-    model, data, grasps = _held_panel()
-    for _ in range(500):
-        mujoco.mj_step(model, data)
-    f = grasps.forces(data)
-    # each holder carries half the 1 kg panel; the soft weld settles to 1e-6 N within 1 s
-    np.testing.assert_allclose(f, [[0, 0, 4.905], [0, 0, 4.905]], atol=1e-3)
-    assert grasps.internal_force(data) < 1e-3
-    data.mocap_pos[0, 1] += 0.004  # stretch by 4 mm: a pure internal force along y
-    for _ in range(500):
-        mujoco.mj_step(model, data)
-    f = grasps.forces(data)
-    assert f[0, 1] > 10.0 and f[1, 1] < -10.0
-    np.testing.assert_allclose(grasps.internal_force(data), 0.5 * abs(f[0, 1] - f[1, 1]))
-
-
-def test_weld_breaks_above_the_limit_and_the_panel_drops():
-    model, data, grasps = _held_panel(limit=20.0)
-    for step in range(1500):
-        data.mocap_pos[0, 1] = 0.2 + 1e-5 * step  # stretch slowly: 1.5 cm over 3 s
-        mujoco.mj_step(model, data)
-        force, broke = grasps.enforce_limit(data)
-        if broke:
-            break
-    assert broke and force > 20.0 and not grasps.attached(data)
-    z0 = data.qpos[2]
-    for _ in range(100):
-        mujoco.mj_step(model, data)
-    assert data.qpos[2] < z0 - 0.01  # falls freely
-    assert np.all(grasps.forces(data) == 0.0)
-
-
-def test_panel_frame_trajectory_keeps_the_grasps_rigid():
-    grasps = panel_grasp_frames(0.4, -np.pi / 4)
-    times = np.linspace(0.0, 3.5, 50)
-    poses, theta, omega = panel_rotation_trajectory(np.eye(4), grasps, 1.3, 3.0, times)
-    distance = np.linalg.norm(poses[:, 0, :3, 3] - poses[:, 1, :3, 3], axis=-1)
-    np.testing.assert_allclose(distance, distance[0], atol=1e-12)  # rigid: round-off only
-    assert theta[0] == 0.0 and theta[-1] == pytest.approx(1.3) and omega[-1] == 0.0
-    s, ds = minimum_jerk(np.array([0.0, 0.5, 1.0]))
-    np.testing.assert_allclose(s, [0.0, 0.5, 1.0])
-    np.testing.assert_allclose(ds, [0.0, 1.875, 0.0])
+NOMINAL = {"options": {"physics": "nominal"}}
 
 
 @pytest.fixture(scope="module")
@@ -92,10 +28,13 @@ def env():
     e.close()
 
 
-def _run_demo(env, seed, context=None):
-    env.reset(seed=seed, options={"context": context} if context is not None else None)
+def _run_demo(env, seed, context=None, physics=None, n=None):
+    options = {"physics": physics} if physics is not None else {}
+    if context is not None:
+        options["context"] = context
+    env.reset(seed=seed, options=options)
     infos, obs, rewards = [], [], []
-    for action in demo_actions(env, demonstration(env.context)):
+    for action in demo_actions(env, demonstration(env.context, env.dt))[:n]:
         o, r, _, truncated, info = env.step(action)
         obs.append(o)
         rewards.append(r)
@@ -105,15 +44,159 @@ def _run_demo(env, seed, context=None):
     return np.array(obs), np.array(rewards), infos
 
 
+def _lifted(env, context=(0.4, 1.3, 1.0), physics="nominal"):
+    """Env after the grippers closed and the panel was lifted (nominal physics)."""
+    n = round((CLOSE_TIME + LIFT_TIME + 0.1) / env.dt)
+    _, _, infos = _run_demo(env, 0, np.array(context), physics, n=n)
+    return infos[-1]
+
+
+def test_panel_mass_and_inertia_follow_the_width_like_mujoco_computes_them():
+    for width in (0.3, 0.5):
+        mass, com, inertia = panel_inertial(width, -np.pi / 4)
+        # reference: MuJoCo's own composition of the same geoms with per-geom masses
+        spec = mujoco.MjSpec()
+        body = spec.worldbody.add_body(name="p")
+        body.add_freejoint()
+        box = mujoco.mjtGeom.mjGEOM_BOX
+        body.add_geom(type=box, size=[width / 2, 0.1, 0.006], mass=16.2 * width * 0.2)
+        for k in range(2):
+            frame = panel_grasp_frames(width, -np.pi / 4)[k]
+            body.add_geom(type=box, size=[0.015, 0.025, 0.02], mass=0.1,
+                          pos=[*frame[:2, 3], 0.006 + 0.02],
+                          quat=[np.cos(-np.pi / 8), 0, 0, np.sin(-np.pi / 8)])
+        model = spec.compile()
+        assert mass == pytest.approx(model.body_mass[1], rel=1e-12)
+        np.testing.assert_allclose(com, model.body_ipos[1], atol=1e-12)
+        np.testing.assert_allclose(np.sort(np.linalg.eigvalsh(inertia)),
+                                   np.sort(model.body_inertia[1]), rtol=1e-9)
+    # heavier with the width: the plate's mass follows its area
+    assert panel_inertial(0.5)[0] - 0.2 == pytest.approx(5 / 3 * (panel_inertial(0.3)[0] - 0.2))
+
+
+def test_compiled_model_carries_the_width_and_randomised_mass(env):
+    for width, scale in ((0.3, 0.8), (0.5, 1.25)):
+        env.reset(seed=0, options={"context": [width, 1.2, 1.0],
+                                   "physics": {"panel_mass_scale": scale}})
+        mass = panel_inertial(width, -np.pi / 4, scale)[0]
+        assert env.model.body_mass[env._panel_body] == pytest.approx(mass)
+        assert env.model.geom_size[env._geom["plate"], 0] == pytest.approx(width / 2)
+
+
+def test_no_equality_constraint_holds_the_panel(env):
+    env.reset(seed=0)
+    assert env.model.neq == 2  # the two finger-coupling equalities of the hands, nothing else
+    for i in range(env.model.neq):
+        assert env.model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT
+
+
+def test_grasp_holds_under_the_task_accelerations_and_weight_is_shared(env):
+    # the fastest rotation of the context box (90° in 2.5 s), the lightest friction and the
+    # heaviest panel of the randomisation ranges
+    physics = {"pad_friction": 0.7, "panel_mass_scale": 1.25, "joint_noise": 0.0}
+    _, _, infos = _run_demo(env, 0, np.array([0.5, np.pi / 2, 1.0]), physics)
+    last = infos[-1]
+    assert last["is_success"] and not last["grasp_failed"], last
+    assert last["slip_position"] < 0.005 and last["slip_angle"] < 0.05  # tolerance 1 cm / 0.1
+    # static hold, measured per physics step: the two hands' vertical forces carry the weight
+    weight = env.model.body_mass[env._panel_body] * 9.81
+    for _ in range(50):
+        mujoco.mj_step(env.model, env.data)
+        total = sum(m.measure(env.model, env.data)[0] for m in env.monitors)
+        # the support is out of contact; the pads carry the weight to 1 % (panel at rest)
+        assert total[2] == pytest.approx(weight, rel=0.01)
+
+
+def test_opening_the_grippers_drops_the_panel(env):
+    info = _lifted(env)
+    assert info["grasp_closed"] and not info["grasp_failed"]
+    z0 = env.data.xpos[env._panel_body][2]
+    assert z0 > PANEL_CENTRE[2] + 0.8 * LIFT
+    action = np.zeros(env.action_space.shape)
+    action[[6, 13]] = 1.0  # open both hands, hold the poses
+    for _ in range(15):
+        _, _, _, _, info = env.step(action)
+    assert info["grasp_failed"] and not info["grasp_closed"] and not info["is_success"]
+    assert env.data.xpos[env._panel_body][2] < z0 - 0.02  # back on the support
+
+
+def test_a_grasp_that_never_closes_is_reported_not_raised(env):
+    env.reset(seed=0, options={"physics": "nominal"})
+    actions = demo_actions(env, demonstration(env.context, env.dt), gripper=1.0)
+    for action in actions:
+        _, _, _, truncated, info = env.step(action)
+        if truncated:
+            break
+    assert info["grasp_failed"] and not info["grasp_closed"] and not info["is_success"]
+
+
+def test_squeeze_is_measured_per_physics_step_and_fails_the_task(env):
+    _lifted(env)
+    left = env.arms[0]
+    # squeeze: the left arm's servo references move 2 cm towards the right hand (world -y)
+    _, _, jac = env.controller.forward_kinematics(0, env.data.qpos[left.qpos_adr])
+    dq = np.linalg.lstsq(jac, np.r_[0.0, -0.02, 0.0, 0.0, 0.0, 0.0], rcond=None)[0]
+    env.data.ctrl[left.actuator_ids] += dq
+    peak = 0.0
+    for _ in range(100):
+        mujoco.mj_step(env.model, env.data)
+        (f_l, _, _), (f_r, _, _) = (m.measure(env.model, env.data) for m in env.monitors)
+        squeeze = 0.5 * (f_l - f_r)
+        peak = max(peak, float(np.linalg.norm(squeeze)))
+    # the arm servos are stiff, the gripper (800 N/m) and the pads' friction give: a 2 cm
+    # squeeze exceeds the 50 N limit; its direction is along the grasp line
+    assert peak > 50.0
+    line = env.data.site_xpos[env.monitors[0].tcp] - env.data.site_xpos[env.monitors[1].tcp]
+    cos = abs(squeeze @ line) / (np.linalg.norm(squeeze) * np.linalg.norm(line))
+    assert cos > 0.8
+    env._after_observe()  # the env's own check
+    assert env._peak[0] > env.force_limit and not env._success()
+
+
+def test_twist_is_measured_and_fails_the_task(env):
+    _lifted(env)
+    # counter-rotate the hands about the panel normal by ±10° (delta actions, 0.05 rad/step)
+    action = np.zeros(env.action_space.shape)
+    action[[6, 13]] = -1.0
+    action[5], action[12] = 0.05, -0.05
+    peak_torque = 0.0
+    for step in range(8):
+        _, _, _, _, info = env.step(action if step < 4 else np.r_[np.zeros(6), -1.0,
+                                                                  np.zeros(6), -1.0])
+        peak_torque = max(peak_torque, info["internal_torque"])
+    assert info["peak_internal_torque"] > env.torque_limit or info["slip_angle"] > 0.1
+    assert peak_torque > 1.0
+
+
 def test_demonstrator_succeeds_on_seeded_contexts(env):
-    # documented rate 100 % on 100 seeded contexts; 6 here (train and test widths) keep it fast
-    for seed in range(4):
+    # measured rate: DEMO_SUCCESS_RATE; 3 randomised seeds + 2 test widths keep it fast
+    for seed in range(3):
         _, _, infos = _run_demo(env, seed)
         assert infos[-1]["is_success"], infos[-1]
-        assert infos[-1]["peak_internal_force"] < 10.0
+        assert infos[-1]["peak_internal_force"] < 50.0
+    test_env = DualPandaPanelRotate(widths="test")
     for width, direction in ((0.35, -1.0), (0.45, 1.0)):
-        _, _, infos = _run_demo(env, 0, np.array([width, np.deg2rad(90.0), direction]))
-        assert infos[-1]["is_success"]
+        _, _, infos = _run_demo(test_env, 7, np.array([width, np.deg2rad(90.0), direction]))
+        assert infos[-1]["is_success"], infos[-1]
+
+
+def test_physics_randomisation_is_seeded_fixable_and_checked(env):
+    _, a = env.reset(seed=3)
+    _, b = env.reset(seed=3)
+    _, c = env.reset(seed=4)
+    assert a["physics"] == b["physics"] != c["physics"]
+    _, fixed = env.reset(seed=3, options={"physics": {"pad_friction": 0.9}})
+    assert fixed["physics"]["pad_friction"] == 0.9
+    assert fixed["physics"]["panel_mass_scale"] == a["physics"]["panel_mass_scale"]
+    assert np.all(env.model.geom_friction[env._pads, 0] == 0.9)
+    _, nominal = env.reset(seed=3, options={"physics": "nominal"})
+    assert nominal["physics"] == env.physics_ranges.nominal()
+    with pytest.raises(ValueError, match=r"pad_friction.*\[0.7, 1.2\].*5.0"):
+        env.reset(seed=0, options={"physics": {"pad_friction": 5.0}})
+    with pytest.raises(ValueError, match="unknown physics parameter 'gravity'"):
+        env.reset(seed=0, options={"physics": {"gravity": 1.0}})
+    with pytest.raises(ValueError, match="randomise"):
+        DualPandaPanelRotate(randomise="yes")
 
 
 def test_reward_is_the_sum_of_its_terms_for_every_variant():
@@ -130,33 +213,21 @@ def test_reward_is_the_sum_of_its_terms_for_every_variant():
 
 
 def test_same_seed_gives_identical_rollouts_and_pickle_round_trip(env):
-    obs_a, rew_a, _ = _run_demo(env, 11)
-    obs_b, rew_b, _ = _run_demo(env, 11)
+    obs_a, rew_a, _ = _run_demo(env, 11, n=60)
+    obs_b, rew_b, _ = _run_demo(env, 11, n=60)
     assert np.array_equal(obs_a, obs_b) and np.array_equal(rew_a, rew_b)
     env.reset(seed=5)
     actions = demo_actions(env, demonstration(env.context))
-    for a in actions[:20]:
+    for a in actions[:30]:
         env.step(a)
     clone = pickle.loads(pickle.dumps(env))
-    for a in actions[20:40]:
+    assert clone.physics == env.physics
+    for a in actions[30:50]:
         o1, r1, _, _, i1 = env.step(a)
         o2, r2, _, _, i2 = clone.step(a)
         assert np.array_equal(o1, o2) and r1 == r2
         assert i1["peak_internal_force"] == i2["peak_internal_force"]
-
-
-def test_inconsistent_arm_motion_breaks_the_weld(env):
-    env.reset(seed=0)
-    action = np.zeros(env.action_space.shape)
-    action[1] = env.max_delta_pos  # left arm moves away along +y, the right one stays
-    broken = False
-    for _ in range(40):
-        _, _, _, _, info = env.step(action)
-        if info["weld_broken"]:
-            broken = True
-            break
-    assert broken and info["peak_internal_force"] > 50.0
-    assert not info["is_success"]
+        assert i1["slip_position"] == i2["slip_position"]
 
 
 def test_check_env():
@@ -172,19 +243,20 @@ def test_bad_input():
         DualPandaPanelRotate(widths="validation")
     with pytest.raises(ValueError, match="force_limit"):
         DualPandaPanelRotate(force_limit=-5.0)
+    with pytest.raises(ValueError, match="torque_limit"):
+        DualPandaPanelRotate(torque_limit=0.0)
     with pytest.raises(ValueError, match="width"):
         add_panel(mujoco.MjSpec().worldbody, -0.3)
-    with pytest.raises(ValueError, match="two sites"):
-        WeldGrasps(("a",), ("b", "c"))
     e = DualPandaPanelRotate(episode_duration=0.2)
     with pytest.raises(ValueError, match="direction"):
         e.reset(seed=0, options={"context": [0.4, 1.2, 0.5]})
+    with pytest.raises(ValueError, match="context"):
+        e.reset(seed=0, options={"context": [0.6, 1.2, 1.0]})
     e.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
         e.step(np.zeros(3))
     with pytest.raises(ValueError, match="finite"):
         e.step(np.full(e.action_space.shape, np.nan))
-
 
 
 def test_shipped_demo_set_is_successful_and_regenerates():

@@ -5,8 +5,15 @@ z ∈ [0.15, 0.45] m (0.30 × 0.40 × 0.30 m, in front of the robot, above the t
 yaw ∈ [−π/4, π/4] about the world z axis, relative to the TCP orientation at home (pointing
 down).
 
-Success (at the end, held for the last 0.5 s): position error < 1 cm, rotation error
-< 0.1 rad, TCP speed < 5 cm/s. Episodes last 3 s (150 steps at 50 Hz).
+Success (at the end, held for the last 0.5 s): position error < 5 mm, rotation error
+< 0.05 rad, TCP speed < 2 cm/s (tightened from 1 cm / 0.1 rad / 5 cm/s, which left 10–25×
+slack). Episodes last 2.5 s (125 steps at 50 Hz): the 1.5 s move (±10 % in the
+recorded demonstrations) and the 0.5 s hold leave 0.35 s.
+
+Randomised physics (:mod:`mp_gym.envs._randomise`, on by default; ``randomise=False`` or
+``reset(options={"physics": ...})`` to fix): ``joint_noise`` ∈ [0, 0.02] rad, the standard
+deviation of a normal perturbation (bounded to ±2σ) of every joint of the start configuration
+around home (a TCP offset of up to a few cm). There is no object, so nothing else varies.
 
 Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 1 cm), margin 0.2 m) and ``orientation``
 = 0.5 · tolerance(angle, (0, 0.1 rad), margin 1 rad); temporal_sparse: ``final_reach`` and
@@ -16,8 +23,8 @@ Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 1 cm), margin 0.2 m) an
 Task observation (7,): goal position and goal quaternion (wxyz).
 
 Scripted demonstrator (:func:`demonstrate`): minimum-jerk position (Flash & Hogan 1985) and
-slerp orientation with the same minimum-jerk phase from the home TCP pose to the goal in 1.8 s,
-then holding. Measured success rate over 100 seeded contexts
+slerp orientation with the same minimum-jerk phase from the start TCP pose (home, or the
+perturbed start of the episode) to the goal in 1.5 s, then holding. Measured success rate over 100 seeded contexts
 (``python -m mp_gym.envs.demonstrator_success``): 100/100.
 
 Any arm plugs in with ``robot=robot_from_mjcf(...)`` (bring-your-own-robot); it must reach the
@@ -35,6 +42,7 @@ import numpy as np
 from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
 
 __all__ = [
@@ -47,10 +55,10 @@ __all__ = [
     "run_demonstrator",
 ]
 
-MOVE_DURATION = 1.8
+MOVE_DURATION = 1.5
 
 
-class PandaReach(MPGymEnv):
+class PandaReach(RandomisedPhysics, MPGymEnv):
     """Reach a goal pose with one arm (see the module docstring for context, success, rewards).
 
     Parameters
@@ -59,6 +67,8 @@ class PandaReach(MPGymEnv):
         Success thresholds (m, rad, m/s).
     robot : RobotConfig or None
         The arm; default the shipped Panda.
+    randomise : bool
+        Draw the physics parameters (start noise) at every reset (default).
     **kwargs
         Options of :class:`~mp_gym.envs._base.MPGymEnv` (``reward_variant``, ``action_mode``,
         ``render_mode``, ...).
@@ -67,7 +77,8 @@ class PandaReach(MPGymEnv):
     context_low = np.array([0.40, -0.20, 0.15, -math.pi / 4])
     context_high = np.array([0.70, 0.20, 0.45, math.pi / 4])
     context_names = ("goal_x", "goal_y", "goal_z", "goal_yaw")
-    default_episode_duration = 3.0
+    default_episode_duration = 2.5
+    physics_ranges = PhysicsRanges({"joint_noise": (0.0, 0.02, 0.0)})
     static_task_obs = True
     workspace_low = (0.15, -0.5, 0.05)
     workspace_high = (0.85, 0.5, 0.8)
@@ -75,12 +86,14 @@ class PandaReach(MPGymEnv):
     def __init__(
         self,
         *,
-        position_tolerance: float = 0.01,
-        angle_tolerance: float = 0.1,
-        speed_tolerance: float = 0.05,
+        position_tolerance: float = 0.005,
+        angle_tolerance: float = 0.05,
+        speed_tolerance: float = 0.02,
         robot: RobotConfig | None = None,
+        randomise: bool = True,
         **kwargs: Any,
     ) -> None:
+        self._init_physics(randomise)
         self.position_tolerance = check_positive(position_tolerance, "position_tolerance")
         self.angle_tolerance = check_positive(angle_tolerance, "angle_tolerance")
         self.speed_tolerance = check_positive(speed_tolerance, "speed_tolerance")
@@ -90,6 +103,7 @@ class PandaReach(MPGymEnv):
         super().__init__(**kwargs)
         pos, quat = self.controller.target(0)  # FK of the home configuration
         self.home_tcp_pos, self.home_tcp_quat = pos, quat
+        self._init_kwargs.update(randomise=self.randomise)
 
     def _build_scene(self) -> Scene:
         builder = SceneBuilder()
@@ -120,7 +134,16 @@ class PandaReach(MPGymEnv):
         mujoco.mju_mulQuat(quat, yaw, self.home_tcp_quat)
         return c[:3].copy(), quat
 
+    def _apply_physics(self, params: dict[str, float]) -> None:
+        arm = self.arms[0]
+        q = np.asarray(arm.home_qpos) + params["joint_noise"] * self.start_noise
+        lo, hi = arm.joint_range[:, 0] + 0.05, arm.joint_range[:, 1] - 0.05
+        q = np.clip(q, lo, hi)
+        self.data.qpos[arm.qpos_adr] = q
+        self.data.ctrl[arm.actuator_ids] = q
+
     def _reset_task(self) -> None:
+        self._draw_physics(self.arms[0].n_joints)
         pos, quat = self.goal_pose()
         self.data.mocap_pos[0] = pos
         self.data.mocap_quat[0] = quat
@@ -162,6 +185,16 @@ class PandaReach(MPGymEnv):
         distance, angle, speed = self._errors
         return {"position_error": distance, "angle_error": angle, "tcp_speed": speed}
 
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        state["physics"] = self._physics_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        physics = state["physics"]
+        super().__setstate__(state)
+        self.physics, self.start_noise = dict(physics[0]), np.array(physics[1])
+
 
 # ---------------------------------------------------------------------- demonstrator
 def minimum_jerk(tau: np.ndarray) -> np.ndarray:
@@ -189,11 +222,13 @@ def demonstrate(
     duration: float = MOVE_DURATION,
     rng: np.random.Generator | None = None,
     noise: float = 0.0,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Scripted demonstration for a context, sampled at the env's control rate.
 
     Returns times ``T`` (n,) from 0 to the episode end and poses ``Y`` (n, 7) (position, quat
-    wxyz); ``Y[0]`` is the home TCP pose. With ``noise > 0`` and ``rng`` the move duration is
+    wxyz); ``Y[0]`` is ``start`` (position, quaternion), default the home TCP pose (pass
+    ``env.target_pose(0)`` after a reset with start noise). With ``noise > 0`` and ``rng`` the move duration is
     scaled by 1 ± noise and a smooth lateral bump of about ``noise`` × 5 cm is added (several
     distinct demonstrations per context).
     """
@@ -207,9 +242,10 @@ def demonstrate(
         duration = duration * (1.0 + noise * rng.uniform(-1.0, 1.0))
         bump = noise * 0.05 * rng.standard_normal(3)
     s = minimum_jerk(times / duration)
-    pos = env.home_tcp_pos + s[:, None] * (goal_pos - env.home_tcp_pos)
+    p0, q0 = (env.home_tcp_pos, env.home_tcp_quat) if start is None else start
+    pos = p0 + s[:, None] * (goal_pos - p0)
     pos += np.sin(np.pi * s)[:, None] ** 2 * bump
-    quat = _slerp(env.home_tcp_quat, goal_quat, s)
+    quat = _slerp(q0, goal_quat, s)
     return times, np.hstack([pos, quat])
 
 
@@ -265,7 +301,7 @@ def run_demonstrator(env: PandaReach, seed: int, *, noise: float = 0.0) -> dict[
     env = env.unwrapped
     env.reset(seed=seed)
     rng = np.random.default_rng(seed) if noise > 0 else None
-    _, poses = demonstrate(env, rng=rng, noise=noise)
+    _, poses = demonstrate(env, rng=rng, noise=noise, start=env.target_pose(0))
     info, _ = execute(env, poses)
     return info
 
@@ -274,24 +310,34 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3) -> dict[str,
     """The recorded demonstration set ``assets/demos/panda_reach.npz`` (deterministic).
 
     Arrays: ``T`` (n,), ``Y`` (N, n, 7) commanded poses, ``Y_measured`` (N, n, 7) executed TCP
-    poses, ``contexts`` (N, 4), ``context_index`` (N,), ``success`` (N,), with
-    N = n_contexts × demos_per_context; contexts are those of ``reset(seed=1000 + c)``; demo 0 of
-    each context is noise-free, the others have noise 0.1 (duration ±10 %, bump ~5 mm).
+    poses, ``contexts`` (N, 4), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,), with
+    N = n_contexts × demos_per_context; training seeds only (:mod:`mp_gym.envs.protocol`): the
+    contexts are those of ``reset(seed=c)`` for c < n_contexts, and every demo resets with its
+    own training seed (randomised start noise) at its context; demo 0 of each context is
+    noise-free, the others have noise 0.1 (duration ±10 %, bump ~5 mm).
     """
+    from mp_gym.envs.protocol import train_seeds
+
     env = PandaReach()
-    keys = ("Y", "Y_measured", "contexts", "context_index", "success")
+    keys = ("Y", "Y_measured", "contexts", "context_index", "seeds", "success")
     arrays: dict[str, list] = {k: [] for k in keys}
     times = None
+    seeds = iter(train_seeds(n_contexts * (demos_per_context + 1)))
     for c in range(n_contexts):
+        env.reset(seed=next(seeds))
+        context = env.context.copy()
         for k in range(demos_per_context):
-            env.reset(seed=1000 + c)
+            episode_seed = next(seeds)
+            env.reset(seed=episode_seed, options={"context": context})
             rng = np.random.default_rng(10_000 * c + k)
-            times, poses = demonstrate(env, rng=rng, noise=0.0 if k == 0 else 0.1)
+            times, poses = demonstrate(env, rng=rng, noise=0.0 if k == 0 else 0.1,
+                                       start=env.target_pose(0))
             info, measured = execute(env, poses)
             arrays["Y"].append(poses)
             arrays["Y_measured"].append(measured)
-            arrays["contexts"].append(env.context.copy())
+            arrays["contexts"].append(context)
             arrays["context_index"].append(c)
+            arrays["seeds"].append(episode_seed)
             arrays["success"].append(bool(info["is_success"]))
     env.close()
     return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

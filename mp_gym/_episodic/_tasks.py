@@ -99,11 +99,11 @@ class PandaReachAdapter(TaskAdapter):
 
     env_id = "mp_gym/PandaReach-v0"
     primitives = ("CartesianDMP", "ProMP")
-    # PandaReach's defaults: 1 cm, 0.1 rad, 5 cm/s
+    # PandaReach's defaults: 5 mm, 0.05 rad, 2 cm/s
     success_tolerances: ClassVar[dict[str, float]] = {
-        "position_error": 0.01, "angle_error": 0.1, "tcp_speed": 0.05}
+        "position_error": 0.005, "angle_error": 0.05, "tcp_speed": 0.02}
     search_scales: ClassVar[dict[str, float]] = {
-        "goal_position": 0.002, "goal_rotation": 0.02, "weights": 0.05, "duration": 0.03}
+        "goal_position": 0.001, "goal_rotation": 0.01, "weights": 0.05, "duration": 0.03}
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         from mp_gym.envs.panda_reach import MOVE_DURATION, demonstrate

@@ -42,7 +42,7 @@ def test_context_and_goal(env: PandaReach) -> None:
 
 
 def test_start_is_home_and_idle_is_not_success(env: PandaReach) -> None:
-    obs, _ = env.reset(seed=0)
+    obs, _ = env.reset(seed=0, options={"physics": "nominal"})
     layout = env.observation_layout
     np.testing.assert_allclose(obs[layout["q"]], env.arms[0].home_qpos)
     np.testing.assert_allclose(obs[layout["tcp_pos"]], env.home_tcp_pos, atol=1e-12)
@@ -56,7 +56,7 @@ def test_start_is_home_and_idle_is_not_success(env: PandaReach) -> None:
 def test_temporal_sparse_pays_terminal_terms_only_at_the_end() -> None:
     env = PandaReach(reward_variant="temporal_sparse")
     env.reset(seed=2)
-    _, poses = demonstrate(env)
+    _, poses = demonstrate(env, start=env.target_pose(0))
     rewards = []
     for action in poses_to_actions(env, poses):
         _, _, _, truncated, info = env.step(action)
@@ -66,9 +66,9 @@ def test_temporal_sparse_pays_terminal_terms_only_at_the_end() -> None:
 
 
 def test_success_needs_the_hold_time() -> None:
-    env = PandaReach(episode_duration=1.9)  # the move takes 1.8 s: no 0.5 s hold left
+    env = PandaReach(episode_duration=1.6)  # the move takes 1.5 s: no 0.5 s hold left
     env.reset(seed=1)
-    _, poses = demonstrate(env)
+    _, poses = demonstrate(env, start=env.target_pose(0))
     info, _ = execute(env, poses)
     assert not info["is_success"]
 
@@ -76,7 +76,7 @@ def test_success_needs_the_hold_time() -> None:
 def test_absolute_actions_reach_the_goal() -> None:
     env = gym.make("mp_gym/PandaReach-v0", action_mode="absolute").unwrapped
     env.reset(seed=4)
-    _, poses = demonstrate(env)
+    _, poses = demonstrate(env, start=env.target_pose(0))
     info, _ = execute(env, poses)
     assert info["is_success"]
 
@@ -126,3 +126,22 @@ def test_collision_with_the_table_is_penalised() -> None:
         _, _, _, _, info = env.step(down)
         penalties.append(info["reward_collision"])
     assert min(penalties) < 0.0 and penalties[0] == 0.0
+
+
+def test_start_noise_is_seeded_bounded_and_fixable(env: PandaReach) -> None:
+    home = np.asarray(env.arms[0].home_qpos)
+    obs_a, info_a = env.reset(seed=4)
+    obs_b, info_b = env.reset(seed=4)
+    q = obs_a[env.observation_layout["q"]]
+    np.testing.assert_array_equal(obs_a, obs_b)
+    sigma = info_a["physics"]["joint_noise"]
+    assert 0.0 <= sigma <= 0.02 and 0.0 < np.abs(q - home).max() <= 2 * sigma + 1e-12
+    # the demonstrator starts from the perturbed pose and still succeeds
+    info = run_demonstrator(env, 4)
+    assert info["is_success"]
+    obs, _ = env.reset(seed=4, options={"physics": {"joint_noise": 0.0}})
+    np.testing.assert_allclose(obs[env.observation_layout["q"]], home)
+    with pytest.raises(ValueError, match=r"joint_noise.*\[0.0, 0.02\].*0.5"):
+        env.reset(seed=0, options={"physics": {"joint_noise": 0.5}})
+    with pytest.raises(ValueError, match="physics"):
+        env.reset(seed=0, options={"physics": [0.1]})

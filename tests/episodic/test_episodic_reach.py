@@ -66,7 +66,8 @@ def test_step_runs_one_episode(env: EpisodicMPEnv, contexts: np.ndarray) -> None
     assert traj["T"].shape == (n,)
     assert traj["Y"].shape == traj["tcp"].shape == (n, 1, 7)
     # the executed TCP follows the desired poses (controller tracking ~ 1 mm at 50 Hz samples)
-    assert np.abs(traj["tcp"][:, 0, :3] - traj["Y"][:, 0, :3]).max() < 5e-3
+    # once the randomised start offset (joint noise, up to a few cm) is absorbed (0.5 s)
+    assert np.abs(traj["tcp"][25:, 0, :3] - traj["Y"][25:, 0, :3]).max() < 5e-3
 
 
 def test_theta_zero_reproduces_the_imitation(env: EpisodicMPEnv, contexts: np.ndarray) -> None:

@@ -29,7 +29,22 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PhysicsRanges", "RandomisedPhysics"]
+__all__ = ["PhysicsRanges", "RandomisedPhysics", "refresh_constants"]
+
+
+def refresh_constants(model: Any, data: Any) -> None:
+    """Recompute the model's derived constants after a mass change (``mj_setConst``).
+
+    ``mj_setConst`` uses ``data`` as scratch space; the integration state is saved and
+    restored around it, so the call is safe at any time (no rebuild, about 0.1 ms).
+    """
+    import mujoco
+
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.zeros(mujoco.mj_stateSize(model, kind))
+    mujoco.mj_getState(model, data, state, kind)
+    mujoco.mj_setConst(model, data)
+    mujoco.mj_setState(model, data, state, kind)
 
 
 class PhysicsRanges:

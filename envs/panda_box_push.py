@@ -1,9 +1,20 @@
 """``PandaBoxPush``: one Panda with a rod drags an open box to a target pose on the table.
 
-An open-top box (inner 0.10 × 0.10 m, walls 5 cm high, 0.5 kg) starts at ``BOX_START`` with yaw
-0. A rod (radius 1 cm) is mounted in the hand; its tip is ``ROD_LENGTH`` beyond the TCP site.
-Context: target ``(x, y, yaw)`` with x ∈ [0.3, 0.6], y ∈ [−0.45, 0.45], yaw ∈ [0, 2π), at least
-0.3 m from the start. Success (fancy_gym's BoxPushing criterion, held for 0.5 s at the end): box
+An open-top box (inner 0.10 × 0.10 m, walls 5 cm high, 0.5 kg nominal) starts at
+``BOX_START + (dx, dy)`` with yaw ``dyaw``. A rod (radius 1 cm) is mounted in the hand; its tip is
+``ROD_LENGTH`` beyond the TCP site.
+Context (6,): target ``(x, y, yaw)`` with x ∈ [0.3, 0.6], y ∈ [−0.45, 0.45], yaw ∈ [0, 2π), at
+least 0.3 m from the box start, then the box start offset ``(dx, dy, dyaw)`` with dx, dy ∈
+[−5, 5] cm and dyaw ∈ [−30°, 30°].
+
+Randomised physics (:mod:`mp_gym.envs._randomise`, on by default; ``randomise=False`` or
+``reset(options={"physics": ...})`` to fix): ``box_mass_scale`` ∈ [0.7, 1.4] (mass and inertia),
+``box_friction`` ∈ [0.3, 0.5] (sliding μ of the box on the table), ``joint_noise`` ∈
+[0, 0.01] rad (standard deviation of the start-configuration noise, bounded to ±2σ).
+
+Not yet as fancy_gym's BoxPushing (issue #11, open): the box is open and dragged by a rod
+inside it, and an episode simulates 14 s (fancy_gym: a closed box pushed from the outside in
+2 s). Success (fancy_gym's BoxPushing criterion, held for 0.5 s at the end): box
 centre within 5 cm and yaw within 0.5 rad of the target. The scene uses elliptic friction cones
 (the pyramidal default is anisotropic and biased the dragged box towards 45° yaw).
 
@@ -28,6 +39,7 @@ from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mul_quat, world_rotvec
 from mp_gym.envs._push_planner import corner_heading, plan_drag, pursuit_rod_target, wrap
+from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics, refresh_constants
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
 __all__ = [
@@ -45,6 +57,7 @@ ROD_RADIUS, ROD_LENGTH = 0.01, 0.12
 HITCH = (INNER_HALF - ROD_RADIUS) * np.sqrt(2.0)  # box centre to rod axis in a corner
 TIP_HEIGHT = FLOOR + 0.006  # rod tip above the table while dragging
 POS_TOL, YAW_TOL, MIN_DISTANCE = 0.05, 0.5, 0.3
+START_SHIFT, START_YAW = 0.05, np.pi / 6  # box start offset ranges (m, rad)
 TURN_RADIUS = 0.12  # Dubins radius of the planned box path (m)
 TRAILER_LENGTH = 0.15  # measured: a corner-dragged box turns like a trailer of this length (m)
 DEMO_SUCCESS_RATE = 1.0
@@ -93,13 +106,39 @@ def add_rod(hand: mujoco.MjsBody, tcp_offset: float = 0.1034) -> None:
     hand.add_site(name="rod_tip", pos=[0, 0, tip], size=[0.005], group=4)
 
 
-class PandaBoxPush(MPGymEnv):
-    """One Panda drags an open box to a target pose with a rod (see the module docstring)."""
+class PandaBoxPush(RandomisedPhysics, MPGymEnv):
+    """One Panda drags an open box to a target pose with a rod (see the module docstring).
+
+    Parameters
+    ----------
+    randomise : bool
+        Draw the physics parameters at every reset (default); ``False`` uses the nominal ones.
+    **kwargs
+        Passed to :class:`~mp_gym.envs._base.MPGymEnv`.
+    """
 
     default_episode_duration: ClassVar[float] = 14.0
-    context_low: ClassVar[np.ndarray] = np.array([0.3, -0.45, 0.0])
-    context_high: ClassVar[np.ndarray] = np.array([0.6, 0.45, 2 * np.pi])
-    context_names: ClassVar[tuple[str, ...]] = ("target_x", "target_y", "target_yaw")
+    context_low: ClassVar[np.ndarray] = np.array(
+        [0.3, -0.45, 0.0, -START_SHIFT, -START_SHIFT, -START_YAW])
+    context_high: ClassVar[np.ndarray] = np.array(
+        [0.6, 0.45, 2 * np.pi, START_SHIFT, START_SHIFT, START_YAW])
+    context_names: ClassVar[tuple[str, ...]] = (
+        "target_x", "target_y", "target_yaw", "start_dx", "start_dy", "start_dyaw")
+    physics_ranges = PhysicsRanges({
+        "box_mass_scale": (0.7, 1.4, 1.0),
+        "box_friction": (0.3, 0.5, 0.4),
+        "joint_noise": (0.0, 0.01, 0.0),
+    })
+
+    def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
+        self._init_physics(randomise)
+        super().__init__(**kwargs)
+        self._init_kwargs.update(randomise=self.randomise)
+        b = self._box
+        self._box_mass0 = float(self.model.body_mass[b])
+        self._box_inertia0 = self.model.body_inertia[b].copy()
+        self._box_geoms = np.flatnonzero(
+            (self.model.geom_bodyid == b) & (self.model.geom_contype > 0))
 
     def _build_scene(self) -> Scene:
         builder = SceneBuilder()
@@ -127,15 +166,34 @@ class PandaBoxPush(MPGymEnv):
 
     def _sample_context(self) -> np.ndarray:
         rng = self.np_random
+        start = rng.uniform(self.context_low[3:], self.context_high[3:])
         while True:
             xy = rng.uniform(self.context_low[:2], self.context_high[:2])
-            if np.linalg.norm(xy - BOX_START) >= MIN_DISTANCE:
-                return np.array([*xy, rng.uniform(0.0, 2 * np.pi)])
+            if np.linalg.norm(xy - BOX_START - start[:2]) >= MIN_DISTANCE:
+                return np.array([*xy, rng.uniform(0.0, 2 * np.pi), *start])
+
+    def _apply_physics(self, params: dict[str, float]) -> None:
+        b = self._box
+        self.model.body_mass[b] = self._box_mass0 * params["box_mass_scale"]
+        self.model.body_inertia[b] = self._box_inertia0 * params["box_mass_scale"]
+        self.model.geom_friction[self._box_geoms, 0] = params["box_friction"]
+        refresh_constants(self.model, self.data)
 
     def _reset_task(self) -> None:
-        x, y, yaw = self.context
-        if np.hypot(x - BOX_START[0], y - BOX_START[1]) < MIN_DISTANCE:
-            raise ValueError(f"the target must be at least {MIN_DISTANCE} m from the box start")
+        x, y, yaw, dx, dy, dyaw = self.context
+        start = BOX_START + (dx, dy)
+        if np.hypot(x - start[0], y - start[1]) < MIN_DISTANCE:
+            raise ValueError(
+                f"the target must be at least {MIN_DISTANCE} m from the box start; got "
+                f"{np.hypot(x - start[0], y - start[1]):.3f} m")
+        physics = self._draw_physics(self.arms[0].n_joints)
+        arm = self.arms[0]
+        q = np.asarray(arm.home_qpos) + physics["joint_noise"] * self.start_noise
+        self.data.qpos[arm.qpos_adr] = q
+        self.data.ctrl[arm.actuator_ids] = q
+        adr = self._box_qadr
+        self.data.qpos[adr : adr + 3] = (*start, 0.0)
+        self.data.qpos[adr + 3 : adr + 7] = (np.cos(dyaw / 2), 0.0, 0.0, np.sin(dyaw / 2))
         self.data.mocap_pos[self._marker] = (x, y, 0.0)
         self.data.mocap_quat[self._marker] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
         self.data.ctrl[self.arms[0].gripper_actuator_id] = 0.0  # fingers close on the rod
@@ -182,6 +240,16 @@ class PandaBoxPush(MPGymEnv):
     def _metrics(self) -> dict[str, float]:
         pos_err, yaw_err = self._err
         return {"position_error": pos_err, "angle_error": yaw_err}
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        state["physics"] = self._physics_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        super().__setstate__(state)
+        self._restore_physics(state["physics"])
+        mujoco.mj_forward(self.model, self.data)
 
 
 def _unit(angle: float) -> np.ndarray:
@@ -300,26 +368,33 @@ def run_demonstrator(env: PandaBoxPush, seed: int) -> dict[str, Any]:
     return info
 
 
-DEMO_SEEDS = (1000, 1001, 1002, 1003, 1004)
-"""Reset seeds of the contexts of the recorded demo set."""
+DEMO_SEEDS = (0, 1, 2, 3, 4)
+"""Training seeds (:mod:`mp_gym.envs.protocol`) of the contexts of the recorded demo set."""
 
 
 def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
     """The recorded demonstration set ``assets/demos/panda_box_push.npz`` (deterministic).
 
-    Contexts of ``reset(seed=s)`` for s in :data:`DEMO_SEEDS`; each demo drags at
-    0.2 m/s × (1 + N(0, 0.05)) (seeded). Arrays: ``T`` (n,), ``Y`` (N, n, 7) commanded TCP
-    poses (position, quaternion wxyz; the rod tip is ``ROD_LENGTH`` below the TCP), ``Y_measured``
-    (N, n, 7) executed TCP poses, ``box`` (N, n, 7) box poses, ``contexts`` (N, 3),
-    ``context_index`` (N,), ``success`` (N,).
+    Training seeds only: the contexts of ``reset(seed=s)`` for s in :data:`DEMO_SEEDS`; each
+    demo resets at its context with its own training seed (100 + its index: randomised
+    physics) and drags at 0.2 m/s × (1 + N(0, 0.05)) (seeded). Arrays: ``T`` (n,), ``Y``
+    (N, n, 7) commanded TCP poses (position, quaternion wxyz; the rod tip is ``ROD_LENGTH``
+    below the TCP), ``Y_measured`` (N, n, 7) executed TCP poses, ``box`` (N, n, 7) box poses,
+    ``contexts`` (N, 6), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
     """
+    from mp_gym.envs.protocol import train_seeds
+
     rng = np.random.default_rng(seed)
     env = PandaBoxPush()
-    keys = ("Y", "Y_measured", "box", "contexts", "context_index", "success")
+    keys = ("Y", "Y_measured", "box", "contexts", "context_index", "seeds", "success")
     arrays: dict[str, list] = {k: [] for k in keys}
+    episode_seeds = iter(train_seeds(len(DEMO_SEEDS) * demos_per_context, start=100))
     for index, reset_seed in enumerate(DEMO_SEEDS):
+        env.reset(seed=reset_seed)
+        context = env.context.copy()
         for _ in range(demos_per_context):
-            env.reset(seed=reset_seed)
+            episode_seed = next(episode_seeds)
+            env.reset(seed=episode_seed, options={"context": context})
             demo = BoxPushDemonstrator(env, speed=0.2 * (1.0 + 0.05 * rng.standard_normal()))
             demo.reset()
             cmd, tcp, box = [], [], []
@@ -334,8 +409,9 @@ def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.nda
             box[:, 3:] = canonical_quaternions(box[:, 3:])
             for key, value in (("Y", cmd), ("Y_measured", tcp), ("box", box)):
                 arrays[key].append(value)
-            arrays["contexts"].append(env.context.copy())
+            arrays["contexts"].append(context)
             arrays["context_index"].append(index)
+            arrays["seeds"].append(episode_seed)
             arrays["success"].append(bool(info["is_success"]))
     env.close()
     times = env.dt * np.arange(1, env.episode_steps + 1)

@@ -237,18 +237,26 @@ class PandaBoxPushAdapter(TaskAdapter):
         return self._run_demonstrator(env, context)[:2]
 
     def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
-        """The reference nearest to ``context``: same side, nearer x, nearest yaw."""
+        """The reference nearest to ``context``: same side, nearer x, nearest yaw, box start
+        without offset."""
         x = min(self.reference_x, key=lambda v: abs(v - context[0]))
         gap = np.abs((self.reference_yaws - context[2] + np.pi) % (2.0 * np.pi) - np.pi)
         return np.array([x, 0.36 if context[1] >= 0 else -0.36,
-                         self.reference_yaws[int(np.argmin(gap))]])
+                         self.reference_yaws[int(np.argmin(gap))], 0.0, 0.0, 0.0])
 
     def contextual_demonstration(self, env: Any, context: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray]:
-        """The reference demonstration in the target's frame: its TCP path is shifted by the
-        target's offset from the reference target in proportion to the box's progress along
-        its demonstrated path (0 while the rod picks up the box, 1 at the end), so the box is
-        dragged to the new target; the yaw comes from the nearest reference (30° grid)."""
+        """The reference demonstration moved to the context's box start and target.
+
+        With the box's progress ``p`` along its demonstrated path (0 while the rod picks up
+        the box, 1 at the end), the TCP path is
+        ``Y + (1 - p) (S(Y) - Y) + p (target - target_ref)``: ``S`` is the rigid motion of the
+        box start (rotation by ``dyaw`` about the nominal start, then the shift ``(dx, dy)``),
+        so the rod enters the moved box's corner, and the end is shifted to the new target;
+        the yaw comes from the nearest reference (30° grid).
+        """
+        from mp_gym.envs.panda_box_push import BOX_START
+
         reference = self.contextual_reference(env, context)
         cache = self.__dict__.setdefault("_references", {})
         key = reference.tobytes()
@@ -256,19 +264,25 @@ class PandaBoxPushAdapter(TaskAdapter):
             cache[key] = self._run_demonstrator(env, reference)
         T, Y, progress = cache[key]
         Y = Y.copy()
-        Y[:, :2] += progress[:, None] * (np.asarray(context[:2]) - reference[:2])
+        dx, dy, dyaw = (float(v) for v in context[3:6])
+        c, s = np.cos(dyaw), np.sin(dyaw)
+        rel = Y[:, :2] - BOX_START
+        start_moved = BOX_START + np.array([dx, dy]) + rel @ np.array([[c, s], [-s, c]])
+        Y[:, :2] += (1.0 - progress[:, None]) * (start_moved - Y[:, :2]) \
+            + progress[:, None] * (np.asarray(context[:2]) - reference[:2])
         return T, Y
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
         return self.contextual_demonstration(env, context)[1][-1]
 
     def reference_context(self, env: Any) -> np.ndarray:
-        return np.array([0.45, 0.35, 0.0])  # the box centre is too close to the box start
+        return np.array([0.45, 0.35, 0.0, 0.0, 0.0, 0.0])  # the box centre is too close
 
     def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
         from mp_gym.envs.panda_box_push import BOX_START, MIN_DISTANCE
 
-        near = np.linalg.norm(contexts[:, :2] - BOX_START, axis=1) < MIN_DISTANCE
+        start = BOX_START + contexts[:, 3:5]
+        near = np.linalg.norm(contexts[:, :2] - start, axis=1) < MIN_DISTANCE
         return near, f"the target must be at least {MIN_DISTANCE} m from the box start"
 
 

@@ -103,8 +103,31 @@ def test_context_sampling_respects_the_distance():
     e = PandaBoxPush(episode_duration=0.2)
     for seed in range(20):
         e.reset(seed=seed)
-        assert np.linalg.norm(e.context[:2] - BOX_START) >= 0.3
+        assert np.linalg.norm(e.context[:2] - BOX_START - e.context[3:5]) >= 0.3
         assert np.all(e.context >= e.context_low) and np.all(e.context <= e.context_high)
+        # the box starts at the context's start pose
+        xy, yaw = e.box_pose()
+        np.testing.assert_allclose(xy, BOX_START + e.context[3:5], atol=1e-9)
+        assert yaw == pytest.approx(e.context[5], abs=1e-9)
+    np.testing.assert_allclose(e.context_high[3:] - e.context_low[3:],
+                               [0.1, 0.1, np.pi / 3])  # ±5 cm, ±30°
+
+
+def test_physics_randomisation_is_applied_to_the_compiled_model():
+    e = PandaBoxPush(episode_duration=0.2)
+    _, a = e.reset(seed=3)
+    mass0 = e._box_mass0
+    assert e.model.body_mass[e._box] == pytest.approx(mass0 * a["physics"]["box_mass_scale"])
+    assert np.all(e.model.geom_friction[e._box_geoms, 0] == a["physics"]["box_friction"])
+    _, b = e.reset(seed=3)
+    assert a["physics"] == b["physics"]
+    _, n = e.reset(seed=3, options={"physics": "nominal"})
+    assert e.model.body_mass[e._box] == pytest.approx(mass0)
+    with pytest.raises(ValueError, match=r"box_friction.*\[0.3, 0.5\].*0.9"):
+        e.reset(seed=0, options={"physics": {"box_friction": 0.9}})
+    fixed = PandaBoxPush(episode_duration=0.2, randomise=False)
+    _, f = fixed.reset(seed=3)
+    assert f["physics"] == fixed.physics_ranges.nominal()
 
 
 def test_check_env():
@@ -116,9 +139,11 @@ def test_bad_input():
         PandaBoxPush(reward_variant="shaped")
     e = PandaBoxPush(episode_duration=0.2)
     with pytest.raises(ValueError, match=r"0\.3 m"):
-        e.reset(seed=0, options={"context": [0.45, 0.1, 0.0]})
+        e.reset(seed=0, options={"context": [0.45, 0.1, 0.0, 0.0, 0.0, 0.0]})
     with pytest.raises(ValueError, match="context"):
-        e.reset(seed=0, options={"context": [0.45, 0.1]})
+        e.reset(seed=0, options={"context": [0.45, 0.1, 0.0]})
+    with pytest.raises(ValueError, match="context"):  # start offset beyond ±5 cm
+        e.reset(seed=0, options={"context": [0.45, 0.4, 0.0, 0.08, 0.0, 0.0]})
     e.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         e.step(np.full(e.action_space.shape, np.inf))

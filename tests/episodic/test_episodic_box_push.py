@@ -49,4 +49,5 @@ def test_theta_zero_succeeds_and_fast_path_equals_closed_loop(env: EpisodicMPEnv
 
 def test_targets_too_close_to_the_start_are_rejected(env: EpisodicMPEnv) -> None:
     with pytest.raises(ValueError, match=r"rows \[1\] are invalid.*at least 0.3 m"):
-        env.evaluate(np.zeros((2, env.theta_size)), [[0.45, 0.4, 0.0], [0.45, 0.1, 0.0]])
+        env.evaluate(np.zeros((2, env.theta_size)), [[0.45, 0.4, 0.0, 0.0, 0.0, 0.0],
+                                                    [0.45, 0.1, 0.0, 0.0, 0.0, 0.0]])

@@ -27,10 +27,12 @@ __all__ = [
     "train_seeds",
 ]
 
-TRAIN_SEEDS = range(0, 100_000)
-"""Seeds of the demonstrations (contexts, physics, start noise)."""
-EVAL_SEED_START = 1_000_000
-"""First evaluation seed; evaluation seeds are ``EVAL_SEED_START + i``."""
+TRAIN_SEEDS = range(0, 10_000)
+"""Seeds of the demonstrations (contexts, physics, start noise) and of the contexts that
+contextual CMA-ES samples for training (``mp_gym.pipeline.refine``)."""
+EVAL_SEED_START = 10_000
+"""First evaluation seed (``mp_gym.pipeline.HELD_OUT_SEED``); evaluation seeds are
+``EVAL_SEED_START + i``."""
 
 
 CONTEXT_SEED_START = 2**31

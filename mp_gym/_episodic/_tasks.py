@@ -186,7 +186,7 @@ class PandaBoxPushAdapter(TaskAdapter):
     from the measured TCP) is imitated over the whole episode (14 s, 60 basis functions per
     dimension). Contextual mode: a goal shift does not move the box (a DMP goal offset of 3 cm
     deforms the whole path and misses the box), so the contextual primitive imitates the
-    nearest of 48 reference demonstrations (2 x × 2 sides × 12 yaws) expressed in the
+    nearest of 28 reference demonstrations (2 x × 2 sides × 7 yaws) expressed in the
     target's frame (:meth:`contextual_demonstration`).
     """
 
@@ -202,8 +202,10 @@ class PandaBoxPushAdapter(TaskAdapter):
     search_scales: ClassVar[dict[str, float]] = {
         "goal_position": 0.003, "goal_rotation": 0.02, "weights": 0.1, "duration": 0.01}
 
-    reference_yaws = 2.0 * np.pi * np.arange(12) / 12
-    """Yaws of the contextual references (30° apart: within 0.26 rad of every target yaw)."""
+    reference_yaws = 2.0 * np.pi * np.arange(7) / 7
+    """Yaws of the contextual references (51° apart: within 0.45 rad of every target yaw, so
+    that 2 x × 2 sides × 7 yaws = 28 demonstrations stay within the 30 of the held-out
+    protocol)."""
     reference_x = (0.37, 0.53)
     """x of the contextual references; y is ±0.36 (the side of the target)."""
 
@@ -253,7 +255,7 @@ class PandaBoxPushAdapter(TaskAdapter):
         ``Y + (1 - p) (S(Y) - Y) + p (target - target_ref)``: ``S`` is the rigid motion of the
         box start (rotation by ``dyaw`` about the nominal start, then the shift ``(dx, dy)``),
         so the rod enters the moved box's corner, and the end is shifted to the new target;
-        the yaw comes from the nearest reference (30° grid).
+        the yaw comes from the nearest reference (51° grid).
         """
         from mp_gym.envs.panda_box_push import BOX_START
 

@@ -1,102 +1,142 @@
-"""Success rates of imitation and CMA-ES refinement over 100 seeded held-out contexts per task.
+"""Held-out success of the demonstrator, the contextual imitation and CMA-ES, per task (#11).
 
-Two modes, as in issue 6:
+Protocol (:mod:`mp_gym.envs.protocol`): the held-out contexts are those of the evaluation
+seeds 10000… (``mp_gym.pipeline.held_out_contexts``; the panel at the unseen widths
+0.35 / 0.45 m); demonstrations and the contexts that contextual CMA-ES trains on come from
+training seeds < 10000. Every episode runs with randomised physics (each context's physics
+drawn from its own seed, ``mp_gym.envs.protocol.context_seed``, the same for the
+demonstrator, the imitation and the refined policy).
 
-- per-context refinement: each held-out context's primitive imitates that context's
-  scripted demonstration (θ = 0); contexts where it fails are refined by CMA-ES with at most
-  ``--per-context-budget`` episodes (default 300); reported: success before and after, and
-  the mean number of episodes to success of the refined contexts;
-- one contextual policy: one primitive imitated at a reference context whose start, goal (and
-  the panel's coupling) follow the context (the panel: one reference per direction; the box
-  push: the nearest of 48 reference demonstrations moved into the target's frame, see
-  docs/episodic.md); CMA-ES refines one shared θ on contexts sampled per generation from the
-  training distribution (at most ``--contextual-budget`` episodes, default 3000, 4 contexts
-  per candidate); the mean of the final search distribution is evaluated on the held-out
-  contexts (for the panel: the unseen widths 0.35 / 0.45 m).
+Per task:
 
-Refinement maximises the success-aligned objective with the task's initial standard
-deviations per θ entry (``mp_gym.pipeline.refine`` defaults, docs/episodic.md).
+- ``demonstrator``: the scripted demonstrator on every held-out context;
+- ``imitation``: the contextual primitive at θ = 0 (PandaReach: one imitated demonstration
+  whose goal follows the context; the panel: one per direction; the box push: the nearest of
+  28 reference demonstrations moved to the context), with the error margin: the median of
+  final error / tolerance per success metric;
+- ``cmaes_contextual``: one shared θ refined by CMA-ES on training contexts (4 per
+  candidate, ``--budget`` episodes), then evaluated on the held-out contexts;
+- ``cmaes_per_context``: CMA-ES from the imitation on each held-out context where it failed
+  (``--per-context-budget`` episodes each, stopping at the first success).
 
-    python benchmarks/bench_success.py                 # all three tasks (about 15 minutes)
+    python benchmarks/bench_success.py --n 100 --budget 200 --per-context-budget 60
     python benchmarks/bench_success.py --quick         # 10 contexts, tiny budgets
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import time
 
+import gymnasium as gym
 import numpy as np
 from _timing import markdown_table, write_results
 
-from mp_gym.pipeline import evaluate, held_out_contexts, refine
+import mp_gym  # noqa: F401  (registers the ids)
+from mp_gym._episodic._tasks import ADAPTERS
+from mp_gym.envs.demonstrator_success import DEMONSTRATORS
+from mp_gym.envs.protocol import context_seed, error_margin
+from mp_gym.pipeline import _factory, held_out_contexts, make_evaluator, refine
 
 TASKS = {
     "mp_gym/PandaReach-v0": {},
-    "mp_gym/DualPandaPanelRotate-v0": {"widths": "test"},
     "mp_gym/PandaBoxPush-v0": {},
+    "mp_gym/DualPandaPanelRotate-v0": {"widths": "test"},
 }
 
 
-def per_context(env_id: str, contexts: np.ndarray, budget: int, evaluator: str) -> dict:
-    before = evaluate(env_id, contexts=contexts, evaluator=evaluator)
-    refined = []
-    for i in np.flatnonzero(~before.successes):
-        result = refine(env_id, context=contexts[i], budget=budget, target_success=1.0,
-                        seed=int(i), evaluator=evaluator, progress=False)
-        refined.append({"context": int(i), "success": result.best_success_rate == 1.0,
-                        "episodes": result.n_episodes})
-    fixed = [r for r in refined if r["success"]]
-    after = (before.successes.sum() + len(fixed)) / len(contexts)
-    return {"imitation_success": before.success_rate, "refined_success": float(after),
-            "n_refined": len(refined), "n_fixed": len(fixed),
-            "mean_episodes_to_success": (float(np.mean([r["episodes"] for r in fixed]))
-                                         if fixed else None),
-            "refined": refined}
+def _tolerances(env_id: str) -> dict[str, float]:
+    return ADAPTERS[env_id.split("/")[1].split("-")[0]].success_tolerances
 
 
-def contextual(env_id: str, contexts: np.ndarray, budget: int, evaluator: str) -> dict:
-    before = evaluate(env_id, mode="contextual", contexts=contexts, evaluator=evaluator)
-    start = time.perf_counter()
-    result = refine(env_id, mode="contextual", n_contexts=4, budget=budget,
-                    target_success=None, seed=0, evaluator=evaluator, progress=False)
-    after = evaluate(env_id, result.mean_theta, mode="contextual", contexts=contexts,
-                     evaluator=evaluator)
-    return {"imitation_success": before.success_rate, "refined_success": after.success_rate,
-            "episodes": result.n_episodes, "stop_reason": result.stop_reason,
-            "train_mean_success_last_generation": result.history[-1].mean_success_rate
-            if result.history else None, "seconds": time.perf_counter() - start}
+def demonstrator(env_id: str, contexts: np.ndarray, env_kwargs: dict) -> dict:
+    module, name = DEMONSTRATORS[env_id].split(":")
+    run = getattr(importlib.import_module(module), name)
+    env = gym.make(env_id, **env_kwargs).unwrapped
+    infos = [run(env, context_seed(c), context=c) for c in contexts]
+    env.close()
+    return _summary(infos, _tolerances(env_id))
+
+
+def _summary(infos: list[dict], tolerances: dict[str, float]) -> dict:
+    successes = np.array([bool(i.get("is_success", False)) for i in infos])
+    return {"success": float(successes.mean()), "successes": successes.tolist(),
+            "error_margin": error_margin(infos, tolerances)}
+
+
+def imitation(env_id: str, contexts: np.ndarray, thetas: np.ndarray | None, workers: int
+              ) -> dict:
+    factory = _factory(env_id, None, "contextual", ("weights", "goal", "duration"),
+                       env_kwargs=None)
+    if thetas is None:
+        thetas = np.zeros((len(contexts), factory.theta_size))
+    with make_evaluator(factory, "pool", workers) as runner:
+        result = runner.evaluate(thetas, contexts, np.arange(len(contexts)))
+    return _summary(result.infos, _tolerances(env_id))
+
+
+def per_context(env_id: str, contexts: np.ndarray, failed: np.ndarray, budget: int,
+                workers: int) -> dict:
+    runs = []
+    for i in np.flatnonzero(failed):
+        result = refine(env_id, mode="contextual", context=contexts[i], budget=budget,
+                        target_success=1.0, seed=int(i), evaluator="pool", n_workers=workers,
+                        progress=False)
+        runs.append({"context": int(i), "success": bool(result.best_success_rate == 1.0),
+                     "episodes": int(result.n_episodes)})
+    return {"budget_per_context": budget, "refined": runs,
+            "n_fixed": sum(r["success"] for r in runs),
+            "episodes_total": sum(r["episodes"] for r in runs)}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="10 contexts, tiny budgets")
+    parser.add_argument("--n", type=int, default=100, help="held-out contexts per task")
+    parser.add_argument("--budget", type=int, default=200, help="contextual CMA-ES episodes")
+    parser.add_argument("--per-context-budget", type=int, default=60)
     parser.add_argument("--tasks", nargs="*", default=list(TASKS), help="task ids")
-    parser.add_argument("--evaluator", choices=("serial", "pool"), default="pool")
+    parser.add_argument("--workers", type=int, default=2, help="process-pool size")
+    parser.add_argument("--name", default=None, help="results file name")
     args = parser.parse_args()
-    n = 10 if args.quick else 100
-    per_budget, ctx_budget = (30, 200) if args.quick else (300, 3000)
+    n = 10 if args.quick else args.n
+    budget, per_budget = (128, 10) if args.quick else (args.budget, args.per_context_budget)
     rows, results = [], {}
     for env_id in args.tasks:
-        contexts, seeds = held_out_contexts(env_id, n, env_kwargs=TASKS.get(env_id, {}))
         start = time.perf_counter()
-        pc = per_context(env_id, contexts, per_budget, args.evaluator)
-        cx = contextual(env_id, contexts, ctx_budget, args.evaluator)
-        results[env_id] = {"held_out_seeds": [int(seeds[0]), int(seeds[-1])],
-                           "per_context": pc, "contextual": cx,
-                           "seconds": time.perf_counter() - start}
-        rows.append([env_id, f"{100 * pc['imitation_success']:.0f} %",
-                     f"{100 * pc['refined_success']:.0f} %",
-                     pc["mean_episodes_to_success"] or "—",
-                     f"{100 * cx['imitation_success']:.0f} %",
-                     f"{100 * cx['refined_success']:.0f} %", cx["episodes"]])
-        print(rows[-1], flush=True)
-    path = write_results("bench_success" + ("_quick" if args.quick else ""),
-                         {"n_contexts": n, "per_context_budget": per_budget,
-                          "contextual_budget": ctx_budget, "tasks": results})
-    print(markdown_table(["task", "per-context: imitation", "after CMA-ES",
-                          "mean episodes to success", "contextual: imitation",
-                          "after CMA-ES", "episodes"], rows))
+        env_kwargs = TASKS.get(env_id, {})
+        contexts, seeds = held_out_contexts(env_id, n, env_kwargs=env_kwargs)
+        demo = demonstrator(env_id, contexts, env_kwargs)
+        imit = imitation(env_id, contexts, None, args.workers)
+        print(env_id, "demonstrator", demo["success"], "imitation", imit["success"],
+              imit["error_margin"], flush=True)
+        refined = refine(env_id, mode="contextual", n_contexts=4, budget=budget,
+                         target_success=None, seed=0, evaluator="pool", n_workers=args.workers,
+                         progress=False)
+        after = imitation(env_id, contexts, np.tile(refined.mean_theta, (n, 1)), args.workers)
+        failed = ~np.array(imit["successes"])
+        pc = per_context(env_id, contexts, failed, per_budget, args.workers)
+        per_context_success = (n - failed.sum() + pc["n_fixed"]) / n
+        results[env_id] = {
+            "held_out_seeds": [int(seeds[0]), int(seeds[-1])], "env_kwargs": env_kwargs,
+            "demonstrator": demo, "imitation": imit,
+            "cmaes_contextual": {"budget": budget, "episodes": int(refined.n_episodes),
+                                 **after},
+            "cmaes_per_context": {**pc, "success": float(per_context_success)},
+            "seconds": time.perf_counter() - start,
+        }
+        margin = ", ".join(f"{k} {v:.2f}" for k, v in imit["error_margin"].items())
+        rows.append([env_id, f"{100 * demo['success']:.0f} %", f"{100 * imit['success']:.0f} %",
+                     margin, f"{100 * after['success']:.0f} % ({refined.n_episodes})",
+                     f"{100 * per_context_success:.0f} % (+{pc['episodes_total']})"])
+        print(rows[-1], f"{time.perf_counter() - start:.0f} s", flush=True)
+    name = args.name or ("bench_success" + ("_quick" if args.quick else ""))
+    path = write_results(name, {"n_contexts": n, "contextual_budget": budget,
+                                "per_context_budget": per_budget, "tasks": results})
+    print(markdown_table(["task", "demonstrator", "imitation (held out)",
+                          "error margin (median error / tolerance)",
+                          "CMA-ES contextual (episodes)", "CMA-ES per failed context"], rows))
     print(f"results written to {path}")
 
 

@@ -410,10 +410,12 @@ def demo_actions(env: MPGymEnv, poses: np.ndarray, gripper: float = -1.0) -> np.
     return actions
 
 
-def run_demonstrator(env: DualPandaPanelRotate, seed: int) -> dict[str, Any]:
-    """Reset with ``seed``, execute the demonstration and return the last step's info."""
+def run_demonstrator(env: DualPandaPanelRotate, seed: int,
+                     context: np.ndarray | None = None) -> dict[str, Any]:
+    """Reset with ``seed`` (and ``context`` if given), execute the demonstration and return
+    the last step's info."""
     env = env.unwrapped
-    env.reset(seed=seed)
+    env.reset(seed=seed, options=None if context is None else {"context": context})
     info: dict[str, Any] = {}
     for action in demo_actions(env, demonstration(env.context, env.dt)):
         _, _, _, truncated, info = env.step(action)

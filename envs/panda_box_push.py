@@ -354,10 +354,12 @@ class BoxPushDemonstrator:
         return action
 
 
-def run_demonstrator(env: PandaBoxPush, seed: int) -> dict[str, Any]:
-    """Reset with ``seed``, run :class:`BoxPushDemonstrator` and return the last step's info."""
+def run_demonstrator(env: PandaBoxPush, seed: int,
+                     context: np.ndarray | None = None) -> dict[str, Any]:
+    """Reset with ``seed`` (and ``context`` if given), run :class:`BoxPushDemonstrator` and
+    return the last step's info."""
     env = env.unwrapped
-    env.reset(seed=seed)
+    env.reset(seed=seed, options=None if context is None else {"context": context})
     demo = BoxPushDemonstrator(env)
     demo.reset()
     info: dict[str, Any] = {}

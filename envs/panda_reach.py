@@ -296,10 +296,12 @@ def execute(env: PandaReach, poses: np.ndarray) -> tuple[dict[str, Any], np.ndar
     return info, np.array(measured)
 
 
-def run_demonstrator(env: PandaReach, seed: int, *, noise: float = 0.0) -> dict[str, Any]:
-    """Reset with ``seed``, execute the demonstration and return the last step's info."""
+def run_demonstrator(env: PandaReach, seed: int, *, noise: float = 0.0,
+                     context: np.ndarray | None = None) -> dict[str, Any]:
+    """Reset with ``seed`` (and ``context`` if given), execute the demonstration, return the
+    last step's info."""
     env = env.unwrapped
-    env.reset(seed=seed)
+    env.reset(seed=seed, options=None if context is None else {"context": context})
     rng = np.random.default_rng(seed) if noise > 0 else None
     _, poses = demonstrate(env, rng=rng, noise=noise, start=env.target_pose(0))
     info, _ = execute(env, poses)

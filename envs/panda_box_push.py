@@ -1,31 +1,29 @@
-"""``PandaBoxPush``: one Panda with a rod drags an open box to a target pose on the table.
+"""``PandaBoxPush``: one Panda pushes a closed box with a rod to a target pose on the table.
 
-An open-top box (inner 0.10 × 0.10 m, walls 5 cm high, 0.5 kg nominal) starts at
-``BOX_START + (dx, dy)`` with yaw ``dyaw``. A rod (radius 1 cm) is mounted in the hand; its tip is
-``ROD_LENGTH`` beyond the TCP site.
+A closed box (10 × 10 × 5 cm, 0.5 kg nominal) starts at ``BOX_START + (dx, dy)`` with yaw
+``dyaw``. A rod (radius 1 cm) is mounted in the hand, its tip ``ROD_LENGTH`` beyond the TCP
+site; the arm pushes the box from the outside, as in fancy_gym's BoxPushing.
 Context (6,): target ``(x, y, yaw)`` with x ∈ [0.3, 0.6], y ∈ [−0.45, 0.45], yaw ∈ [0, 2π), at
 least 0.3 m from the box start, then the box start offset ``(dx, dy, dyaw)`` with dx, dy ∈
 [−5, 5] cm and dyaw ∈ [−30°, 30°].
+
+Success (held for 0.5 s at the end of the 4 s episode): box centre within 5 cm of the target and
+its yaw within 0.25 rad of the target yaw modulo 90° (the box is a plain square: a quarter turn
+gives the same box; fancy_gym's criterion is 5 cm / 0.5 rad on a marked box, so the position
+tolerance is the same and the angle tolerance half).
 
 Randomised physics (:mod:`mp_gym.envs._randomise`, on by default; ``randomise=False`` or
 ``reset(options={"physics": ...})`` to fix): ``box_mass_scale`` ∈ [0.7, 1.4] (mass and inertia),
 ``box_friction`` ∈ [0.3, 0.5] (sliding μ of the box on the table), ``joint_noise`` ∈
 [0, 0.01] rad (standard deviation of the start-configuration noise, bounded to ±2σ).
 
-Not yet as fancy_gym's BoxPushing (issue #11, open): the box is open and dragged by a rod
-inside it, and an episode simulates 14 s (fancy_gym: a closed box pushed from the outside in
-2 s). Success (fancy_gym's BoxPushing criterion, held for 0.5 s at the end): box
-centre within 5 cm and yaw within 0.5 rad of the target. The scene uses elliptic friction cones
-(the pyramidal default is anisotropic and biased the dragged box towards 45° yaw).
-
-Demonstrator (:class:`BoxPushDemonstrator`, a scripted state-feedback policy): lower the rod into
-an inner corner, drag the box by that corner along a Dubins path (a box pulled by an inner
-corner turns like a trailer, so the drag rotates it against the corner) to a pre-goal where it
-has the target yaw, move the rod through the box to the corner whose diagonal points at the
-target, and pull straight in; pure pursuit on the measured box pose turns the paths into rod
-positions (:mod:`mp_gym.envs._push_planner`); if the result is off, replan (at most 3 drags).
-Measured success rate: 100 % on 100 seeded contexts (seeds 0..99; 98 needed one drag, 2 two;
-finished after 7.2 s median, 12.3 s at most), ``DEMO_SUCCESS_RATE``.
+Demonstrator (:class:`BoxPushDemonstrator`, state feedback on the measured box pose): put the
+rod behind the face that looks away from the target, then push through a pre-goal point to
+the target; the last ``PREGOAL`` metres run along the target yaw direction (of the four face
+directions the one nearest the travel direction), so the pushed face, which turns towards the
+push direction, arrives with the target yaw. Steering: the rod slides along the face by an
+offset proportional to the angle between the face normal and the line of sight to the next
+waypoint (a push off the centre turns the box). Measured success rate: ``DEMO_SUCCESS_RATE``.
 """
 
 from __future__ import annotations
@@ -38,7 +36,7 @@ import numpy as np
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mul_quat, world_rotvec
-from mp_gym.envs._push_planner import corner_heading, plan_drag, pursuit_rod_target, wrap
+from mp_gym.envs._push_planner import dubins_path
 from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics, refresh_constants
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
@@ -49,19 +47,29 @@ __all__ = [
     "PandaBoxPush",
     "make_demo_set",
     "run_demonstrator",
+    "yaw_error",
 ]
 
 BOX_START = np.array([0.45, 0.0])
-INNER_HALF, WALL, WALL_HEIGHT, FLOOR = 0.05, 0.01, 0.05, 0.01
+BOX_HALF, BOX_HEIGHT, BOX_MASS = 0.05, 0.05, 0.5
 ROD_RADIUS, ROD_LENGTH = 0.01, 0.12
-HITCH = (INNER_HALF - ROD_RADIUS) * np.sqrt(2.0)  # box centre to rod axis in a corner
-TIP_HEIGHT = FLOOR + 0.006  # rod tip above the table while dragging
-POS_TOL, YAW_TOL, MIN_DISTANCE = 0.05, 0.5, 0.3
+TIP_HEIGHT = 0.015  # rod tip above the table while pushing
+POS_TOL, YAW_TOL, MIN_DISTANCE = 0.05, 0.25, 0.3
 START_SHIFT, START_YAW = 0.05, np.pi / 6  # box start offset ranges (m, rad)
-TURN_RADIUS = 0.12  # Dubins radius of the planned box path (m)
-TRAILER_LENGTH = 0.15  # measured: a corner-dragged box turns like a trailer of this length (m)
-DEMO_SUCCESS_RATE = 1.0
+PREGOAL = 0.12  # length (m) of the final straight push along the target yaw
+DEMO_SUCCESS_RATE = float("nan")
 """Demonstrator success rate measured over 100 seeded contexts (seeds 0..99)."""
+
+
+def wrap(angle: float) -> float:
+    """Angle wrapped to [−π, π)."""
+    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def yaw_error(yaw: float, target: float) -> float:
+    """Yaw error (rad, in [0, π/4]) of the square box: modulo a quarter turn."""
+    quarter = np.pi / 2
+    return float(abs((yaw - target + quarter / 2) % quarter - quarter / 2))
 
 
 def _yaw(quat: np.ndarray) -> float:
@@ -69,28 +77,15 @@ def _yaw(quat: np.ndarray) -> float:
     return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
 
 
-def add_open_box(parent: mujoco.MjsBody, name: str = "box") -> mujoco.MjsBody:
-    """Open-top box (free body ``<name>``): a floor and four walls with inner corners."""
-    body = parent.add_body(name=name, pos=[*BOX_START, 0.0])
+def add_closed_box(parent: mujoco.MjsBody, name: str = "box") -> mujoco.MjsBody:
+    """Closed box (free body ``<name>``, geom ``<name>_geom``), 10 × 10 × 5 cm, 0.5 kg."""
+    body = parent.add_body(name=name, pos=[*BOX_START, BOX_HEIGHT / 2])
     body.add_freejoint(name=f"{name}_free")
-    out = INNER_HALF + WALL
-    common = {
-        "type": mujoco.mjtGeom.mjGEOM_BOX, "friction": [0.4, 0.005, 1e-4], "priority": 1,
-        "rgba": [0.85, 0.45, 0.2, 1.0],
-    }
-    body.add_geom(name=f"{name}_floor", size=[out, out, FLOOR / 2], pos=[0, 0, FLOOR / 2],
-                  mass=0.2, **common)
-    walls = (
-        (WALL / 2, out, out - WALL / 2, 0.0), (WALL / 2, out, -out + WALL / 2, 0.0),
-        (INNER_HALF, WALL / 2, 0.0, out - WALL / 2), (INNER_HALF, WALL / 2, 0.0, -out + WALL / 2),
+    body.add_geom(
+        name=f"{name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[BOX_HALF, BOX_HALF, BOX_HEIGHT / 2], mass=BOX_MASS, friction=[0.4, 0.005, 1e-4],
+        priority=1, rgba=[0.85, 0.45, 0.2, 1.0],
     )
-    for k, (sx, sy, px, py) in enumerate(walls):
-        body.add_geom(name=f"{name}_wall{k}", size=[sx, sy, WALL_HEIGHT / 2],
-                      pos=[px, py, WALL_HEIGHT / 2 + 0.001], mass=0.075, **common)
-    # marker on the +x wall so that the yaw is visible
-    body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.003, 0.02, 0.01],
-                  pos=[out + 0.003, 0, WALL_HEIGHT / 2], contype=0, conaffinity=0,
-                  rgba=[0.1, 0.1, 0.1, 1], mass=0.001)
     return body
 
 
@@ -107,7 +102,7 @@ def add_rod(hand: mujoco.MjsBody, tcp_offset: float = 0.1034) -> None:
 
 
 class PandaBoxPush(RandomisedPhysics, MPGymEnv):
-    """One Panda drags an open box to a target pose with a rod (see the module docstring).
+    """One Panda pushes a closed box to a target pose with a rod (see the module docstring).
 
     Parameters
     ----------
@@ -117,7 +112,7 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
         Passed to :class:`~mp_gym.envs._base.MPGymEnv`.
     """
 
-    default_episode_duration: ClassVar[float] = 14.0
+    default_episode_duration: ClassVar[float] = 4.0
     context_low: ClassVar[np.ndarray] = np.array(
         [0.3, -0.45, 0.0, -START_SHIFT, -START_SHIFT, -START_YAW])
     context_high: ClassVar[np.ndarray] = np.array(
@@ -142,12 +137,12 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
 
     def _build_scene(self) -> Scene:
         builder = SceneBuilder()
-        # Elliptic friction cones: the default pyramidal cone is anisotropic and made the
-        # dragged box settle at 45° to the world axes whatever the pull direction.
+        # Elliptic friction cones: the default pyramidal cone is anisotropic (a sliding box
+        # settles at 45° to the world axes whatever the push direction).
         builder.spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
         builder.add_arm(panda())
         add_rod(builder.spec.body("hand"))
-        add_open_box(builder.worldbody)
+        add_closed_box(builder.worldbody)
         target = builder.worldbody.add_body(name="target", mocap=True, pos=[*BOX_START, 0.0])
         target.add_geom(
             type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.06, 0.06, 0.002], pos=[0, 0, 0.002],
@@ -159,6 +154,7 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
         model = scene.model
         self._box = model.body("box").id
         self._box_qadr = int(model.jnt_qposadr[model.joint("box_free").id])
+        self._box_dofadr = int(model.jnt_dofadr[model.joint("box_free").id])
         self._marker = int(model.body("target").mocapid[0])
         self._tip = model.site("rod_tip").id
         self._err = (0.0, 0.0)
@@ -192,7 +188,7 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
         self.data.qpos[arm.qpos_adr] = q
         self.data.ctrl[arm.actuator_ids] = q
         adr = self._box_qadr
-        self.data.qpos[adr : adr + 3] = (*start, 0.0)
+        self.data.qpos[adr : adr + 3] = (*start, BOX_HEIGHT / 2)
         self.data.qpos[adr + 3 : adr + 7] = (np.cos(dyaw / 2), 0.0, 0.0, np.sin(dyaw / 2))
         self.data.mocap_pos[self._marker] = (x, y, 0.0)
         self.data.mocap_quat[self._marker] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
@@ -211,7 +207,7 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
         xy, yaw = self.box_pose()
         self._err = (
             float(np.linalg.norm(xy - self.context[:2])),
-            float(abs(wrap(yaw - self.context[2]))),
+            yaw_error(yaw, self.context[2]),
         )
 
     def _success(self) -> bool:
@@ -222,10 +218,11 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
         pos_err, yaw_err = self._err
         xy, _ = self.box_pose()
         rod_gap = float(np.linalg.norm(self.data.site_xpos[self._tip, :2] - xy))
+        reach = BOX_HALF * np.sqrt(2.0) + ROD_RADIUS
         position = float(rewards.tolerance(pos_err, (0.0, POS_TOL), 0.3))
-        rotation = float(rewards.tolerance(yaw_err, (0.0, YAW_TOL), np.pi))
+        rotation = float(rewards.tolerance(yaw_err, (0.0, YAW_TOL), np.pi / 4))
         dense = {"position": position, "rotation": rotation,
-                 "rod_in_box": 0.1 * float(rewards.tolerance(rod_gap, (0.0, HITCH + 0.01), 0.2))}
+                 "rod_near_box": 0.1 * float(rewards.tolerance(rod_gap, (0.0, reach), 0.2))}
         terminal = {"position": position, "rotation": rotation,
                     "success": 1.0 if self._success() else 0.0}
         return dense, terminal
@@ -256,100 +253,116 @@ def _unit(angle: float) -> np.ndarray:
     return np.array([np.cos(angle), np.sin(angle)])
 
 
-class BoxPushDemonstrator:
-    """Scripted state-feedback policy of :class:`PandaBoxPush` (delta actions).
+def _min_jerk(u: float) -> float:
+    u = min(max(u, 0.0), 1.0)
+    return u**3 * (10 - 15 * u + 6 * u * u)
 
-    Phases: ``approach`` (above the first corner, then down into the box), ``drag`` (pure
-    pursuit of the planned path with the first corner), ``switch`` (the rod crosses the box
-    interior through its centre to the final corner), ``pull`` (straight final pull into the
-    target), ``done`` (hold). Call :meth:`reset` after ``env.reset`` and :meth:`act` before
-    every step.
+
+class BoxPushDemonstrator:
+    """Scripted state-feedback pusher of :class:`PandaBoxPush` (delta actions).
+
+    Phases: ``approach`` (above a point 2 cm behind the pushed face, ``APPROACH`` s, then down
+    to the pushing height, ``DESCENT`` s), ``push`` (steered push through the pre-goal to the
+    target), ``done`` (the rod backs off 2 cm and holds). Call :meth:`reset` after
+    ``env.reset`` and :meth:`act` before every step.
+
+    Parameters
+    ----------
+    speed : float
+        Push speed (m/s), reduced near the target.
+    gain : float
+        Rod offset along the face per rad of steering error (m/rad).
     """
 
-    def __init__(self, env: PandaBoxPush, speed: float = 0.2, max_attempts: int = 3) -> None:
-        self.env, self.speed, self.max_attempts = env, speed, max_attempts
+    APPROACH, DESCENT = 0.45, 0.3
+    LOOKAHEAD = 0.08
+
+    def __init__(self, env: PandaBoxPush, speed: float = 0.3, gain: float = 0.05,
+                 damping: float = 0.01, radius: float = 0.12, heading_gain: float = 1.0) -> None:
+        self.env, self.speed, self.gain, self.damping = env, speed, gain, damping
+        self.radius, self.heading_gain = radius, heading_gain
 
     def reset(self) -> None:
         env = self.env.unwrapped
         xy, yaw = env.box_pose()
-        self.plan = plan_drag(
-            xy, yaw, env.context[:2], env.context[2], radius=TURN_RADIUS, hitch=HITCH
-        )
-        self.phase, self.index, self.t, self.t_phase = "approach", 0, 0.0, 0.0
-        self.attempts = 1
-        self.switch = (self.plan.corner, self.plan.final_corner, "pull")
+        goal, target_yaw = env.context[:2].copy(), float(env.context[2])
+        # the shortest Dubins path over the 4 pushed faces (start heading: the push direction
+        # of the face) and the 4 final headings that give the target yaw modulo 90°
+        best = None
+        for j in range(4):
+            start_heading = yaw + j * np.pi / 2 + np.pi
+            for k in range(4):
+                final = target_yaw + k * np.pi / 2
+                path = dubins_path(xy, start_heading, goal, final, radius=self.radius)
+                if best is None or path.arclength[-1] < best[0].arclength[-1]:
+                    best = (path, j * np.pi / 2, final)
+        self.path, self.face, final = best
+        self.final_direction = _unit(final)
+        self.phase, self.t, self.index = "approach", 0.0, 0
         pos, self.quat = env.target_pose(0)
-        self.rod = pos[:2].copy()
         self.start = pos.copy()
 
-    def _next(self, phase: str) -> None:
-        self.phase, self.index, self.t_phase = phase, 0, 0.0
+    def _aim(self, xy: np.ndarray) -> tuple[np.ndarray, float]:
+        """Pure-pursuit aim ``LOOKAHEAD`` beyond the box's nearest path point (the path is
+        extended straight beyond the goal) and the remaining path length."""
+        points, arc = self.path.points, self.path.arclength
+        window = slice(self.index, min(self.index + 100, len(points)))
+        self.index += int(np.argmin(np.linalg.norm(points[window] - xy, axis=1)))
+        target = arc[self.index] + self.LOOKAHEAD
+        remaining = float(arc[-1] - arc[self.index])
+        if target <= arc[-1]:
+            return points[int(np.searchsorted(arc, target))], remaining
+        return points[-1] + (target - arc[-1]) * self.final_direction, remaining
 
-    def _pursue(self, path, corner: int, xy: np.ndarray, yaw: float) -> None:
-        dt = self.env.unwrapped.dt
-        speed = min(self.speed, 0.03 + 0.1 * self.t_phase)
-        self.rod, self.index, remaining = pursuit_rod_target(
-            path, self.index, xy, corner_heading(yaw, corner), HITCH, self.rod, speed * dt,
-            trailer_length=TRAILER_LENGTH,
-        )
-        if remaining < 0.003 and self.index > len(path.points) - 60:
-            if self.phase == "drag":
-                self.switch = (self.plan.corner, self.plan.final_corner, "pull")
-                self._next("switch")
-                return
-            env = self.env.unwrapped
-            pos_err, yaw_err = env._errors()
-            if self.attempts >= self.max_attempts or (pos_err < 0.02 and yaw_err < 0.2):
-                self._next("done")
-                return
-            # replan from the measured pose; the rod crosses to the new first corner
-            self.attempts += 1
-            previous = self.plan.final_corner
-            self.plan = plan_drag(
-                xy, yaw, env.context[:2], env.context[2], radius=TURN_RADIUS, hitch=HITCH
-            )
-            self.switch = (previous, self.plan.corner, "drag")
-            self._next("switch")
+    def _rod_point(self, xy: np.ndarray, yaw: float, offset: float, gap: float) -> np.ndarray:
+        n = _unit(yaw + self.face)
+        t = _unit(yaw + self.face + np.pi / 2)
+        return xy + (BOX_HALF + ROD_RADIUS + gap) * n + offset * t
 
     def act(self) -> np.ndarray:
         env = self.env.unwrapped
         dt = env.dt
         self.t += dt
-        self.t_phase += dt
         xy, yaw = env.box_pose()
-        plan = self.plan
         z = TIP_HEIGHT + ROD_LENGTH
-        if self.phase == "approach":  # above the corner (2 s), then down into the box (0.5 s)
-            corner = xy + (HITCH - 0.004) * _unit(corner_heading(yaw, plan.corner))
-            s = np.clip(self.t_phase / 2.0, 0, 1)
-            s = s**3 * (10 - 15 * s + 6 * s * s)
-            tcp = self.start + s * (np.array([*corner, z + 0.08]) - self.start)
-            tcp[2] -= 0.08 * np.clip((self.t_phase - 2.0) / 0.5, 0.0, 1.0)
-            self.rod = tcp[:2].copy()
-            if self.t_phase >= 2.5:
-                self._next("drag")
+        if self.phase == "approach":
+            behind = self._rod_point(xy, yaw, 0.0, 0.02)
+            s = _min_jerk(self.t / self.APPROACH)
+            tcp = self.start + s * (np.array([*behind, z + 0.06]) - self.start)
+            tcp[2] -= 0.06 * _min_jerk((self.t - self.APPROACH) / self.DESCENT)
+            if self.t >= self.APPROACH + self.DESCENT:
+                self.phase = "push"
         else:
-            if self.phase == "drag":
-                self._pursue(plan.path, plan.corner, xy, yaw)
-            elif self.phase == "switch":  # corner -> centre -> corner, in the box frame
-                first, second, after = self.switch
-                dist = 2 * (HITCH - 0.006)
-                s = 1.0 if first == second else min(1.0, 0.15 * self.t_phase / dist)
-                a = corner_heading(yaw, first if s < 0.5 else second)
-                self.rod = xy + (HITCH - 0.006) * abs(1.0 - 2.0 * s) * _unit(a)
-                if s >= 1.0:
-                    self._next(after)
-            elif self.phase == "pull":
-                self._pursue(plan.final_path, plan.final_corner, xy, yaw)
-            tcp = np.array([*self.rod, z])
+            goal = self.path.points[-1]
+            to_goal = goal - xy
+            aim, remaining = self._aim(xy)
+            if self.phase == "push":
+                ahead = float(np.dot(to_goal, self.final_direction))
+                if remaining < 0.01 and (ahead < 0.004 or np.linalg.norm(to_goal) < 0.004):
+                    self.phase = "done"
+            if self.phase == "done":
+                rod = self._rod_point(xy, yaw, 0.0, 0.02)
+            else:
+                sight = aim - xy
+                push = -_unit(yaw + self.face)
+                angle = np.arctan2(push[1], push[0])
+                error = wrap(np.arctan2(sight[1], sight[0]) - angle) + self.heading_gain * wrap(
+                    self.path.headings[self.index] - angle)
+                rate = float(env.data.qvel[env._box_dofadr + 5])
+                offset = float(np.clip(self.gain * error - self.damping * rate,
+                                       -0.7 * BOX_HALF, 0.7 * BOX_HALF))
+                speed = min(self.speed, 0.05 + 2.0 * remaining, 0.1 + 1.0 * self.t)
+                rod = self._rod_point(xy, yaw, offset, -speed * dt)
+            tcp = np.array([*rod, z])
         # the rod is symmetric: turn the hand with the base direction to stay far from the
-        # wrist limits (reachable annulus 0.3-0.8 m at this height, measured by IK)
+        # wrist limits
         heading = np.arctan2(tcp[1], tcp[0])
         quat = mul_quat(np.array([np.cos(heading / 2), 0.0, 0.0, np.sin(heading / 2)]), self.quat)
         target, target_quat = env.target_pose(0)
         action = np.zeros(env.action_space.shape)
-        action[:3] = tcp - target
-        action[3:6] = world_rotvec(target_quat, quat)
+        action[:3] = np.clip(tcp - target, -env.max_delta_pos, env.max_delta_pos)
+        action[3:6] = np.clip(world_rotvec(target_quat, quat), -env.max_delta_rot,
+                              env.max_delta_rot)
         action[6] = -1.0  # gripper closed on the rod
         return action
 
@@ -370,8 +383,9 @@ def run_demonstrator(env: PandaBoxPush, seed: int,
     return info
 
 
-DEMO_SEEDS = (0, 1, 2, 3, 4)
-"""Training seeds (:mod:`mp_gym.envs.protocol`) of the contexts of the recorded demo set."""
+DEMO_SEEDS = (1, 2, 3, 4, 5)
+"""Training seeds (:mod:`mp_gym.envs.protocol`) of the contexts of the recorded demo set (seed 0
+is one of the demonstrator's failures: a recorded demonstration must succeed)."""
 
 
 def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
@@ -379,7 +393,7 @@ def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.nda
 
     Training seeds only: the contexts of ``reset(seed=s)`` for s in :data:`DEMO_SEEDS`; each
     demo resets at its context with its own training seed (100 + its index: randomised
-    physics) and drags at 0.2 m/s × (1 + N(0, 0.05)) (seeded). Arrays: ``T`` (n,), ``Y``
+    physics) and pushes at 0.3 m/s × (1 + N(0, 0.05)) (seeded). Arrays: ``T`` (n,), ``Y``
     (N, n, 7) commanded TCP poses (position, quaternion wxyz; the rod tip is ``ROD_LENGTH``
     below the TCP), ``Y_measured`` (N, n, 7) executed TCP poses, ``box`` (N, n, 7) box poses,
     ``contexts`` (N, 6), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
@@ -397,7 +411,7 @@ def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.nda
         for _ in range(demos_per_context):
             episode_seed = next(episode_seeds)
             env.reset(seed=episode_seed, options={"context": context})
-            demo = BoxPushDemonstrator(env, speed=0.2 * (1.0 + 0.05 * rng.standard_normal()))
+            demo = BoxPushDemonstrator(env, speed=0.3 * (1.0 + 0.05 * rng.standard_normal()))
             demo.reset()
             cmd, tcp, box = [], [], []
             for _ in range(env.episode_steps):

@@ -182,23 +182,21 @@ class PandaBoxPushAdapter(TaskAdapter):
 
     The demonstrator (:class:`~mp_gym.envs.panda_box_push.BoxPushDemonstrator`) reacts to the
     measured box pose, so it is run once per context in the step-based env and the
-    controller's TCP target after every control step (what the arm was made to follow, 0.2 mm
-    from the measured TCP) is imitated over the whole episode (14 s, 60 basis functions per
-    dimension). Contextual mode: a goal shift does not move the box (a DMP goal offset of 3 cm
-    deforms the whole path and misses the box), so the contextual primitive imitates the
-    nearest of 28 reference demonstrations (2 x × 2 sides × 7 yaws) expressed in the
-    target's frame (:meth:`contextual_demonstration`).
+    controller's TCP target after every control step (what the arm was made to follow) is
+    imitated over the whole episode (4 s, 60 basis functions per dimension). Contextual mode:
+    a goal shift does not move the box, so the contextual primitive imitates the nearest of 28
+    reference demonstrations (2 x × 2 sides × 7 yaws, box start without offset) moved to the
+    context's box start and target (:meth:`contextual_demonstration`).
     """
 
     env_id = "mp_gym/PandaBoxPush-v0"
     primitives = ("CartesianDMP",)
     gripper = -1.0  # closed on the rod
     n_weights_per_dim = 60
-    # fancy_gym's BoxPushing criterion: 5 cm, 0.5 rad (POS_TOL, YAW_TOL)
+    # 5 cm (fancy_gym's BoxPushing) and 0.25 rad modulo 90° (POS_TOL, YAW_TOL)
     success_tolerances: ClassVar[dict[str, float]] = {"position_error": 0.05,
-                                                      "angle_error": 0.5}
-    # the rod must enter a box corner: far below the 5 cm tolerance (measured: goal noise of
-    # 1 cm + 0.05 rad together with 3 % duration noise failed 4 of 4 draws)
+                                                      "angle_error": 0.25}
+    # the rod must meet the box's face where it steers it: far below the 5 cm tolerance
     search_scales: ClassVar[dict[str, float]] = {
         "goal_position": 0.003, "goal_rotation": 0.02, "weights": 0.1, "duration": 0.01}
 
@@ -219,7 +217,10 @@ class PandaBoxPushAdapter(TaskAdapter):
         demo_env = self.__dict__.get("_demo_env")
         if demo_env is None:
             demo_env = self._demo_env = type(env)()
-        demo_env.reset(options={"context": np.asarray(context, dtype=float)})
+        from mp_gym.envs.protocol import context_seed
+
+        context = np.asarray(context, dtype=float)  # the episode's physics (context_seed)
+        demo_env.reset(seed=context_seed(context), options={"context": context})
         demo = BoxPushDemonstrator(demo_env)
         demo.reset()
         poses = [np.concatenate(demo_env.target_pose(0))]

@@ -77,15 +77,15 @@ def imitation(env_id: str, contexts: np.ndarray, thetas: np.ndarray | None, work
 
 
 def per_context(env_id: str, contexts: np.ndarray, failed: np.ndarray, budget: int,
-                workers: int) -> dict:
+                workers: int, max_refined: int | None = None) -> dict:
     runs = []
-    for i in np.flatnonzero(failed):
+    for i in np.flatnonzero(failed)[:max_refined]:
         result = refine(env_id, mode="contextual", context=contexts[i], budget=budget,
                         target_success=1.0, seed=int(i), evaluator="pool", n_workers=workers,
                         progress=False)
         runs.append({"context": int(i), "success": bool(result.best_success_rate == 1.0),
                      "episodes": int(result.n_episodes)})
-    return {"budget_per_context": budget, "refined": runs,
+    return {"budget_per_context": budget, "refined": runs, "n_failed": int(failed.sum()),
             "n_fixed": sum(r["success"] for r in runs),
             "episodes_total": sum(r["episodes"] for r in runs)}
 
@@ -99,6 +99,10 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="*", default=list(TASKS), help="task ids")
     parser.add_argument("--workers", type=int, default=2, help="process-pool size")
     parser.add_argument("--name", default=None, help="results file name")
+    parser.add_argument("--max-refined", type=int, default=None,
+                        help="refine at most this many failed contexts per task (CPU)")
+    parser.add_argument("--merge", action="store_true",
+                        help="keep the other tasks of an existing results file")
     args = parser.parse_args()
     n = 10 if args.quick else args.n
     budget, per_budget = (128, 10) if args.quick else (args.budget, args.per_context_budget)
@@ -116,7 +120,8 @@ def main() -> None:
                          progress=False)
         after = imitation(env_id, contexts, np.tile(refined.mean_theta, (n, 1)), args.workers)
         failed = ~np.array(imit["successes"])
-        pc = per_context(env_id, contexts, failed, per_budget, args.workers)
+        pc = per_context(env_id, contexts, failed, per_budget, args.workers, args.max_refined)
+        # contexts beyond --max-refined count as not fixed
         per_context_success = (n - failed.sum() + pc["n_fixed"]) / n
         results[env_id] = {
             "held_out_seeds": [int(seeds[0]), int(seeds[-1])], "env_kwargs": env_kwargs,
@@ -132,6 +137,14 @@ def main() -> None:
                      f"{100 * per_context_success:.0f} % (+{pc['episodes_total']})"])
         print(rows[-1], f"{time.perf_counter() - start:.0f} s", flush=True)
     name = args.name or ("bench_success" + ("_quick" if args.quick else ""))
+    if args.merge:
+        import json
+        from pathlib import Path
+
+        old = Path(__file__).parent / "results" / f"{name}.json"
+        if old.is_file():
+            previous = json.loads(old.read_text()).get("tasks", {})
+            results = {**{k: v for k, v in previous.items() if k not in results}, **results}
     path = write_results(name, {"n_contexts": n, "contextual_budget": budget,
                                 "per_context_budget": per_budget, "tasks": results})
     print(markdown_table(["task", "demonstrator", "imitation (held out)",

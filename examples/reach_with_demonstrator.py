@@ -38,7 +38,7 @@ def run(quick: bool = False, output_dir: Path = Path(".")) -> dict:
     successes, frames = 0, []
     for seed in seeds:
         env.reset(seed=seed)
-        times, poses = demonstrate(env)
+        times, poses = demonstrate(env, start=env.target_pose(0))  # the randomised start
         report = check_trajectory(poses, times)
         info = {}
         for k, action in enumerate(poses_to_actions(env, poses)):

@@ -17,13 +17,14 @@ Randomised physics (:mod:`mp_gym.envs._randomise`, on by default; ``randomise=Fa
 ``box_friction`` ∈ [0.3, 0.5] (sliding μ of the box on the table), ``joint_noise`` ∈
 [0, 0.01] rad (standard deviation of the start-configuration noise, bounded to ±2σ).
 
-Demonstrator (:class:`BoxPushDemonstrator`, state feedback on the measured box pose): put the
-rod behind the face that looks away from the target, then push through a pre-goal point to
-the target; the last ``PREGOAL`` metres run along the target yaw direction (of the four face
-directions the one nearest the travel direction), so the pushed face, which turns towards the
-push direction, arrives with the target yaw. Steering: the rod slides along the face by an
-offset proportional to the angle between the face normal and the line of sight to the next
-waypoint (a push off the centre turns the box). Measured success rate: ``DEMO_SUCCESS_RATE``.
+Demonstrator (:class:`BoxPushDemonstrator`, state feedback on the measured box pose): the
+shortest Dubins path (turn radius 12 cm; :mod:`mp_gym.envs._push_planner`) over the four pushed
+faces (start heading: the face's push direction) and the four final headings that give the
+target yaw modulo 90°; the rod goes 2 cm behind the pushed face and down, then pushes: it slides
+along the face by an offset proportional to the steering error (line of sight to an aim point
+8 cm ahead on the path plus the path's heading error, damped by the box's yaw rate), since a
+push off the face centre turns the box. Measured success rate: ``DEMO_SUCCESS_RATE``
+(98 % on 100 held-out contexts with randomised physics).
 """
 
 from __future__ import annotations
@@ -56,9 +57,9 @@ ROD_RADIUS, ROD_LENGTH = 0.01, 0.12
 TIP_HEIGHT = 0.015  # rod tip above the table while pushing
 POS_TOL, YAW_TOL, MIN_DISTANCE = 0.05, 0.25, 0.3
 START_SHIFT, START_YAW = 0.05, np.pi / 6  # box start offset ranges (m, rad)
-PREGOAL = 0.12  # length (m) of the final straight push along the target yaw
-DEMO_SUCCESS_RATE = float("nan")
-"""Demonstrator success rate measured over 100 seeded contexts (seeds 0..99)."""
+DEMO_SUCCESS_RATE = 0.98
+"""Demonstrator success rate on the 100 held-out contexts of ``benchmarks/bench_success.py``
+(evaluation seeds 10000…, randomised physics); 28/30 on the training seeds 0..29."""
 
 
 def wrap(angle: float) -> float:
@@ -177,7 +178,7 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
 
     def _reset_task(self) -> None:
         x, y, yaw, dx, dy, dyaw = self.context
-        start = BOX_START + (dx, dy)
+        start = BOX_START + np.array([dx, dy])
         if np.hypot(x - start[0], y - start[1]) < MIN_DISTANCE:
             raise ValueError(
                 f"the target must be at least {MIN_DISTANCE} m from the box start; got "

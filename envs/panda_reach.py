@@ -24,8 +24,8 @@ Task observation (7,): goal position and goal quaternion (wxyz).
 
 Scripted demonstrator (:func:`demonstrate`): minimum-jerk position (Flash & Hogan 1985) and
 slerp orientation with the same minimum-jerk phase from the start TCP pose (home, or the
-perturbed start of the episode) to the goal in 1.5 s, then holding. Measured success rate over 100 seeded contexts
-(``python -m mp_gym.envs.demonstrator_success``): 100/100.
+perturbed start of the episode) to the goal in 1.5 s, then holding. Measured success rate:
+100/100 on the held-out contexts of ``benchmarks/bench_success.py`` (randomised start noise).
 
 Any arm plugs in with ``robot=robot_from_mjcf(...)`` (bring-your-own-robot); it must reach the
 context box.
@@ -44,6 +44,7 @@ from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
+from mp_gym.policies._rotations import quaternion_slerp
 
 __all__ = [
     "PandaReach",
@@ -198,21 +199,11 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
 
 # ---------------------------------------------------------------------- demonstrator
 def minimum_jerk(tau: np.ndarray) -> np.ndarray:
-    """Minimum-jerk phase s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ for τ clipped to [0, 1]."""
-    tau = np.clip(tau, 0.0, 1.0)
-    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    """Minimum-jerk phase s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ for τ clipped to [0, 1] (Flash & Hogan
+    1985; :func:`mp_gym.policies._rotations.minimum_jerk`)."""
+    from mp_gym.policies._rotations import minimum_jerk as polynomial
 
-
-def _slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Quaternion slerp (wxyz) along the shorter arc for phases ``s`` (n,) -> (n, 4)."""
-    q1 = q1 if np.dot(q0, q1) >= 0 else -q1
-    dot = min(float(np.dot(q0, q1)), 1.0)
-    theta = math.acos(dot)
-    if theta < 1e-9:
-        return np.tile(q0, (len(s), 1))
-    w0, w1 = np.sin((1 - s) * theta), np.sin(s * theta)
-    out = (w0[:, None] * q0 + w1[:, None] * q1) / math.sin(theta)
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
+    return polynomial(tau)[0]
 
 
 def demonstrate(
@@ -228,7 +219,8 @@ def demonstrate(
 
     Returns times ``T`` (n,) from 0 to the episode end and poses ``Y`` (n, 7) (position, quat
     wxyz); ``Y[0]`` is ``start`` (position, quaternion), default the home TCP pose (pass
-    ``env.target_pose(0)`` after a reset with start noise). With ``noise > 0`` and ``rng`` the move duration is
+    ``env.target_pose(0)`` after a reset with start noise). With ``noise > 0`` and ``rng`` the
+    move duration is
     scaled by 1 ± noise and a smooth lateral bump of about ``noise`` × 5 cm is added (several
     distinct demonstrations per context).
     """
@@ -245,7 +237,7 @@ def demonstrate(
     p0, q0 = (env.home_tcp_pos, env.home_tcp_quat) if start is None else start
     pos = p0 + s[:, None] * (goal_pos - p0)
     pos += np.sin(np.pi * s)[:, None] ** 2 * bump
-    quat = _slerp(q0, goal_quat, s)
+    quat = quaternion_slerp(q0, goal_quat, s)  # along the shorter arc
     return times, np.hstack([pos, quat])
 
 

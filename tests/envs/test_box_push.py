@@ -130,7 +130,7 @@ def test_physics_randomisation_is_applied_to_the_compiled_model():
     assert np.all(e.model.geom_friction[e._box_geoms, 0] == a["physics"]["box_friction"])
     _, b = e.reset(seed=3)
     assert a["physics"] == b["physics"]
-    _, n = e.reset(seed=3, options={"physics": "nominal"})
+    e.reset(seed=3, options={"physics": "nominal"})
     assert e.model.body_mass[e._box] == pytest.approx(mass0)
     with pytest.raises(ValueError, match=r"box_friction.*\[0.3, 0.5\].*0.9"):
         e.reset(seed=0, options={"physics": {"box_friction": 0.9}})

@@ -131,7 +131,7 @@ def test_collision_with_the_table_is_penalised() -> None:
 def test_start_noise_is_seeded_bounded_and_fixable(env: PandaReach) -> None:
     home = np.asarray(env.arms[0].home_qpos)
     obs_a, info_a = env.reset(seed=4)
-    obs_b, info_b = env.reset(seed=4)
+    obs_b, _ = env.reset(seed=4)
     q = obs_a[env.observation_layout["q"]]
     np.testing.assert_array_equal(obs_a, obs_b)
     sigma = info_a["physics"]["joint_noise"]

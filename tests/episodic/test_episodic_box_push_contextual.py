@@ -9,8 +9,10 @@ from mp_gym import make_episodic
 
 def test_reference_is_the_nearest_on_the_target_side() -> None:
     env = make_episodic("mp_gym/PandaBoxPush-v0", mode="contextual", learn=("goal",))
-    reference = env.adapter.contextual_reference(env.env, np.array([0.58, -0.40, 6.1, 0.02, 0.0, 0.3]))
-    np.testing.assert_allclose(reference, [0.53, -0.36, 0.0, 0.0, 0.0, 0.0], atol=1e-12)  # 6.1 rad wraps to 0
+    context = np.array([0.58, -0.40, 6.1, 0.02, 0.0, 0.3])
+    reference = env.adapter.contextual_reference(env.env, context)
+    # 6.1 rad wraps to 0; the reference's box start has no offset
+    np.testing.assert_allclose(reference, [0.53, -0.36, 0.0, 0.0, 0.0, 0.0], atol=1e-12)
     env.close()
 
 

@@ -179,7 +179,10 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         poses = episodic._poses(np.zeros(episodic.theta_size), context)
         self._base_actions = poses_to_actions(self.env, poses, episodic.adapter.gripper)
         self._context = context
-        inner_obs, info = self.env.reset(options={"context": context})
+        from mp_gym.envs.protocol import context_seed  # the episodic env's physics (#11)
+
+        inner_obs, info = self.env.reset(seed=context_seed(context),
+                                         options={"context": context})
         self._k = 0
         self._done = False
         return self._observation(inner_obs), info

@@ -74,8 +74,9 @@ class FitReport(NamedTuple):
 _DEMO_FILES = {"mp_gym/PandaReach-v0": "panda_reach.npz",
                "mp_gym/PandaBoxPush-v0": "panda_box_push.npz",
                "mp_gym/DualPandaPanelRotate-v0": "dual_panda_panel_rotate.npz"}
-#: Basis functions per dimension by default (the 14 s box push needs many more).
-_DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60}
+#: Basis functions per dimension by default (the box push's feedback path and the panel's
+#: hold-lift-rotate sequence need more than 10).
+_DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60, "mp_gym/DualPandaPanelRotate-v0": 20}
 
 
 def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = None,

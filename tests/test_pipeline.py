@@ -88,7 +88,7 @@ def test_contextual_reach_refinement_keeps_success() -> None:
 
 @pytest.mark.parametrize(("env_id", "cls", "tolerance_m"), [
     ("mp_gym/PandaReach-v0", "CartesianDMP", 2e-3),            # measured 0.6 mm
-    ("mp_gym/DualPandaPanelRotate-v0", "DualCartesianDMP", 2e-3),  # measured 0.2 mm
+    ("mp_gym/DualPandaPanelRotate-v0", "DualCartesianDMP", 2e-3),  # measured 0.5 mm
 ])
 def test_fit_imitates_a_shipped_demonstration_and_saves_it(env_id, cls, tolerance_m, tmp_path):
     from mp_gym.pipeline import fit

@@ -32,7 +32,7 @@ SPEC = TaskSpec(
     adapter=PandaReachAdapter,
     primitives=("CartesianDMP", "ProMP"),
     demo_file="panda_reach.npz",
-    search_scales={"goal_position": 0.002, "goal_rotation": 0.02, "weights": 0.05,
+    search_scales={"goal_position": 0.001, "goal_rotation": 0.01, "weights": 0.05,
                    "duration": 0.03},
 )
 """PandaReach: reach a goal pose (context: goal position and yaw) and hold it."""

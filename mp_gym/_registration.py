@@ -31,6 +31,13 @@ ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
     "mp_gym/PandaBoxPush-CartesianDMP-v0": (
         "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaBoxPush", "primitive": "CartesianDMP"}
     ),
+    "mp_gym/PandaPickPlace-v0": ("mp_gym.envs.panda_pick_place:PandaPickPlace", {}),
+    "mp_gym/PandaPickPlace-CartesianDMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaPickPlace", "primitive": "CartesianDMP"}
+    ),
+    "mp_gym/PandaPickPlace-ProMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaPickPlace", "primitive": "ProMP"}
+    ),
 }
 """Environment id -> (entry point, default keyword arguments)."""
 

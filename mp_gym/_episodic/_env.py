@@ -257,6 +257,15 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
             Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])
         return Y[:n].reshape(n, self.env.n_arms, 7)
 
+    def _gripper(self, theta: np.ndarray, context: np.ndarray) -> float | np.ndarray:
+        """Gripper action per control step (the task's, timed with θ's duration scale)."""
+        primitive, space, _ = self._primitive_for(context)
+        scale = 1.0
+        if "duration" in space.slices:
+            base = space.apply(primitive, np.zeros(space.size)).execution_time_
+            scale = space.apply(primitive, theta).execution_time_ / base
+        return self.adapter.gripper_commands(self.env, context, self._times[1:], scale)
+
     # ------------------------------------------------------------------ checks
     def _check_theta(self, theta: npt.ArrayLike) -> tuple[np.ndarray, bool]:
         theta = check_array(theta, "theta", (self.theta_size,),
@@ -298,7 +307,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         from mp_gym.envs.protocol import context_seed  # physics fixed per context (#11)
 
         env.reset(seed=context_seed(context), options={"context": context})
-        actions = poses_to_actions(env, poses, self.adapter.gripper)
+        actions = poses_to_actions(env, poses, self._gripper(theta, context))
         runner = run_fast if execution == "fast" else run_closed_loop
         outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}

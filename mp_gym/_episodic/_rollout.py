@@ -180,6 +180,9 @@ def run_fast(env: Any, actions: np.ndarray, *, record: bool = False) -> EpisodeO
     prev = np.vstack([np.zeros((1, actions.shape[1])), actions[:-1]])
     rates = np.sum((actions - prev) ** 2, axis=1)
     ctrl = np.ascontiguousarray(plan.ctrl)
+    for offset, actuator, width in env._grip_index:  # a timed gripper: per control step
+        ctrl[:, actuator] = np.repeat(width * 0.5 * (actions[:, offset] + 1.0), nsub)[
+            :ctrl.shape[0]]
     qpos_buf = np.zeros((nsub, env.model.nq))
     obs, tcp_buf, safety = env._obs, env._tcp, env._safety
     total = 0.0

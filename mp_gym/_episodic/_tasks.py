@@ -17,6 +17,7 @@ __all__ = [
     "ADAPTERS",
     "DualPandaPanelRotateAdapter",
     "PandaBoxPushAdapter",
+    "PandaPickPlaceAdapter",
     "PandaReachAdapter",
     "TaskAdapter",
 ]
@@ -92,6 +93,15 @@ class TaskAdapter(abc.ABC):
     def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
         """Rows (n,) of in-box ``contexts`` the task still rejects, and why (default none)."""
         return np.zeros(len(contexts), dtype=bool), ""
+
+    def gripper_commands(self, env: Any, context: np.ndarray, times: np.ndarray,
+                         time_scale: float) -> float | np.ndarray:
+        """Gripper action per control step at ``times`` (n,) (default: constant ``gripper``).
+
+        ``time_scale`` is θ's execution-time scale of the primitive (1 at θ = 0): timed
+        gripper events move with the movement.
+        """
+        return self.gripper
 
 
 class PandaReachAdapter(TaskAdapter):
@@ -272,7 +282,98 @@ class PandaBoxPushAdapter(TaskAdapter):
         return near, f"the target must be at least {MIN_DISTANCE} m from the box start"
 
 
+class PandaPickPlaceAdapter(TaskAdapter):
+    """PandaPickPlace: imitate the waypoint demonstration; the gripper is a timed event.
+
+    The primitive (CartesianDMP or the ProMP mean) moves the TCP pose only; the gripper is a
+    timed open/close event at fixed times of the movement (close at
+    :data:`~mp_gym.envs._pick_planner.CLOSE_TIME`, open at
+    :data:`~mp_gym.envs._pick_planner.OPEN_TIME` on table goals), stretched with θ's
+    duration scale, so θ's ``duration`` entry times the events together with the motion.
+    Why not one more primitive dimension: the Cartesian primitives' state is a pose (position
+    and unit quaternion); an 8th "opening" dimension would need a new primitive type, and a
+    smoothed opening would close slowly and late (the grasp needs a step). Contextual mode:
+    two reference demonstrations (a table goal and an air goal) moved to the context: before
+    the grasp by the cube's offset and yaw, after the lift by the goal's offset, blended
+    during the lift and carry (:meth:`contextual_demonstration`).
+    """
+
+    env_id = "mp_gym/PandaPickPlace-v0"
+    primitives = ("CartesianDMP", "ProMP")
+    gripper = 1.0
+    n_weights_per_dim = 40
+    """Eight waypoint segments in 3.9 s need narrow basis functions (imitation error)."""
+    # 2 cm (POS_TOL of mp_gym.envs.panda_pick_place)
+    success_tolerances: ClassVar[dict[str, float]] = {"position_error": 0.02}
+    search_scales: ClassVar[dict[str, float]] = {
+        "goal_position": 0.004, "goal_rotation": 0.02, "weights": 0.05, "duration": 0.01}
+
+    def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from mp_gym.envs.panda_pick_place import demonstration
+
+        # the whole episode, holding after the movement: past its execution time a DMP's
+        # forcing term (normalised basis functions) keeps the last weight's push (measured:
+        # imitating only the 3.9 s movement, the TCP rose 28 cm in the last 0.5 s)
+        T, Y, _ = demonstration(env, context, duration=env.episode_steps * env.dt,
+                                from_zero=True)
+        return T, Y
+
+    def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
+        return self.contextual_demonstration(env, context)[1][-1]
+
+    def reference_context(self, env: Any) -> np.ndarray:
+        return np.array([0.5, 0.0, 0.0, 0.5, 0.1, 0.025])
+
+    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
+        """The table reference for table goals, the air reference (goal 0.175 m up) else."""
+        from mp_gym.envs._pick_planner import is_table_goal
+
+        if is_table_goal(context[5]):
+            return self.reference_context(env)
+        return np.array([0.5, 0.0, 0.0, 0.5, 0.1, 0.175])
+
+    def contextual_demonstration(self, env: Any, context: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+        """The reference demonstration moved to ``context`` (see the class docstring)."""
+        from mp_gym.envs._pick_planner import PHASES, grasp_yaw
+        from mp_gym.policies._rotations import minimum_jerk, quaternion_product
+
+        reference = self.contextual_reference(env, context)
+        cache = self.__dict__.setdefault("_references", {})
+        key = reference.tobytes()
+        if key not in cache:
+            cache[key] = self.demonstration(env, reference)
+        T, Y = cache[key]
+        Y = Y.copy()
+        context = np.asarray(context, dtype=float)
+        blend = minimum_jerk((T - PHASES["close"]) / (PHASES["carry"] - PHASES["close"]))[0]
+        approach = minimum_jerk(T / PHASES["approach"])[0]
+        d_cube = np.r_[context[:2] - reference[:2], 0.0]
+        d_goal = context[3:6] - reference[3:6]
+        Y[:, :3] += ((1.0 - blend) * approach)[:, None] * d_cube + blend[:, None] * d_goal
+        half = 0.5 * (grasp_yaw(context[2], 0.0) - grasp_yaw(reference[2], 0.0)) * approach
+        zero = np.zeros_like(half)
+        turn = np.stack([np.cos(half), zero, zero, np.sin(half)], axis=1)
+        Y[:, 3:] = quaternion_product(turn, Y[:, 3:])
+        return T, Y
+
+    def gripper_commands(self, env: Any, context: np.ndarray, times: np.ndarray,
+                         time_scale: float) -> np.ndarray:
+        from mp_gym.envs._pick_planner import gripper_schedule
+
+        return gripper_schedule(context, times, time_scale)
+
+    def invalid(self, contexts: np.ndarray) -> tuple[np.ndarray, str]:
+        from mp_gym.envs._pick_planner import TABLE_GOAL_MAX_Z
+        from mp_gym.envs.panda_pick_place import MIN_DISTANCE
+
+        near = (contexts[:, 5] <= TABLE_GOAL_MAX_Z) & (
+            np.linalg.norm(contexts[:, 3:5] - contexts[:, :2], axis=1) < MIN_DISTANCE)
+        return near, f"a table goal must be at least {MIN_DISTANCE} m from the cube start"
+
+
 ADAPTERS: dict[str, type[TaskAdapter]] = {
+    "PandaPickPlace": PandaPickPlaceAdapter,
     "PandaBoxPush": PandaBoxPushAdapter,
     "PandaReach": PandaReachAdapter,
     "DualPandaPanelRotate": DualPandaPanelRotateAdapter,

@@ -1,0 +1,386 @@
+"""``PandaPickPlace``: one Panda picks a 5 cm cube by friction and places it at a goal.
+
+Context (6,): cube start ``(cube_x, cube_y, cube_yaw)`` with x ∈ 0.50 ± 0.15 m,
+y ∈ 0.00 ± 0.15 m, yaw ∈ [−π, π] (any yaw), and the goal of the cube centre
+``(goal_x, goal_y, goal_z)`` with x ∈ 0.50 ± 0.15 m, y ∈ 0.00 ± 0.15 m. Half of the sampled
+goals lie on the table (``goal_z`` = 0.025 m, the cube's half side: the cube must be put down
+and **released**), half in the air (``goal_z`` ∈ [0.10, 0.25] m: the cube must be **held**
+there). A given context with ``goal_z`` ≤ 0.03 m is a table goal. Table goals must lie at
+least :data:`MIN_DISTANCE` (5 cm) from the start in x–y (otherwise doing nothing succeeds).
+
+Nothing but friction holds the cube: the finger pads (:mod:`mp_gym.envs._grasp`, condim 4)
+squeeze it with the gripper servo (gripper action −1: ctrl 0, 800 N/m × 5 cm = 40 N per pad).
+
+Randomised physics (:mod:`mp_gym.envs._randomise`, on by default): ``cube_mass`` ∈
+[0.05, 0.30] kg (nominal 0.10: a wooden cube; 0.30 kg is about aluminium), ``cube_friction``
+∈ [0.4, 1.0] (sliding μ of the cube on the table), ``pad_friction`` ∈ [0.7, 1.2] (the pads'
+μ, which wins over the cube's at the pads), ``joint_noise`` ∈ [0, 0.003] rad (start
+configuration noise, standard deviation, bounded to ±2σ).
+
+Success (held for the last 0.5 s): the cube centre within 2 cm of the goal
+(:data:`POS_TOL`), and on table goals released (neither pad touches the cube), on air goals
+held (both pads press on it). ``info`` also reports ``success_5cm`` and ``success_7cm`` (the
+same rule with 5 and 7 cm, held as long, as robosuite and Fetch report), the cube's
+``position_error``, ``slip_position`` / ``slip_angle`` (the cube's motion relative to the TCP
+since the grasp closed; :class:`~mp_gym.envs._grasp.GraspMonitor`), ``grasp_closed`` and
+``dropped`` (the pads lost the cube while the gripper was commanded closed).
+
+Gripper in the primitive: a **timed open/close event** (:mod:`mp_gym.envs._pick_planner`):
+close at 1.3 s, open at 3.3 s on table goals, both stretched with θ's duration scale, see
+:class:`~mp_gym._episodic._tasks.PandaPickPlaceAdapter`.
+
+Reward terms (dense): ``reach`` (0.2 · tolerance of the TCP–cube distance until the grasp
+closes, then 0.2), ``lift`` (0.2 while the cube is held above the table), ``place``
+(tolerance(error, (0, 2 cm), 0.3 m)), ``gripper_state`` (0.2 when released on a table goal
+/ held on an air goal and within 5 cm), ``dropped`` (−1 after a drop); temporal_sparse: on the
+last step ``place``, ``gripper_state`` and ``success`` (1 on success), plus the safety terms of
+:mod:`mp_gym.envs._base` (the cube is an allowed contact of the arm).
+
+Demonstrator: the waypoint sequence with gripper timing of :mod:`mp_gym.envs._pick_planner`
+(open loop, 3.9 s); episodes last 4.4 s. Measured success over 100 seeded contexts (seeds
+0..99, randomised physics): 100/100 within 2 cm (``DEMO_SUCCESS_RATE``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+
+from mp_gym.envs import rewards
+from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._demo_tools import canonical_quaternions, world_rotvec
+from mp_gym.envs._grasp import (
+    GraspMonitor,
+    configure_friction_solver,
+    configure_pads,
+    pad_geom_ids,
+)
+from mp_gym.envs._pick_planner import (
+    CUBE_HALF,
+    gripper_schedule,
+    is_table_goal,
+    pick_place_poses,
+)
+from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
+from mp_gym.envs._scene import Scene, SceneBuilder, panda
+
+__all__ = [
+    "DEMO_SUCCESS_RATE",
+    "PandaPickPlace",
+    "demonstration",
+    "make_demo_set",
+    "run_demonstrator",
+]
+
+WORK_CENTRE = np.array([0.5, 0.0])
+SPAN = 0.15
+AIR_Z = (0.10, 0.25)
+MIN_DISTANCE = 0.05
+POS_TOL = 0.02
+REPORT_TOLS = (0.05, 0.07)
+CUBE_DENSITY_MASS = 0.10
+DEMO_SUCCESS_RATE = 1.0
+"""Demonstrator success rate over 100 seeded contexts (seeds 0..99, randomised physics):
+100/100 at 2 cm (and at 5 and 7 cm), ``python -m mp_gym.envs.demonstrator_success``."""
+
+
+class PandaPickPlace(RandomisedPhysics, MPGymEnv):
+    """Pick a cube by friction and place it on the table or hold it in the air (module doc).
+
+    Parameters
+    ----------
+    randomise : bool
+        Draw the physics parameters at every reset (default); ``False`` uses the nominal ones.
+    **kwargs
+        Options of :class:`~mp_gym.envs._base.MPGymEnv`.
+    """
+
+    default_episode_duration: ClassVar[float] = 4.4
+    context_low: ClassVar[np.ndarray] = np.array(
+        [*(WORK_CENTRE - SPAN), -np.pi, *(WORK_CENTRE - SPAN), CUBE_HALF])
+    context_high: ClassVar[np.ndarray] = np.array(
+        [*(WORK_CENTRE + SPAN), np.pi, *(WORK_CENTRE + SPAN), AIR_Z[1]])
+    context_names: ClassVar[tuple[str, ...]] = (
+        "cube_x", "cube_y", "cube_yaw", "goal_x", "goal_y", "goal_z")
+    workspace_low: ClassVar[tuple[float, float, float]] = (0.2, -0.4, 0.0)
+    workspace_high: ClassVar[tuple[float, float, float]] = (0.8, 0.4, 0.6)
+    physics_ranges = PhysicsRanges({
+        "cube_mass": (0.05, 0.30, CUBE_DENSITY_MASS),
+        "cube_friction": (0.4, 1.0, 0.7),
+        "pad_friction": (0.7, 1.2, 1.0),
+        "joint_noise": (0.0, 0.003, 0.0),
+    })
+
+    def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
+        self._init_physics(randomise)
+        self._clear_metrics()
+        super().__init__(**kwargs)
+        self._init_kwargs.update(randomise=self.randomise)
+
+    def _clear_metrics(self) -> None:
+        self._err = 0.0
+        self._closed = False
+        self._touch = False
+        self._dropped = False
+        self._holds = [0, 0]
+        self._slip = (0.0, 0.0)
+
+    # ------------------------------------------------------------------ scene
+    def _build_scene(self) -> Scene:
+        builder = SceneBuilder()
+        builder.add_arm(panda())
+        configure_pads(builder.spec, "")
+        configure_friction_solver(builder.spec)
+        cube = builder.worldbody.add_body(name="cube", pos=[*WORK_CENTRE, CUBE_HALF])
+        cube.add_freejoint(name="cube_free")
+        cube.add_geom(name="cube_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_HALF] * 3,
+                      mass=CUBE_DENSITY_MASS, friction=[0.7, 0.005, 1e-4], condim=4,
+                      rgba=[0.85, 0.25, 0.2, 1.0])
+        goal = builder.worldbody.add_body(name="goal", mocap=True, pos=[*WORK_CENTRE, 0.2])
+        goal.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_HALF] * 3, contype=0,
+                      conaffinity=0, rgba=[0.2, 0.8, 0.3, 0.3])
+        scene = builder.compile()
+        model = scene.model
+        self._cube = model.body("cube").id
+        self._cube_geom = model.geom("cube_geom").id
+        self._cube_qadr = int(model.jnt_qposadr[model.joint("cube_free").id])
+        self._marker = int(model.body("goal").mocapid[0])
+        self._pads = np.array(pad_geom_ids(model, ""))
+        self.monitor = GraspMonitor(model, "", "cube")
+        self._state_buf = np.zeros(
+            mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
+        return scene
+
+    def _apply_physics(self, params: dict[str, float]) -> None:
+        m = self.model
+        mass = params["cube_mass"]
+        m.body_mass[self._cube] = mass
+        m.body_inertia[self._cube] = mass * (2 * CUBE_HALF) ** 2 / 6.0  # solid cube
+        m.geom_friction[self._cube_geom, 0] = params["cube_friction"]
+        m.geom_friction[self._pads, 0] = params["pad_friction"]
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION  # mj_setConst uses the data as scratch
+        mujoco.mj_getState(m, self.data, self._state_buf, kind)
+        mujoco.mj_setConst(m, self.data)
+        mujoco.mj_setState(m, self.data, self._state_buf, kind)
+
+    # ------------------------------------------------------------------ hooks
+    def _sample_context(self) -> np.ndarray:
+        rng = self.np_random
+        cube = rng.uniform(WORK_CENTRE - SPAN, WORK_CENTRE + SPAN)
+        yaw = rng.uniform(-np.pi, np.pi)
+        air = bool(rng.integers(2))
+        while True:
+            goal = rng.uniform(WORK_CENTRE - SPAN, WORK_CENTRE + SPAN)
+            if air or np.linalg.norm(goal - cube) >= MIN_DISTANCE:
+                break
+        z = rng.uniform(*AIR_Z) if air else CUBE_HALF
+        return np.array([*cube, yaw, *goal, z])
+
+    @property
+    def table_goal(self) -> bool:
+        """Whether the current goal is on the table (release) or in the air (hold)."""
+        return is_table_goal(self.context[5])
+
+    def _reset_task(self) -> None:
+        cx, cy, cyaw, gx, gy, gz = self.context
+        if is_table_goal(gz) and np.hypot(gx - cx, gy - cy) < MIN_DISTANCE:
+            raise ValueError(f"a table goal must be at least {MIN_DISTANCE} m from the cube "
+                             f"start; got context {self.context}")
+        arm = self.arms[0]
+        physics = self._draw_physics(arm.n_joints)
+        q = np.asarray(arm.home_qpos) + physics["joint_noise"] * self.start_noise
+        self.data.qpos[arm.qpos_adr] = q
+        self.data.ctrl[arm.actuator_ids] = q
+        adr = self._cube_qadr
+        self.data.qpos[adr : adr + 3] = (cx, cy, CUBE_HALF)
+        self.data.qpos[adr + 3 : adr + 7] = (np.cos(cyaw / 2), 0.0, 0.0, np.sin(cyaw / 2))
+        self.data.mocap_pos[self._marker] = (gx, gy, gz)
+        self.monitor.reset()
+        self._clear_metrics()
+
+    def cube_pose(self) -> np.ndarray:
+        """Measured cube pose: position (3) and quaternion wxyz (4)."""
+        return self.data.qpos[self._cube_qadr : self._cube_qadr + 7].copy()
+
+    def _after_observe(self) -> None:
+        _, _, closed, slip = self.monitor.update(self.model, self.data)
+        _, _, normal = self.monitor.measure(self.model, self.data)
+        self._closed = closed
+        self._touch = bool(np.any(normal > 0.0))
+        self._slip = self.monitor.max_slip
+        squeezing = self.data.ctrl[self.arms[0].gripper_actuator_id] < 2 * CUBE_HALF
+        if self.monitor.reference is not None and not closed and squeezing:
+            self._dropped = True
+        pos = self.data.qpos[self._cube_qadr : self._cube_qadr + 3]
+        self._err = float(np.linalg.norm(pos - self.context[3:6]))
+        for k, tol in enumerate(REPORT_TOLS):
+            self._holds[k] = self._holds[k] + 1 if self._placed(tol) else 0
+
+    def _gripper_ok(self) -> bool:
+        return (not self._touch) if self.table_goal else self._closed
+
+    def _placed(self, tol: float) -> bool:
+        return self._err < tol and self._gripper_ok()
+
+    def _success(self) -> bool:
+        return self._placed(POS_TOL)
+
+    def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
+        tcp = self._tcp[0, :3]
+        cube = self.data.qpos[self._cube_qadr : self._cube_qadr + 3]
+        grasped = self.monitor.reference is not None
+        reach = 1.0 if grasped else float(
+            rewards.tolerance(np.linalg.norm(tcp - cube), (0.0, 0.01), 0.3))
+        lifted = self._closed and cube[2] > CUBE_HALF + 0.01
+        place = float(rewards.tolerance(self._err, (0.0, POS_TOL), 0.3))
+        state = 0.2 if (self._gripper_ok() and self._err < REPORT_TOLS[0]) else 0.0
+        dense = {"reach": 0.2 * reach, "lift": 0.2 if lifted else 0.0, "place": place,
+                 "gripper_state": state, "dropped": -1.0 if self._dropped else 0.0}
+        terminal = {"place": place, "gripper_state": state,
+                    "success": 1.0 if self._success() else 0.0}
+        return dense, terminal
+
+    def _allowed_contact_geoms(self) -> set[int]:
+        return {self._cube_geom}
+
+    def _task_obs(self) -> np.ndarray:
+        """Cube pose: position (3) and quaternion wxyz (4)."""
+        return self.data.qpos[self._cube_qadr : self._cube_qadr + 7].copy()
+
+    def _metrics(self) -> dict[str, Any]:
+        need = self.hold_steps
+        return {
+            "position_error": self._err,
+            "success_5cm": self._holds[0] >= need,
+            "success_7cm": self._holds[1] >= need,
+            "slip_position": self._slip[0],
+            "slip_angle": self._slip[1],
+            "grasp_closed": self._closed,
+            "dropped": self._dropped,
+            "table_goal": self.table_goal,
+        }
+
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        state["pick"] = (self._err, self._closed, self._touch, self._dropped,
+                         list(self._holds), self._slip, self.monitor.state())
+        state["physics"] = self._physics_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        super().__setstate__(state)
+        self._restore_physics(state["physics"])
+        mujoco.mj_forward(self.model, self.data)
+        (self._err, self._closed, self._touch, self._dropped, holds, self._slip,
+         monitor) = state["pick"]
+        self._holds = list(holds)
+        self.monitor.set_state(monitor)
+
+    # ------------------------------------------------------------------ demonstrator helpers
+
+
+HOME_AXIS_YAW = 0.0
+"""World yaw of the fingers' closing axis at the home pose: the fingers sit at ±4 cm along
+world x (tests/envs/test_pick_place.py checks it)."""
+
+
+def demonstration(env: PandaPickPlace, context: np.ndarray | None = None,
+                  duration: float | None = None, from_zero: bool = False
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scripted demonstration of ``context`` (default the env's current one).
+
+    Returns times (n,) of the control steps after reset (``dt``, ``2 dt``, …; with
+    ``from_zero`` from 0, the start pose, to ``duration``), TCP poses (n, 7) (position,
+    quaternion wxyz with canonical signs) and gripper actions (n,).
+    """
+    env = env.unwrapped
+    context = env.context if context is None else np.asarray(context, dtype=float)
+    steps = env.episode_steps if duration is None else round(duration / env.dt)
+    times = env.dt * np.arange(0 if from_zero else 1, steps + 1)
+    start_pos, start_quat = _home_pose(env)
+    poses = pick_place_poses(context, times, start_pos, start_quat, HOME_AXIS_YAW)
+    poses[:, 3:] = canonical_quaternions(poses[:, 3:])
+    return times, poses, gripper_schedule(context, times)
+
+
+def _home_pose(env: PandaPickPlace) -> tuple[np.ndarray, np.ndarray]:
+    arm = env.arms[0]
+    pos, quat, _ = env.controller.forward_kinematics(0, np.asarray(arm.home_qpos))
+    return np.asarray(pos), np.asarray(quat)
+
+
+def demo_actions(env: PandaPickPlace, poses: np.ndarray, gripper: np.ndarray) -> np.ndarray:
+    """Delta actions (n, 7) that make ``env``'s target follow ``poses`` with ``gripper``."""
+    actions = np.zeros((len(poses), 7))
+    pos, quat = env.target_pose(0)
+    for i in range(len(poses)):
+        actions[i, :3] = poses[i, :3] - pos
+        actions[i, 3:6] = world_rotvec(quat, poses[i, 3:])
+        actions[i, 6] = gripper[i]
+        pos, quat = poses[i, :3], poses[i, 3:]
+    return actions
+
+
+def run_demonstrator(env: PandaPickPlace, seed: int, options: dict | None = None
+                     ) -> dict[str, Any]:
+    """Reset with ``seed``, execute the demonstration and return the last step's info."""
+    env = env.unwrapped
+    env.reset(seed=seed, options=options)
+    _, poses, gripper = demonstration(env)
+    info: dict[str, Any] = {}
+    for action in demo_actions(env, poses, gripper):
+        _, _, _, truncated, info = env.step(action)
+        if truncated:
+            break
+    return info
+
+
+def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 0
+                  ) -> dict[str, np.ndarray]:
+    """The recorded demonstration set ``assets/demos/panda_pick_place.npz`` (deterministic).
+
+    Training contexts only (:mod:`mp_gym.envs.protocol`): the contexts of
+    ``reset(seed=s)`` for the first ``n_contexts`` training seeds; each demo resets with its
+    own training seed (randomised physics and start noise) and moves every waypoint by
+    N(0, 2 mm) (seeded). Arrays: ``T`` (n,), ``Y`` (N, n, 7) commanded TCP poses, ``gripper``
+    (N, n) gripper actions, ``Y_measured`` (N, n, 7) executed TCP poses, ``cube`` (N, n, 7)
+    cube poses, ``contexts`` (N, 6), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
+    """
+    from mp_gym.envs.protocol import train_seeds
+
+    rng = np.random.default_rng(seed)
+    env = PandaPickPlace()
+    keys = ("Y", "gripper", "Y_measured", "cube", "contexts", "context_index", "seeds",
+            "success")
+    arrays: dict[str, list] = {k: [] for k in keys}
+    seeds = train_seeds(n_contexts * (demos_per_context + 1))
+    for index in range(n_contexts):
+        env.reset(seed=seeds[index])
+        context = env.context.copy()
+        for d in range(demos_per_context):
+            episode_seed = seeds[n_contexts + index * demos_per_context + d]
+            env.reset(seed=episode_seed, options={"context": context})
+            noisy = context.copy()
+            noisy[[0, 1, 3, 4]] += 0.002 * rng.standard_normal(4)
+            noisy[5] = max(noisy[5] + (0.0 if env.table_goal else 0.002 * rng.standard_normal()),
+                           CUBE_HALF)
+            _, poses, gripper = demonstration(env, noisy)
+            measured = np.zeros_like(poses)
+            cube = np.zeros_like(poses)
+            info: dict[str, Any] = {}
+            for i, action in enumerate(demo_actions(env, poses, gripper)):
+                _, _, _, _, info = env.step(action)
+                measured[i] = env.tcp_state(0)[:7]
+                cube[i] = env.cube_pose()
+            measured[:, 3:] = canonical_quaternions(measured[:, 3:], poses[:, 3:])
+            for key, value in (("Y", poses), ("gripper", gripper), ("Y_measured", measured),
+                               ("cube", cube), ("contexts", context),
+                               ("context_index", index), ("seeds", episode_seed),
+                               ("success", bool(info["is_success"]))):
+                arrays[key].append(value)
+    env.close()
+    times = env.dt * np.arange(1, env.episode_steps + 1)
+    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

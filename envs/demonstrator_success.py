@@ -24,6 +24,7 @@ DEMONSTRATORS: dict[str, str] = {
     "mp_gym/PandaBoxPush-v0": "mp_gym.envs.panda_box_push:run_demonstrator",
     "mp_gym/DualPandaPanelRotate-v0": "mp_gym.envs.dual_panda_panel_rotate:run_demonstrator",
     "mp_gym/PandaPickPlace-v0": "mp_gym.envs.panda_pick_place:run_demonstrator",
+    "mp_gym/PandaDoorOpen-v0": "mp_gym.envs.panda_door_open:run_demonstrator",
 }
 """Env id -> ``"module:function(env, seed) -> info"``."""
 

@@ -29,6 +29,7 @@ DEMO_SETS: dict[str, str] = {
     "panda_box_push": "mp_gym.envs.panda_box_push:make_demo_set",
     "dual_panda_panel_rotate": "mp_gym.envs.dual_panda_panel_rotate:make_demo_set",
     "panda_pick_place": "mp_gym.envs.panda_pick_place:make_demo_set",
+    "panda_door_open": "mp_gym.envs.panda_door_open:make_demo_set",
 }
 """Demonstration set name -> ``"module:function"`` returning a dict of arrays."""
 

@@ -38,6 +38,13 @@ ENVIRONMENTS: dict[str, tuple[str, dict[str, Any]]] = {
     "mp_gym/PandaPickPlace-ProMP-v0": (
         "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaPickPlace", "primitive": "ProMP"}
     ),
+    "mp_gym/PandaDoorOpen-v0": ("mp_gym.envs.panda_door_open:PandaDoorOpen", {}),
+    "mp_gym/PandaDoorOpen-CartesianDMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaDoorOpen", "primitive": "CartesianDMP"}
+    ),
+    "mp_gym/PandaDoorOpen-ProMP-v0": (
+        "mp_gym.episodic:EpisodicMPEnv", {"task": "PandaDoorOpen", "primitive": "ProMP"}
+    ),
 }
 """Environment id -> (entry point, default keyword arguments)."""
 

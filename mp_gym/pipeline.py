@@ -74,9 +74,11 @@ class FitReport(NamedTuple):
 _DEMO_FILES = {"mp_gym/PandaReach-v0": "panda_reach.npz",
                "mp_gym/PandaBoxPush-v0": "panda_box_push.npz",
                "mp_gym/DualPandaPanelRotate-v0": "dual_panda_panel_rotate.npz",
-               "mp_gym/PandaPickPlace-v0": "panda_pick_place.npz"}
+               "mp_gym/PandaPickPlace-v0": "panda_pick_place.npz",
+               "mp_gym/PandaDoorOpen-v0": "panda_door_open.npz"}
 #: Basis functions per dimension by default (the 14 s box push needs many more).
-_DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60, "mp_gym/PandaPickPlace-v0": 40}
+_DEFAULT_WEIGHTS = {"mp_gym/PandaBoxPush-v0": 60, "mp_gym/PandaPickPlace-v0": 40,
+                    "mp_gym/PandaDoorOpen-v0": 30}
 
 
 def fit(env_id: str, *, demo_index: int = 0, n_weights_per_dim: int | None = None,

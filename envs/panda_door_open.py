@@ -1,11 +1,12 @@
 """``PandaDoorOpen``: one Panda turns a lever handle to unlatch a hinged door and pulls it open.
 
-The door (:mod:`mp_gym.envs._door`) stands on the table facing the robot: a 0.40 m high leaf
+The door (:mod:`mp_gym.envs._door`) stands on the table facing the robot: a 0.25 m high leaf
 of width ``w`` on a vertical hinge that opens towards the robot, a lever handle 5 cm from the
 free edge on a spring-loaded joint, and a **contact latch**: a tongue on the handle reaches
-behind a catch block of the frame, so the door cannot open until the lever is turned down by
-about 0.34 rad (``UNLATCH_ANGLE``). The hand pinches the 3 cm lever by friction (finger pads of
-:mod:`mp_gym.envs._grasp`; ctrl 0: 800 N/m × 3 cm = 24 N per pad).
+behind a catch block of the frame, so the door cannot open until the lever is lifted by
+about 0.34 rad (``UNLATCH_ANGLE``). The hand pinches the 1.5 cm deep lever by friction from
+above (finger pads of :mod:`mp_gym.envs._grasp`; ctrl 0: 800 N/m × 1.5 cm = 12 N per pad);
+pulling, the far finger also pushes on the lever's back face.
 
 Context (4,): ``door_x`` ∈ [0.55, 0.65] m (the leaf's robot-side plane; 0.60 ± 5 cm),
 ``door_y`` ∈ [−0.05, 0.05] m (the leaf's centre), ``side`` ∈ {−1, +1} (+1: hinge on the +y
@@ -28,10 +29,12 @@ point), ``handle`` (0.2 · tolerance of the lever angle short of ``UNLATCH_ANGLE
 (tolerance of the shortfall, margin 0.3 rad); temporal_sparse: ``door`` and ``success`` on the
 last step; plus the common safety terms (the lever is an allowed contact).
 
-Demonstrator (:func:`demonstration`): approach the lever with the hand horizontal (1.2 s),
-move in (0.4 s), close (0.3 s), turn the lever to 0.55 rad about its spindle (0.5 s), then
-follow the arc about the hinge to 0.45 rad (1.2 s), the grasp fixed in the handle frame;
-minimum-jerk phases, open loop; episodes last 4.1 s. Measured success: ``DEMO_SUCCESS_RATE``.
+Demonstrator (:func:`demonstration`): approach above the lever with the hand pointing down
+and the gripper opened to 3.5 cm (1.0 s), descend around it (0.4 s), close (0.3 s), lift the
+lever to 0.55 rad about its spindle (0.5 s), then follow the arc about the hinge to 0.45 rad
+(1.2 s), the grasp fixed in the handle frame (:func:`~mp_gym.envs._door.grasp_pose`);
+minimum-jerk phases, open loop; episodes last 3.9 s. Measured success over 100 seeded contexts
+(seeds 0..99, randomised physics): 100/100 (``DEMO_SUCCESS_RATE``).
 """
 
 from __future__ import annotations
@@ -83,8 +86,9 @@ PHASES = {"approach": 1.0, "insert": 1.4, "close": 1.7, "turn": 2.2, "open": 3.4
 CLOSE_TIME = PHASES["insert"]
 MOVE_TIME = PHASES["open"]
 PARK = 3.0  # y distance (m) of the inactive door
-DEMO_SUCCESS_RATE = float("nan")
-"""Demonstrator success rate over 100 seeded contexts (seeds 0..99, randomised physics)."""
+DEMO_SUCCESS_RATE = 1.0
+"""Demonstrator success rate over 100 seeded contexts (seeds 0..99, randomised physics):
+100/100 (``python -m mp_gym.envs.demonstrator_success``)."""
 SIDES = {1.0: "door_l", -1.0: "door_r"}
 PREOPEN_ACTION = 2.0 * GRIPPER_PREOPEN / 0.08 - 1.0
 """Gripper action of the approach (linear in the opening; 0.08 m is fully open)."""
@@ -284,8 +288,10 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
 
 
 def door_pose_trajectory(context: np.ndarray, times: np.ndarray, start_pos: np.ndarray,
-                         start_quat: np.ndarray) -> np.ndarray:
-    """TCP poses (n, 7) (position, quaternion wxyz) of the demonstration at ``times`` (s)."""
+                         start_quat: np.ndarray, turn_angle: float = TURN_ANGLE,
+                         open_angle: float = OPEN_ANGLE) -> np.ndarray:
+    """TCP poses (n, 7) (position, quaternion wxyz) of the demonstration at ``times`` (s):
+    the lever is lifted to ``turn_angle`` and the door pulled to ``open_angle`` (rad)."""
     x, y, side, width = (float(v) for v in context)
     side = 1.0 if side > 0 else -1.0
     frame = np.array([x, y, HANDLE_HEIGHT])
@@ -303,8 +309,8 @@ def door_pose_trajectory(context: np.ndarray, times: np.ndarray, start_pos: np.n
             out[i, :3] = start_pos + s_app[i] * (pre - start_pos)
             out[i, 3:] = q_app[i]
             continue
-        pos, rot = grasp_pose(frame, width, side, OPEN_ANGLE * s_open[i],
-                              TURN_ANGLE * s_turn[i], standoff=STANDOFF * (1.0 - s_in[i]))
+        pos, rot = grasp_pose(frame, width, side, open_angle * s_open[i],
+                              turn_angle * s_turn[i], standoff=STANDOFF * (1.0 - s_in[i]))
         out[i, :3] = pos
         out[i, 3:] = mat_to_quat(rot)
     out[:, 3:] = canonical_quaternions(out[:, 3:])
@@ -324,7 +330,8 @@ def _home_pose(env: PandaDoorOpen) -> tuple[np.ndarray, np.ndarray]:
 
 
 def demonstration(env: PandaDoorOpen, context: np.ndarray | None = None,
-                  duration: float | None = None, from_zero: bool = False
+                  duration: float | None = None, from_zero: bool = False,
+                  turn_angle: float = TURN_ANGLE, open_angle: float = OPEN_ANGLE
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Times (n,), TCP poses (n, 7) and gripper actions (n,) of the scripted demonstration
     (one per control step after reset; with ``from_zero`` from t = 0, the start pose)."""
@@ -333,7 +340,8 @@ def demonstration(env: PandaDoorOpen, context: np.ndarray | None = None,
     steps = env.episode_steps if duration is None else round(duration / env.dt)
     times = env.dt * np.arange(0 if from_zero else 1, steps + 1)
     pos, quat = _home_pose(env)
-    return times, door_pose_trajectory(context, times, pos, quat), gripper_schedule(times)
+    poses = door_pose_trajectory(context, times, pos, quat, turn_angle, open_angle)
+    return times, poses, gripper_schedule(times)
 
 
 def demo_actions(env: PandaDoorOpen, poses: np.ndarray, gripper: np.ndarray) -> np.ndarray:
@@ -348,12 +356,12 @@ def demo_actions(env: PandaDoorOpen, poses: np.ndarray, gripper: np.ndarray) -> 
     return actions
 
 
-def run_demonstrator(env: PandaDoorOpen, seed: int, options: dict | None = None
-                     ) -> dict[str, Any]:
+def run_demonstrator(env: PandaDoorOpen, seed: int, options: dict | None = None,
+                     turn_angle: float = TURN_ANGLE) -> dict[str, Any]:
     """Reset with ``seed``, execute the demonstration and return the last step's info."""
     env = env.unwrapped
     env.reset(seed=seed, options=options)
-    _, poses, gripper = demonstration(env)
+    _, poses, gripper = demonstration(env, turn_angle=turn_angle)
     info: dict[str, Any] = {}
     for action in demo_actions(env, poses, gripper):
         _, _, _, truncated, info = env.step(action)
@@ -373,7 +381,6 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 
     ``Y_measured`` (N, n, 7), ``angles`` (N, n, 2) hinge and lever angles, ``contexts``
     (N, 4), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
     """
-    global OPEN_ANGLE
     from mp_gym.envs.protocol import train_seeds
 
     rng = np.random.default_rng(seed)
@@ -382,30 +389,26 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 
             "success")
     arrays: dict[str, list] = {k: [] for k in keys}
     seeds = train_seeds(n_contexts * (demos_per_context + 1))
-    nominal = OPEN_ANGLE
-    try:
-        for index in range(n_contexts):
-            env.reset(seed=seeds[index])
-            context = env.context.copy()
-            for d in range(demos_per_context):
-                episode_seed = seeds[n_contexts + index * demos_per_context + d]
-                env.reset(seed=episode_seed, options={"context": context})
-                OPEN_ANGLE = nominal * (1.0 + 0.05 * rng.standard_normal())
-                _, poses, gripper = demonstration(env)
-                measured, angles = np.zeros_like(poses), np.zeros((len(poses), 2))
-                info: dict[str, Any] = {}
-                for i, action in enumerate(demo_actions(env, poses, gripper)):
-                    _, _, _, _, info = env.step(action)
-                    measured[i] = env.tcp_state(0)[:7]
-                    angles[i] = env.door_angles()
-                measured[:, 3:] = canonical_quaternions(measured[:, 3:], poses[:, 3:])
-                for key, value in (("Y", poses), ("gripper", gripper), ("Y_measured", measured),
-                                   ("angles", angles), ("contexts", context),
-                                   ("context_index", index), ("seeds", episode_seed),
-                                   ("success", bool(info["is_success"]))):
-                    arrays[key].append(value)
-    finally:
-        OPEN_ANGLE = nominal
+    for index in range(n_contexts):
+        env.reset(seed=seeds[index])
+        context = env.context.copy()
+        for d in range(demos_per_context):
+            episode_seed = seeds[n_contexts + index * demos_per_context + d]
+            env.reset(seed=episode_seed, options={"context": context})
+            opening = OPEN_ANGLE * (1.0 + 0.05 * rng.standard_normal())
+            _, poses, gripper = demonstration(env, open_angle=opening)
+            measured, angles = np.zeros_like(poses), np.zeros((len(poses), 2))
+            info: dict[str, Any] = {}
+            for i, action in enumerate(demo_actions(env, poses, gripper)):
+                _, _, _, _, info = env.step(action)
+                measured[i] = env.tcp_state(0)[:7]
+                angles[i] = env.door_angles()
+            measured[:, 3:] = canonical_quaternions(measured[:, 3:], poses[:, 3:])
+            for key, value in (("Y", poses), ("gripper", gripper), ("Y_measured", measured),
+                               ("angles", angles), ("contexts", context),
+                               ("context_index", index), ("seeds", episode_seed),
+                               ("success", bool(info["is_success"]))):
+                arrays[key].append(value)
     env.close()
     times = env.dt * np.arange(1, env.episode_steps + 1)
     return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

@@ -262,8 +262,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         primitive, space, _ = self._primitive_for(context)
         scale = 1.0
         if "duration" in space.slices:
-            base = space.apply(primitive, np.zeros(space.size)).execution_time_
-            scale = space.apply(primitive, theta).execution_time_ / base
+            scale = space.apply(primitive, theta).execution_time_ / space.base_execution_time
         return self.adapter.gripper_commands(self.env, context, self._times[1:], scale)
 
     # ------------------------------------------------------------------ checks

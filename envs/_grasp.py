@@ -165,18 +165,27 @@ class GraspMonitor:
         Arm prefix (pads of :func:`pad_geom_ids`, TCP site ``<prefix>tcp``).
     object_body : str
         The grasped body; contacts of the pads with any geom of this body count.
+    wrench : bool
+        Compute the hand's wrench on the object in :meth:`measure` (default); ``False``
+        measures the pads' normal forces only (cheaper; force and torque are then zero).
     """
 
-    def __init__(self, model: mujoco.MjModel, prefix: str, object_body: str) -> None:
+    def __init__(self, model: mujoco.MjModel, prefix: str, object_body: str,
+                 wrench: bool = True) -> None:
+        self.wrench = bool(wrench)
         self.pads = np.array(pad_geom_ids(model, prefix))
         self.body = int(model.body(object_body).id)
         self.tcp = int(model.site(prefix + "tcp").id)
+        self._pad_mask = np.zeros(model.ngeom, dtype=bool)
+        self._pad_mask[self.pads] = True
+        self._object_mask = model.geom_bodyid == self.body
         self._force6 = np.zeros(6)
         self.reset()
 
     def reset(self) -> None:
         """Forget the grasp (call at every episode start)."""
         self.reference: tuple[np.ndarray, np.ndarray] | None = None
+        self.normal = np.zeros(2)
         self.lost = False
         self.max_slip = (0.0, 0.0)
 
@@ -194,29 +203,35 @@ class GraspMonitor:
             Total normal force (N) of the left and right pad on the object.
         """
         force, torque, normal = np.zeros(3), np.zeros(3), np.zeros(2)
+        if data.ncon == 0:
+            return force, torque, normal
         centre = data.site_xpos[self.tcp]
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            b1, b2 = model.geom_bodyid[g1], model.geom_bodyid[g2]
-            if g1 in self.pads and b2 == self.body:
+        contacts = data.contact
+        geom1, geom2 = contacts.geom1, contacts.geom2  # (ncon,) views: filter without a loop
+        pad1 = self._pad_mask[geom1]
+        first = pad1 & self._object_mask[geom2]
+        hits = np.flatnonzero(first | (self._pad_mask[geom2] & self._object_mask[geom1]))
+        for i in hits.tolist():
+            c = contacts[i]
+            g1 = int(geom1[i])
+            if first[i]:
                 pad, sign = g1, 1.0  # the frame normal points from geom1 (pad) to the object
-            elif g2 in self.pads and b1 == self.body:
-                pad, sign = g2, -1.0
             else:
-                continue
+                pad, sign = int(geom2[i]), -1.0
             mujoco.mj_contactForce(model, data, i, self._force6)
+            normal[0 if pad == self.pads[0] else 1] += self._force6[0]
+            if not self.wrench:
+                continue
             frame = c.frame.reshape(3, 3)  # rows: normal, tangent 1, tangent 2
             f = sign * (frame.T @ self._force6[:3])
             t = sign * (frame.T @ self._force6[3:])
             force += f
             torque += np.cross(c.pos - centre, f) + t
-            normal[0 if pad == self.pads[0] else 1] += self._force6[0]
         return force, torque, normal
 
     def closed(self, normal: np.ndarray) -> bool:
         """Both pads press on the object with at least :data:`CONTACT_FORCE_MIN`."""
-        return bool(np.all(normal >= CONTACT_FORCE_MIN))
+        return bool(normal[0] >= CONTACT_FORCE_MIN and normal[1] >= CONTACT_FORCE_MIN)
 
     def relative_pose(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """The object's pose in the TCP frame: position (3,) and rotation (3, 3)."""
@@ -234,12 +249,13 @@ class GraspMonitor:
         before). A grasp that opens after it closed is ``lost`` (a drop).
         """
         force, torque, normal = self.measure(model, data)
+        self.normal = normal  # the pads' normal forces of this update (2,)
         closed = self.closed(normal)
-        pos, rot = self.relative_pose(data)
         if self.reference is None:
             if closed:
-                self.reference = (pos, rot)
+                self.reference = self.relative_pose(data)
             return force, torque, closed, (0.0, 0.0)
+        pos, rot = self.relative_pose(data)
         if not closed:
             self.lost = True
         ref_pos, ref_rot = self.reference

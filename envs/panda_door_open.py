@@ -52,7 +52,9 @@ from mp_gym.envs._door import (
     HANDLE_HEIGHT,
     LEAF_MASS,
     THICKNESS,
+    GRASP_HEIGHT,
     GRIPPER_PREOPEN,
+    LEVER_GRASP,
     UNLATCH_ANGLE,
     add_door,
     door_geometry,
@@ -150,7 +152,7 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
                 "hinge_q": int(m.jnt_qposadr[m.joint(f"{name}_hinge").id]),
                 "handle_q": int(m.jnt_qposadr[m.joint(f"{name}_handle_joint").id]),
                 "hinge_dof": int(m.jnt_dofadr[m.joint(f"{name}_hinge").id]),
-                "monitor": GraspMonitor(m, "", f"{name}_handle"),
+                "monitor": GraspMonitor(m, "", f"{name}_handle", wrench=False),
             }
         self._pads = np.array(pad_geom_ids(m, ""))
         self._state_buf = np.zeros(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
@@ -226,9 +228,10 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
         return float(self.data.qpos[ids["hinge_q"]]), float(self.data.qpos[ids["handle_q"]])
 
     def _after_observe(self) -> None:
-        _, _, closed, _ = self.monitor.update(self.model, self.data)
+        _, _, closed, slip = self.monitor.update(self.model, self.data)
         self._closed = closed
-        self._slip = self.monitor.max_slip
+        if closed:  # slip while held (after a release the hand moves away on purpose)
+            self._slip = (max(self._slip[0], slip[0]), max(self._slip[1], slip[1]))
         self._angles = self.door_angles()
         if self._angles[1] >= UNLATCH_ANGLE and self._angles[0] < 0.02:
             self._unlatched = True
@@ -241,10 +244,11 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
         hinge, handle = self._angles
-        pos, _ = grasp_pose(self.model.body_pos[self._ids[self.side]["frame"]],
-                            self.context[3], self.side, hinge, handle)
-        reach = float(rewards.tolerance(np.linalg.norm(self._tcp[0, :3] - pos), (0.0, 0.01),
-                                        0.3))
+        body = self._ids[self.side]["handle_body"]  # the lever grasp point, as grasp_pose
+        pos = self.data.xpos[body] + self.data.xmat[body].reshape(3, 3) @ (
+            0.0, self.side * LEVER_GRASP, GRASP_HEIGHT)
+        reach = float(rewards.tolerance(float(np.linalg.norm(self._tcp[0, :3] - pos)),
+                                        (0.0, 0.01), 0.3))
         turned = float(rewards.tolerance(max(0.0, UNLATCH_ANGLE - handle), (0.0, 0.0), 0.3))
         door = float(rewards.tolerance(self._shortfall(), (0.0, 0.0), ANGLE_GOAL))
         dense = {"reach": 0.2 * reach, "handle": 0.2 * (1.0 if self._unlatched else turned),

@@ -43,6 +43,7 @@ Demonstrator: the waypoint sequence with gripper timing of :mod:`mp_gym.envs._pi
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import mujoco
@@ -116,6 +117,8 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
     def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
         self._init_physics(randomise)
         self._clear_metrics()
+        self._goal = (0.0, 0.0, 0.0)  # the context's goal and kind (set at reset)
+        self._table = True
         super().__init__(**kwargs)
         self._init_kwargs.update(randomise=self.randomise)
 
@@ -148,7 +151,7 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
         self._cube_qadr = int(model.jnt_qposadr[model.joint("cube_free").id])
         self._marker = int(model.body("goal").mocapid[0])
         self._pads = np.array(pad_geom_ids(model, ""))
-        self.monitor = GraspMonitor(model, "", "cube")
+        self.monitor = GraspMonitor(model, "", "cube", wrench=False)
         self._state_buf = np.zeros(
             mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
         return scene
@@ -197,6 +200,8 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
         self.data.qpos[adr : adr + 3] = (cx, cy, CUBE_HALF)
         self.data.qpos[adr + 3 : adr + 7] = (np.cos(cyaw / 2), 0.0, 0.0, np.sin(cyaw / 2))
         self.data.mocap_pos[self._marker] = (gx, gy, gz)
+        self._goal = (float(gx), float(gy), float(gz))
+        self._table = is_table_goal(gz)
         self.monitor.reset()
         self._clear_metrics()
 
@@ -206,20 +211,23 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
 
     def _after_observe(self) -> None:
         _, _, closed, slip = self.monitor.update(self.model, self.data)
-        _, _, normal = self.monitor.measure(self.model, self.data)
         self._closed = closed
-        self._touch = bool(np.any(normal > 0.0))
-        self._slip = self.monitor.max_slip
+        if closed:  # slip while held (after a release the hand moves away on purpose)
+            self._slip = (max(self._slip[0], slip[0]), max(self._slip[1], slip[1]))
+        normal = self.monitor.normal
+        self._touch = normal[0] > 0.0 or normal[1] > 0.0
         squeezing = self.data.ctrl[self.arms[0].gripper_actuator_id] < 2 * CUBE_HALF
         if self.monitor.reference is not None and not closed and squeezing:
             self._dropped = True
-        pos = self.data.qpos[self._cube_qadr : self._cube_qadr + 3]
-        self._err = float(np.linalg.norm(pos - self.context[3:6]))
+        x, y, z = self.data.qpos[self._cube_qadr : self._cube_qadr + 3].tolist()
+        gx, gy, gz = self._goal
+        self._err = math.sqrt((x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2)
+        ok = (not self._touch) if self._table else self._closed
         for k, tol in enumerate(REPORT_TOLS):
-            self._holds[k] = self._holds[k] + 1 if self._placed(tol) else 0
+            self._holds[k] = self._holds[k] + 1 if (ok and self._err < tol) else 0
 
     def _gripper_ok(self) -> bool:
-        return (not self._touch) if self.table_goal else self._closed
+        return (not self._touch) if self._table else self._closed
 
     def _placed(self, tol: float) -> bool:
         return self._err < tol and self._gripper_ok()
@@ -228,11 +236,10 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
         return self._placed(POS_TOL)
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
-        tcp = self._tcp[0, :3]
-        cube = self.data.qpos[self._cube_qadr : self._cube_qadr + 3]
         grasped = self.monitor.reference is not None
-        reach = 1.0 if grasped else float(
-            rewards.tolerance(np.linalg.norm(tcp - cube), (0.0, 0.01), 0.3))
+        cube = self.data.qpos[self._cube_qadr : self._cube_qadr + 3]
+        reach = 1.0 if grasped else float(rewards.tolerance(
+            float(np.linalg.norm(self._tcp[0, :3] - cube)), (0.0, 0.01), 0.3))
         lifted = self._closed and cube[2] > CUBE_HALF + 0.01
         place = float(rewards.tolerance(self._err, (0.0, POS_TOL), 0.3))
         state = 0.2 if (self._gripper_ok() and self._err < REPORT_TOLS[0]) else 0.0
@@ -277,6 +284,8 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
         (self._err, self._closed, self._touch, self._dropped, holds, self._slip,
          monitor) = state["pick"]
         self._holds = list(holds)
+        self._goal = tuple(float(v) for v in self.context[3:6])
+        self._table = is_table_goal(self.context[5])
         self.monitor.set_state(monitor)
 
     # ------------------------------------------------------------------ demonstrator helpers

@@ -19,6 +19,7 @@ deviations per θ entry (``mp_gym.pipeline.refine`` defaults, docs/episodic.md).
 
     python benchmarks/bench_success.py                 # all three tasks (about 15 minutes)
     python benchmarks/bench_success.py --quick         # 10 contexts, tiny budgets
+    python benchmarks/bench_success.py --tasks mp_gym/PandaPickPlace-v0 mp_gym/PandaDoorOpen-v0
 """
 
 from __future__ import annotations
@@ -36,6 +37,28 @@ TASKS = {
     "mp_gym/DualPandaPanelRotate-v0": {"widths": "test"},
     "mp_gym/PandaBoxPush-v0": {},
 }
+# issue 12: pick-and-place (2 cm) and door opening; their rows also report the scripted
+# demonstrator on the same held-out contexts and physics (``demonstrator``)
+NEW_TASKS = {"mp_gym/PandaPickPlace-v0": {}, "mp_gym/PandaDoorOpen-v0": {}}
+TASKS.update(NEW_TASKS)
+
+
+def demonstrator(env_id: str, contexts: np.ndarray) -> float:
+    """Success rate of the task's scripted demonstrator on ``contexts``, with the physics the
+    episodic env draws for each context (:func:`mp_gym.envs.protocol.context_seed`)."""
+    import importlib
+
+    import gymnasium as gym
+
+    from mp_gym.envs.demonstrator_success import DEMONSTRATORS
+    from mp_gym.envs.protocol import context_seed
+
+    module, name = DEMONSTRATORS[env_id].split(":")
+    run = getattr(importlib.import_module(module), name)
+    env = gym.make(env_id, **NEW_TASKS.get(env_id, {})).unwrapped
+    wins = sum(bool(run(env, context_seed(c), {"context": c})["is_success"]) for c in contexts)
+    env.close()
+    return wins / len(contexts)
 
 
 def per_context(env_id: str, contexts: np.ndarray, budget: int, evaluator: str) -> dict:
@@ -73,9 +96,14 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="10 contexts, tiny budgets")
     parser.add_argument("--tasks", nargs="*", default=list(TASKS), help="task ids")
     parser.add_argument("--evaluator", choices=("serial", "pool"), default="pool")
+    parser.add_argument("--contextual-budget", type=int, default=None,
+                        help="CMA-ES episodes of the contextual policy (default 3000; quick 200)")
+    parser.add_argument("--output-name", default=None, help="results file name (no suffix)")
     args = parser.parse_args()
     n = 10 if args.quick else 100
     per_budget, ctx_budget = (30, 200) if args.quick else (300, 3000)
+    if args.contextual_budget is not None:
+        ctx_budget = args.contextual_budget
     rows, results = [], {}
     for env_id in args.tasks:
         contexts, seeds = held_out_contexts(env_id, n, env_kwargs=TASKS.get(env_id, {}))
@@ -85,13 +113,17 @@ def main() -> None:
         results[env_id] = {"held_out_seeds": [int(seeds[0]), int(seeds[-1])],
                            "per_context": pc, "contextual": cx,
                            "seconds": time.perf_counter() - start}
+        if env_id in NEW_TASKS:
+            results[env_id]["demonstrator"] = demonstrator(env_id, contexts)
+            print(f"{env_id}: demonstrator {100 * results[env_id]['demonstrator']:.0f} %")
         rows.append([env_id, f"{100 * pc['imitation_success']:.0f} %",
                      f"{100 * pc['refined_success']:.0f} %",
                      pc["mean_episodes_to_success"] or "—",
                      f"{100 * cx['imitation_success']:.0f} %",
                      f"{100 * cx['refined_success']:.0f} %", cx["episodes"]])
         print(rows[-1], flush=True)
-    path = write_results("bench_success" + ("_quick" if args.quick else ""),
+    name = args.output_name or "bench_success" + ("_quick" if args.quick else "")
+    path = write_results(name,
                          {"n_contexts": n, "per_context_budget": per_budget,
                           "contextual_budget": ctx_budget, "tasks": results})
     print(markdown_table(["task", "per-context: imitation", "after CMA-ES",

@@ -107,8 +107,9 @@ def add_door(parent: mujoco.MjsBody, name: str, side: float, width: float = 0.4)
                    rgba=[0.4, 0.4, 0.45, 1.0])
     leaf_body = frame.add_body(name=f"{name}_leaf_body", pos=list(geo["hinge"]))
     leaf_body.add_joint(name=f"{name}_hinge", type=mujoco.mjtJoint.mjJNT_HINGE,
-                        axis=[0.0, 0.0, -s], range=[0.0, 1.6], limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                        damping=0.2, frictionloss=0.1, armature=0.01)
+                        axis=[0.0, 0.0, -s], range=[0.0, 1.6],
+                        limited=mujoco.mjtLimited.mjLIMITED_TRUE, damping=0.2, frictionloss=0.1,
+                        armature=0.01)
     leaf_body.add_geom(name=f"{name}_leaf", type=box,
                        size=[THICKNESS / 2, width / 2, DOOR_HEIGHT / 2], pos=list(geo["leaf"]),
                        mass=LEAF_MASS, rgba=[0.75, 0.6, 0.4, 1.0])

@@ -27,8 +27,8 @@ __all__ = [
     "MOVE_TIME",
     "OPEN_TIME",
     "PHASES",
-    "gripper_schedule",
     "grasp_yaw",
+    "gripper_schedule",
     "is_table_goal",
     "pick_place_poses",
 ]

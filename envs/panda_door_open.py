@@ -49,12 +49,12 @@ from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, world_rotvec
 from mp_gym.envs._door import (
     DOOR_HEIGHT,
-    HANDLE_HEIGHT,
-    LEAF_MASS,
-    THICKNESS,
     GRASP_HEIGHT,
     GRIPPER_PREOPEN,
+    HANDLE_HEIGHT,
+    LEAF_MASS,
     LEVER_GRASP,
+    THICKNESS,
     UNLATCH_ANGLE,
     add_door,
     door_geometry,
@@ -243,7 +243,7 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
         return max(0.0, ANGLE_GOAL - self._angles[0])
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
-        hinge, handle = self._angles
+        handle = self._angles[1]
         body = self._ids[self.side]["handle_body"]  # the lever grasp point, as grasp_pose
         pos = self.data.xpos[body] + self.data.xmat[body].reshape(3, 3) @ (
             0.0, self.side * LEVER_GRASP, GRASP_HEIGHT)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from mp_gym.envs._pick_planner import CUBE_HALF, PHASES, gripper_schedule, grasp_yaw
+from mp_gym.envs._pick_planner import CUBE_HALF, PHASES, grasp_yaw, gripper_schedule
 from mp_gym.envs.panda_pick_place import (
     POS_TOL,
     PandaPickPlace,

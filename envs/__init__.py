@@ -14,6 +14,8 @@ from mp_gym.envs._robots import RobotConfig, panda, robot_from_mjcf, ur5e_like
 from mp_gym.envs._scene import DUAL_ARM_Y, ArmInfo, Scene, SceneBuilder
 from mp_gym.envs.dual_panda_panel_rotate import DualPandaPanelRotate
 from mp_gym.envs.panda_box_push import PandaBoxPush
+from mp_gym.envs.panda_door_open import PandaDoorOpen
+from mp_gym.envs.panda_pick_place import PandaPickPlace
 from mp_gym.envs.panda_reach import PandaReach
 
 __all__ = [
@@ -25,6 +27,8 @@ __all__ = [
     "FeasibilityReport",
     "MPGymEnv",
     "PandaBoxPush",
+    "PandaDoorOpen",
+    "PandaPickPlace",
     "PandaReach",
     "RobotConfig",
     "Scene",

@@ -43,6 +43,8 @@ TASKS = {
     "mp_gym/PandaReach-v0": {},
     "mp_gym/PandaBoxPush-v0": {},
     "mp_gym/DualPandaPanelRotate-v0": {"widths": "test"},
+    "mp_gym/PandaPickPlace-v0": {},
+    "mp_gym/PandaDoorOpen-v0": {},
 }
 
 

@@ -24,6 +24,8 @@ _SPEC_MODULES = (
     "mp_gym._specs.panda_reach",
     "mp_gym._specs.panda_box_push",
     "mp_gym._specs.dual_panda_panel_rotate",
+    "mp_gym._specs.panda_pick_place",
+    "mp_gym._specs.panda_door_open",
 )
 """One module per task; each defines ``SPEC``."""
 

@@ -225,6 +225,15 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     def _poses(self, theta: np.ndarray, context: np.ndarray) -> np.ndarray:
         return self.imitations.poses(theta, context, self._times)
 
+    def _gripper(self, theta: np.ndarray, context: np.ndarray) -> float | np.ndarray:
+        """Gripper action per control step: the task's timed events (moved with θ's duration
+        scale), or the spec's constant gripper action."""
+        if type(self.adapter).gripper_commands is TaskAdapter.gripper_commands:
+            return self.task_spec.gripper
+        commands = self.adapter.gripper_commands(self.env, context, self._times[1:],
+                                                 self.imitations.time_scale(theta, context))
+        return self.task_spec.gripper if commands is None else commands
+
     # ------------------------------------------------------------------ checks
     def _check_theta(self, theta: npt.ArrayLike) -> tuple[np.ndarray, bool]:
         theta = check_array(theta, "theta", (self.theta_size,),
@@ -266,7 +275,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         from mp_gym.envs.protocol import context_seed  # physics fixed per context (#11)
 
         env.reset(seed=context_seed(context), options={"context": context})
-        actions = poses_to_actions(env, poses, self.task_spec.gripper)
+        actions = poses_to_actions(env, poses, self._gripper(theta, context))
         runner = run_fast if execution == "fast" else run_closed_loop
         outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}

@@ -115,3 +115,12 @@ class ImitationTable:
         if Y.shape[0] < n:  # the time grid may end one sample early
             Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])
         return Y[:n].reshape(n, self.env.n_arms, 7)
+
+    def time_scale(self, theta: np.ndarray, context: np.ndarray) -> float:
+        """θ's execution-time scale of the imitation at ``context`` (1 without a ``duration``
+        part), from a copy: the cached primitive is not changed."""
+        base, space, _ = self.entry(context)
+        if "duration" not in space.slices:
+            return 1.0
+        primitive = space.apply(copy_primitive(base), theta)
+        return float(primitive.execution_time_ / space.base_execution_time)

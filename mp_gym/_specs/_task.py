@@ -72,6 +72,16 @@ class TaskAdapter(abc.ABC):
         """Rows (n,) of in-box ``contexts`` the task still rejects, and why (default none)."""
         return np.zeros(len(contexts), dtype=bool), ""
 
+    def gripper_commands(self, env: Any, context: np.ndarray, times: np.ndarray,
+                         time_scale: float) -> np.ndarray | None:
+        """Gripper action per control step at ``times`` (n,), or ``None`` for the spec's
+        constant :attr:`TaskSpec.gripper` (the default).
+
+        ``time_scale`` is θ's execution-time scale of the primitive (1 at θ = 0): timed
+        gripper events move with the movement.
+        """
+        return None
+
 
 def _frozen(mapping: Mapping[str, float]) -> Mapping[str, float]:
     return MappingProxyType(dict(mapping))

@@ -27,7 +27,7 @@ since the grasp closed; :class:`~mp_gym.envs._grasp.GraspMonitor`), ``grasp_clos
 
 Gripper in the primitive: a **timed open/close event** (:mod:`mp_gym.envs._pick_planner`):
 close at 1.3 s, open at 3.3 s on table goals, both stretched with θ's duration scale, see
-:class:`~mp_gym._episodic._tasks.PandaPickPlaceAdapter`.
+:class:`~mp_gym._specs.panda_pick_place.PandaPickPlaceAdapter`.
 
 Reward terms (dense): ``reach`` (0.2 · tolerance of the TCP–cube distance until the grasp
 closes, then 0.2), ``lift`` (0.2 while the cube is held above the table), ``place``

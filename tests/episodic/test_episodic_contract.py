@@ -93,7 +93,8 @@ def test_render_mode_rgb_array_renders_the_last_final_frame() -> None:
     final = env.render()
     assert final.shape == start.shape and np.any(final != start)  # the arm moved
     frames, fps, info = env.render_episode(np.zeros(env.theta_size), every=25)
-    assert len(frames) >= 6 and fps == 2.0 and "is_success" in info
+    # one frame every 25 control steps (and the first): 2.5 s at 50 Hz -> 125 steps
+    assert len(frames) >= env.env.episode_steps // 25 and fps == 2.0 and "is_success" in info
     # the same episode closed loop (equal to round-off): the same final picture
     assert np.abs(env.render().astype(int) - final).mean() < 0.5
     env.close()

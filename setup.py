@@ -11,12 +11,19 @@ the folders are on the Cython include path.
 import os
 from pathlib import Path
 
+import importlib.util
+
 import numpy
 from Cython.Build import cythonize
 from setuptools import Extension, setup
 
 HERE = Path(__file__).parent
 PACKAGE_OF_FOLDER = {"policies": "mp_gym.policies", "envs": "mp_gym.envs"}
+# mujoco's C headers (declarations of mjData/mjModel fields read by the env kernels); mujoco is
+# a build requirement pinned to the runtime version, so the struct layout matches.
+MUJOCO_INCLUDE = str(
+    Path(importlib.util.find_spec("mujoco").submodule_search_locations[0]) / "include"
+)
 DEBUG = os.environ.get("MP_GYM_BOUNDSCHECK", "0") == "1"
 
 DIRECTIVES = {
@@ -39,7 +46,7 @@ def _extensions() -> list[Extension]:
                 Extension(
                     name,
                     [str(pyx.relative_to(HERE))],
-                    include_dirs=[numpy.get_include(), str(HERE / folder)],
+                    include_dirs=[numpy.get_include(), str(HERE / folder), MUJOCO_INCLUDE],
                     define_macros=[("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
                     extra_compile_args=["-O3", "-fopenmp-simd"],
                 )

@@ -50,46 +50,68 @@ Reward variants: ``dense`` (task dense terms + safety), ``temporal_sparse`` (tas
 on the last step, zero before, + per-step safety), ``sparse`` (``success`` = 1 on the last step
 of a successful episode). ``info`` carries every term as ``reward_<name>``; the reward is their
 sum (``sum(terms.values())``, exactly). Safety terms: ``joint_limit``, ``joint_velocity``,
-``collision`` (arm contacts with anything but the allowed geoms), ``action_rate``.
+``collision`` (arm contacts with anything but the allowed geoms), ``action_rate`` (squared change
+of the clipped action against the previous step's, zero before the first; in absolute mode the
+rotation entries count as the squared angle between consecutive commanded orientations
+``exp(r)``, which is sign- and wrap-free where rotation vectors jump near |r| = π).
 
 Episodes last ``episode_steps`` steps and end with ``truncated=True``; ``terminated`` is
 always False (no terminal states). A diverged simulation ends the episode with
 ``truncated=True`` and ``info["error"]``; the observation then repeats the last finite one.
 ``reset(options={"context": c})`` uses a given context instead of sampling.
 
-Fast open-loop path: ``self.controller.track(..., physics=False)`` computes the joint references
-of a whole pose trajectory and ``self.controller.play(ctrl)`` runs the physics without Python
-per step (see :mod:`mp_gym.envs._controller`).
+One episode loop: ``run_targets(poses, gripper)`` runs a whole trajectory of absolute pose
+targets (n, n_arms, 7) and returns an :class:`~mp_gym.envs._episode.EpisodeOutcome`; it equals
+``step`` with the equivalent absolute actions (position, rotation vector ``r`` with target
+quaternion ``exp(r)``, gripper entry) bit for bit, sharing ``step``'s tail
+(:func:`~mp_gym.envs._episode.finish_steps`). The control steps run in compiled code; a task
+that implements ``_batch_terms(record) -> BatchTerms`` (its reward terms, success and metrics
+vectorised over an :class:`~mp_gym.envs._episode.EpisodeRecord`) is scored once per episode,
+other tasks by their per-step hooks after every control step.
+
+Controller flags in every step's ``info``: ``target_clipped`` (a target position left the
+workspace), ``joint_limit_saturated`` (a joint reference was held at its range minus the
+controller's margin), ``ik_unreachable`` (FK(q_ref) ended the step farther than
+``IK_POSITION_THRESHOLD`` = 5 mm or ``IK_ANGLE_THRESHOLD`` = 0.05 rad from the target),
+``ik_residual`` / ``ik_residual_angle`` (that distance, m / rad, worst arm).
+
+Per-physics-step peaks: after every control step ``self.sensor_peaks`` (ndarray,
+(model.nsensordata,)) holds the elementwise maximum of ``|data.sensordata|`` over that step's
+``frame_skip`` physics steps (``run_targets`` records it per control step in
+``EpisodeRecord.sensor_peaks``), so a task can check e.g. a force/torque sensor limit at every
+physics step; add the sensors in ``_build_scene``.
 """
 
 from __future__ import annotations
 
 import abc
-import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
-from mp_gym._checks import check_choice, check_int, check_positive, check_vector
+from mp_gym._checks import check_array, check_choice, check_int, check_positive, check_vector
 from mp_gym.envs._controller import CartesianController
+from mp_gym.envs._controller_kernels import FLAG_ACTION_CLIPPED, FLAG_DIVERGED, STATUS_BAD_INPUT
 from mp_gym.envs._env_state import env_state, restore_env_state
+from mp_gym.envs._episode import (
+    SAFETY_WEIGHTS,
+    BatchTerms,
+    EpisodeOutcome,
+    EpisodeRecord,
+    finish_steps,
+)
+from mp_gym.envs._layout import PENALTY_BAND, VELOCITY_FRACTION, setup_layout
 from mp_gym.envs._scene import Scene
 
-__all__ = ["REWARD_VARIANTS", "MPGymEnv"]
+__all__ = ["PENALTY_BAND", "REWARD_VARIANTS", "SAFETY_WEIGHTS", "VELOCITY_FRACTION",
+           "EpisodeOutcome", "MPGymEnv"]
 
 REWARD_VARIANTS = ("dense", "temporal_sparse", "sparse")
 ACTION_MODES = ("delta", "absolute")
 RENDER_MODES = ("rgb_array", "depth_array")
-
-LIMIT_MARGIN = 0.1
-"""Joint-limit penalty band (rad) inside the joint ranges."""
-VELOCITY_FRACTION = 0.9
-"""Joint speeds above this fraction of the limits are penalised."""
-SAFETY_WEIGHTS = {"joint_limit": 1.0, "joint_velocity": 0.1, "collision": 0.1, "action_rate": 0.01}
-"""Weights of the common safety terms (each term is ``-weight * penalty``)."""
+_DIVERGED = "simulation diverged (non-finite state or bad acceleration)"
 
 
 class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
@@ -175,19 +197,17 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if camera not in [self.model.camera(i).name for i in range(self.model.ncam)]:
             raise ValueError(f"`camera` {camera!r} is not a camera of the scene")
         self.controller = CartesianController(self.model, self.data, self.arms)
-        for a in range(len(self.arms)):  # quaternion sign: hemisphere of the home orientation
-            self.controller._kernel.set_obs_reference(a, self.controller.target(a)[1])
         self.dt = float(self.model.opt.timestep) * self.frame_skip
         duration = check_positive(duration, "episode_duration")
         self.episode_steps = check_int(round(duration / self.dt), "episode steps", minimum=1)
         self.hold_steps = round(self.hold_time / self.dt)
-        self._step_time_check = (self.frame_skip - 0.5) * float(self.model.opt.timestep)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.dt)}
-        self._setup_spaces()
+        setup_layout(self)
+        for a in range(len(self.arms)):  # quaternion sign: hemisphere of the home orientation
+            self._kernel.set_obs_reference(a, self.controller.target(a)[1])
         self._renderer: mujoco.Renderer | None = None
         self._needs_reset = True
         self.context = np.zeros(len(self.context_low))
-        self._arm_geoms = self._collect_arm_geoms()
 
     # ------------------------------------------------------------------ hooks
     @abc.abstractmethod
@@ -228,92 +248,6 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """Geoms the arms may touch without the collision penalty (default none)."""
         return set()
 
-    # ------------------------------------------------------------------ setup
-    def _setup_spaces(self) -> None:
-        lows, highs = [], []
-        for arm in self.arms:
-            if self.action_mode == "delta":
-                low = [-self.max_delta_pos] * 3 + [-self.max_delta_rot] * 3
-                high = [self.max_delta_pos] * 3 + [self.max_delta_rot] * 3
-            else:
-                low = [*self.workspace_low, -math.pi, -math.pi, -math.pi]
-                high = [*self.workspace_high, math.pi, math.pi, math.pi]
-            if arm.gripper_actuator_id >= 0:
-                low, high = [*low, -1.0], [*high, 1.0]
-            lows += low
-            highs += high
-        self._act_low = np.array(lows)
-        self._act_high = np.array(highs)
-        self.action_space = spaces.Box(self._act_low, self._act_high, dtype=np.float64)
-        self._pose_index = []
-        self._grip_index = []
-        start = 0
-        for arm in self.arms:
-            self._pose_index.append(slice(start, start + 6))
-            start += 6
-            if arm.gripper_actuator_id >= 0:
-                self._grip_index.append((start, arm.gripper_actuator_id, arm.robot.gripper_open))
-                start += 1
-        self._ws_lo = np.tile(np.array(self.workspace_low, dtype=float), (self.n_arms, 1))
-        self._ws_hi = np.tile(np.array(self.workspace_high, dtype=float), (self.n_arms, 1))
-        self._act6 = np.zeros((self.n_arms, 6))
-        self._pos_buf = np.zeros((self.n_arms, 3))
-        self._quat_buf = np.zeros((self.n_arms, 4))
-        self._tcp = np.zeros((self.n_arms, 13))
-        self._safety = np.zeros(3)  # joint-limit, velocity-limit, action-rate penalties
-        self._clipped = np.zeros(len(self._act_low))
-        self._prev_action = np.zeros(len(self._act_low))
-        self.context_low = np.asarray(self.context_low, dtype=float)
-        self.context_high = np.asarray(self.context_high, dtype=float)
-        layout, start = {}, 0
-        for arm, name in zip(self.arms, self._arm_names(), strict=True):
-            n = arm.n_joints
-            for key, size in (("q", n), ("qd", n), ("tcp_pos", 3), ("tcp_quat", 4)):
-                layout[f"{name}{key}"] = slice(start, start + size)
-                start += size
-            if arm.gripper_actuator_id >= 0:
-                layout[f"{name}gripper"] = slice(start, start + 1)
-                start += 1
-        self._n_robot_obs = start
-        task = self._task_obs()
-        layout["task"] = self._task_slice = slice(start, start + task.size)
-        start += task.size
-        layout["context"] = self._context_slice = slice(start, start + len(self.context_low))
-        start += len(self.context_low)
-        self.observation_layout = layout
-        self._obs = np.zeros(start)
-        self._last_obs = np.zeros(start)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(start,), dtype=np.float64)
-        grip_offsets = [-1] * self.n_arms
-        grip_widths = [0.0] * self.n_arms
-        k = 0
-        for a, arm in enumerate(self.arms):
-            if arm.gripper_actuator_id >= 0:
-                grip_offsets[a], _, grip_widths[a] = self._grip_index[k]
-                k += 1
-        self.controller._kernel.env_configure(
-            self._act_low, self._act_high, [ix.start for ix in self._pose_index], grip_offsets,
-            grip_widths, self._ws_lo, self._ws_hi, self.max_delta_pos, self.max_delta_rot,
-            self.frame_skip, self.action_mode == "absolute", self._clipped, self._prev_action,
-            self._obs, self._tcp, self._safety, LIMIT_MARGIN, VELOCITY_FRACTION,
-        )
-
-    def _arm_names(self) -> list[str]:
-        return [arm.prefix for arm in self.arms]
-
-    def _collect_arm_geoms(self) -> np.ndarray:
-        model = self.model
-        mask = np.zeros(model.ngeom, dtype=bool)
-        for arm in self.arms:
-            root = arm.root_body_id
-            for g in range(model.ngeom):
-                body = model.geom_bodyid[g]
-                while body not in (0, root):
-                    body = model.body_parentid[body]
-                if body == root:
-                    mask[g] = True
-        return mask
-
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -339,10 +273,12 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._hold = 0
         self._success_any = False
         self._prev_action[:] = 0.0
-        self._allowed = np.zeros(self.model.ngeom, dtype=bool)
-        self._allowed[list(self._allowed_contact_geoms())] = True
+        self._kernel.reset_rate()
+        self._allowed[:] = 0  # shared with the env kernel: filled in place
+        self._allowed[list(self._allowed_contact_geoms())] = 1
         self._needs_reset = False
         self._safety[:] = 0.0
+        self._peaks[:] = 0.0
         obs = self._observe()
         self._last_obs = obs.copy()
         return obs.copy(), {"context": self.context.copy()}
@@ -364,87 +300,150 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
                 f"`action` must have shape {self._act_low.shape}; got {a.shape} "
                 "(layout per arm: 6 pose entries, then 1 gripper entry if the arm has a gripper)"
             )
-        time_before = self.data.time
-        flags = self.controller._kernel.env_step(a)
-        if flags < 0:
+        flags = self._kernel.step(a)
+        if flags == STATUS_BAD_INPUT:
             raise ValueError("`action` must contain only finite values (no NaN or inf)")
-        # MuJoCo resets the data itself on a bad acceleration: the clock then jumps back.
-        ok = not (flags & 1) and self.data.time > time_before + self._step_time_check
-        self._step_count += 1
-        truncated = self._step_count >= self.episode_steps
-        info: dict[str, Any] = {"action_clipped": bool(flags & 2)}
-        if not ok:
-            self._needs_reset = True
-            info["error"] = "simulation diverged (non-finite state or bad acceleration)"
-            info["is_success"] = False
-            info["success_any"] = self._success_any
-            self._obs[:] = self._last_obs
-            return self._last_obs.copy(), 0.0, False, True, info  # last finite observation
+        if flags & FLAG_DIVERGED:
+            return self._diverged(flags)
         obs = self._obs
         if not self.static_task_obs:
-            task = self._task_obs()
-            obs[self._task_slice] = task
-        self._after_observe()
-        success_now = bool(self._success())
-        self._hold = self._hold + 1 if success_now else 0
-        self._success_any = self._success_any or success_now
-        is_success = success_now and self._hold >= self.hold_steps
-        reward, terms = self._get_rew(self._clipped, truncated, is_success)
-        for name, value in terms.items():
-            info["reward_" + name] = value
-        info["is_success"] = is_success
-        info["success_any"] = self._success_any
-        info.update(self._metrics())
-        if truncated:
-            self._needs_reset = True
+            obs[self._task_slice] = self._task_obs()
+        rewards, info = self._finish_step(
+            np.array([flags]), self._kernel.residual()[None], self._safety[None],
+            self._step_terms())
         self._last_obs = out = obs.copy()
-        return out, reward, False, truncated, info
+        return out, float(rewards[0]), False, self._needs_reset, info
+
+    def _step_terms(self) -> BatchTerms:
+        """The per-step hooks' terms of the current state, as a one-row :class:`BatchTerms`."""
+        self._after_observe()
+        success = np.array([bool(self._success())])
+        if self.reward_variant == "sparse":
+            dense = terminal = {}
+        else:
+            dense, terminal = self._task_reward_terms()
+            dense = {k: np.array([v], dtype=float) for k, v in dense.items()}
+            terminal = {k: np.array([v], dtype=float) for k, v in terminal.items()}
+        metrics = {k: np.array([v]) for k, v in self._metrics().items()}
+        return BatchTerms(success, dense, terminal, metrics)
+
+    def _finish_step(
+        self, flags: np.ndarray, residual: np.ndarray, safety: np.ndarray, terms: BatchTerms
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """The step tail shared by ``step`` and ``run_targets`` (n >= 1 control steps)."""
+        rewards, info = finish_steps(self, flags, residual, safety, terms)
+        if self._step_count >= self.episode_steps:
+            self._needs_reset = True
+        return rewards, info
+
+    def _diverged(self, flags: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self._step_count += 1
+        self._needs_reset = True
+        info = {"action_clipped": bool(flags & FLAG_ACTION_CLIPPED), "error": _DIVERGED, "is_success": False,
+                "success_any": self._success_any}
+        self._obs[:] = self._last_obs
+        return self._last_obs.copy(), 0.0, False, True, info  # last finite observation
+
+    def run_targets(
+        self, poses: Any, gripper: Any = 1.0, *, record: bool = False
+    ) -> EpisodeOutcome:
+        """Run control steps to absolute pose targets, from the current state (after ``reset``).
+
+        Parameters
+        ----------
+        poses : array-like, shape (n, n_arms, 7)
+            Target TCP pose of every arm at the end of each control step: position (m) and
+            unit quaternion wxyz. Positions outside the workspace are clipped (flagged).
+        gripper : float or array-like, shape (n,) or (n, n_arms)
+            Gripper command (−1 closed … +1 open) per step and arm; arms without a gripper
+            ignore it.
+        record : bool
+            Keep the :class:`~mp_gym.envs._episode.EpisodeRecord` in the outcome.
+
+        Runs ``min(n, episode_steps - steps so far)`` steps, fewer if the simulation
+        diverges (then ``info["error"]``, as ``step``). Equal, bit for bit, to ``step`` with
+        the equivalent absolute actions (see the module docstring).
+        """
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before run_targets()")
+        poses = np.ascontiguousarray(check_array(poses, "poses", (None, self.n_arms, 7)))
+        n = min(poses.shape[0], self.episode_steps - self._step_count)
+        grip = np.ascontiguousarray(np.broadcast_to(
+            np.asarray(gripper, dtype=float).reshape(-1, 1) if np.ndim(gripper) == 1
+            else np.asarray(gripper, dtype=float), (poses.shape[0], self.n_arms)))
+        rec = self._new_record(n, poses[:n])
+        tcp0 = self._tcp.copy()
+        kernel, batch = self._kernel, type(self)._batch_terms is not MPGymEnv._batch_terms
+        args = (rec.obs, rec.tcp, rec.safety, self._peak_rows, rec.qpos, rec.qvel,
+                self._sensor_rows, rec.ik_residual, rec.flags)
+        total, info, done = 0.0, {}, 0
+        for k0, k1 in ([(0, n)] if batch else ((k, k + 1) for k in range(n))):
+            steps = kernel.run(poses, grip, k0, k1, *args)
+            if steps == STATUS_BAD_INPUT:
+                raise ValueError("`poses` and `gripper` must contain only finite values")
+            done = k0 + steps
+            diverged = bool(rec.flags[done - 1] & FLAG_DIVERGED)
+            good = done - 1 if diverged else done
+            self._sync(rec, done - 1)
+            if good > k0:
+                if batch:
+                    terms = self._batch_terms(rec.rows(good))
+                    self._after_observe()
+                else:
+                    terms = self._step_terms()
+                rewards, info = self._finish_step(
+                    rec.flags[k0:good], rec.ik_residual[k0:good], rec.safety[k0:good], terms)
+                total += sum(rewards.tolist())
+            if diverged:
+                info = self._diverged(int(rec.flags[done - 1]))[4]
+                break
+        if not self.static_task_obs:
+            self._obs[self._task_slice] = self._task_obs()
+        self._last_obs = self._obs.copy()
+        trajectory = rec.rows(done) if record else None
+        return EpisodeOutcome(total, bool(info.get("is_success", False)), info, trajectory, tcp0)
+
+    def _new_record(self, n: int, targets: np.ndarray) -> EpisodeRecord:
+        m, ns = self.model, self.model.nsensordata
+        self._peak_rows = np.zeros((n, max(ns, 1)))
+        self._sensor_rows = np.zeros((n, max(ns, 1)))
+        return EpisodeRecord(
+            np.zeros((n, self._n_robot_obs)), np.zeros((n, self.n_arms, 13)), np.zeros((n, 4)),
+            self._peak_rows[:, :ns], self._sensor_rows[:, :ns], np.zeros((n, m.nq)),
+            np.zeros((n, m.nv)), np.zeros((n, self.n_arms, 2)), np.zeros(n, dtype=np.int32),
+            targets,
+        )
+
+    def _sync(self, rec: EpisodeRecord, k: int) -> None:
+        """The env's step buffers <- row k of the record (the state after that step)."""
+        self._obs[: self._n_robot_obs] = rec.obs[k]
+        self._tcp[:] = rec.tcp[k]
+        self._safety[:] = rec.safety[k]
+        self.sensor_peaks[:] = rec.sensor_peaks[k]
+        if not self.static_task_obs:
+            self._obs[self._task_slice] = self._task_obs()
+
+    def _batch_terms(self, record: EpisodeRecord) -> BatchTerms | None:
+        """Task terms vectorised over the control steps of ``record`` (optional hook).
+
+        Must equal the per-step hooks (``_after_observe``, ``_success``,
+        ``_task_reward_terms``, ``_metrics``) row by row, bit for bit; ``None`` (the default)
+        makes ``run_targets`` call those hooks after every control step instead.
+        """
+        return None
 
     def _observe(self) -> np.ndarray:
         """Full observation from the current data (reset path; ``step`` updates in place)."""
         obs = self._obs
-        self.controller._kernel.observe(
-            obs, self._tcp, self._safety, LIMIT_MARGIN, VELOCITY_FRACTION
-        )
+        self._kernel.observe()
         obs[self._task_slice] = self._task_obs()
         obs[self._context_slice] = self.context
         self._after_observe()
         return obs
 
-    def _get_rew(
-        self, action: np.ndarray, last: bool, is_success: bool
-    ) -> tuple[float, dict[str, float]]:
-        """Compose task and safety terms per reward variant; reward = sum of the terms."""
-        terms: dict[str, float] = {}
-        if self.reward_variant == "sparse":
-            terms["success"] = 1.0 if (last and is_success) else 0.0
-        else:
-            dense, terminal = self._task_reward_terms()
-            if self.reward_variant == "dense":
-                terms.update(dense)
-            else:
-                for name, value in terminal.items():
-                    terms[name] = float(value) if last else 0.0
-            terms.update(self._safety_terms(action))
-        return sum(terms.values()), terms
-
-    def _safety_terms(self, action: np.ndarray) -> dict[str, float]:
-        """Common per-step safety terms (penalties computed by the kernel, contacts here)."""
-        w = SAFETY_WEIGHTS
-        joint_limit, joint_velocity, action_rate = self._safety.tolist()
-        n_bad = 0
-        if self.data.ncon:
-            contact = self.data.contact
-            g1, g2 = contact.geom1, contact.geom2
-            arm1, arm2 = self._arm_geoms[g1], self._arm_geoms[g2]
-            involved = (arm1 & ~self._allowed[g2]) | (arm2 & ~self._allowed[g1])
-            n_bad = int(np.count_nonzero(involved))
-        return {
-            "joint_limit": -w["joint_limit"] * joint_limit,
-            "joint_velocity": -w["joint_velocity"] * joint_velocity,
-            "collision": -w["collision"] * n_bad,
-            "action_rate": -w["action_rate"] * action_rate,
-        }
+    def _arm_names(self) -> list[str]:
+        """Arm name prefixes, in arm order (the observation layout's key prefixes)."""
+        return [arm.prefix for arm in self.arms]
 
     # ------------------------------------------------------------------ state access
     def tcp_state(self, arm_index: int = 0) -> np.ndarray:

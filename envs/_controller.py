@@ -19,10 +19,16 @@ v·Δt ≈ 0.8 mm at 0.4 m/s).
 the joint ranges minus ``limit_margin``, and the servos receive
 ``ctrl = q_ref + (kv/kp) q̇`` (velocity feed-forward cancels the servo lag).
 
-The inner loop is compiled (``_controller_kernels.pyx``): forward kinematics and the Jacobian of
-each arm's serial chain are computed from the compiled model's body/joint/site frames (no
-``mj_kinematics`` call) and ``mj_step`` is called through its C function pointer, so one
-``step_to`` call runs a whole env step without Python in between.
+The inner loop is compiled (``_chain.pxd``, wrapped by ``_controller_kernels.pyx``): forward
+kinematics and the Jacobian of each arm's serial chain are computed from the compiled model's
+body/joint/site frames (no ``mj_kinematics`` call) and ``mj_step`` is called through its C
+function pointer, so one ``step_to`` call runs a whole env step without Python in between. The
+env-step layout (action Box, observation, penalties, whole episodes of pose targets) is the
+second kernel, ``_env_kernel.pyx``, which drives the same chain struct.
+
+``limit_margin`` (rad) has one meaning: the joint *reference* stays this far inside the joint
+ranges. The env's joint-limit *penalty* band is a different quantity,
+:data:`mp_gym.envs._base.PENALTY_BAND`.
 
 Public API (stable; used by every task)
 ---------------------------------------
@@ -201,11 +207,8 @@ class CartesianController:
             chain["hi"] = chain["hi"] - self.limit_margin
             chains.append(chain)
         self.nj = max(arm.n_joints for arm in self.arms)
-        for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC"):  # kernel indices
-            assert int(getattr(mujoco.mjtWarning, name)) in (3, 4, 5)
         self._kernel = ControllerKernel(
-            _mj_step_address(), model._address, data._address,
-            data.qpos, data.qvel, data.ctrl, data.actuator_length, data.warning.number, chains,
+            _mj_step_address(), model._address, data._address, chains,
             self.gain, self.damping, self.nullspace_gain, dt,
         )
         self._tcp = np.zeros((len(self.arms), 13))

@@ -30,6 +30,7 @@ def env_state(env: Any) -> dict[str, Any]:
             "allowed": env._allowed.copy(),
             "last_obs": env._last_obs.copy(),
             "safety": env._safety.copy(),
+            "previous_quaternions": env._kernel.previous_quaternions(),
             "targets": [env.controller.target(a) for a in range(env.n_arms)],
             "references": [env.controller.reference(a)[0] for a in range(env.n_arms)],
         }
@@ -69,9 +70,10 @@ def restore_env_state(env: Any, state: dict[str, Any]) -> None:
         env._hold = episode["hold"]
         env._success_any = episode["success_any"]
         env._prev_action[:] = episode["prev_action"]
-        env._allowed = episode["allowed"]
+        env._allowed[:] = episode["allowed"]  # shared with the env kernel
         env._last_obs = episode["last_obs"].copy()
         env._safety[:] = episode["safety"]
+        env._kernel.set_previous_quaternions(episode["previous_quaternions"])
         for a, ((pos, quat), q) in enumerate(
             zip(episode["targets"], episode["references"], strict=True)
         ):

@@ -1,14 +1,8 @@
-# Small pose-math helpers (row-major 3x3 matrices, quaternions w, x, y, z) shared by the
-# compiled controller kernel; inline, no Python objects, nogil.
+# Small matrix helpers (row-major 3x3 matrices; rotation matrix -> quaternion w, x, y, z) and a
+# 6x6 Cholesky solve, shared by the compiled controller kernels; inline, no Python objects,
+# nogil. Quaternion algebra lives in policies/_quaternion.pxd (the one C quaternion header).
 
-from libc.math cimport atan2, cos, sin, sqrt
-
-
-cdef inline void quat2mat(const double* q, double* R) noexcept nogil:
-    cdef double w = q[0], x = q[1], y = q[2], z = q[3]
-    R[0] = 1 - 2 * (y * y + z * z); R[1] = 2 * (x * y - w * z); R[2] = 2 * (x * z + w * y)
-    R[3] = 2 * (x * y + w * z); R[4] = 1 - 2 * (x * x + z * z); R[5] = 2 * (y * z - w * x)
-    R[6] = 2 * (x * z - w * y); R[7] = 2 * (y * z + w * x); R[8] = 1 - 2 * (x * x + y * y)
+from libc.math cimport cos, sin, sqrt
 
 
 cdef inline void mat2quat(const double* R, double* q) noexcept nogil:
@@ -31,41 +25,6 @@ cdef inline void mat2quat(const double* R, double* q) noexcept nogil:
         q[3] = 0.25 * s
     if q[0] < 0:
         q[0] = -q[0]; q[1] = -q[1]; q[2] = -q[2]; q[3] = -q[3]
-
-
-cdef inline void quat_mul(const double* a, const double* b, double* out) noexcept nogil:
-    cdef double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
-    cdef double x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
-    cdef double y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
-    cdef double z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
-    out[0] = w; out[1] = x; out[2] = y; out[3] = z
-
-
-cdef inline void quat_log(const double* a, const double* b, double* r) noexcept nogil:
-    """Rotation vector r with exp(r) * b = a (world-frame difference a * b^-1)."""
-    cdef double binv[4]
-    cdef double d[4]
-    binv[0] = b[0]; binv[1] = -b[1]; binv[2] = -b[2]; binv[3] = -b[3]
-    quat_mul(a, binv, d)
-    if d[0] < 0:
-        d[0] = -d[0]; d[1] = -d[1]; d[2] = -d[2]; d[3] = -d[3]
-    cdef double n = sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
-    cdef double f
-    if n < 1e-12:
-        f = 2.0 / d[0] if d[0] > 0 else 2.0
-    else:
-        f = 2.0 * atan2(n, d[0]) / n
-    r[0] = f * d[1]; r[1] = f * d[2]; r[2] = f * d[3]
-
-
-cdef inline void quat_exp(const double* r, double s, double* q) noexcept nogil:
-    cdef double a = s * sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
-    cdef double f
-    if a < 1e-12:
-        q[0] = 1.0; f = 0.5 * s
-    else:
-        q[0] = cos(0.5 * a); f = sin(0.5 * a) * s / a
-    q[1] = f * r[0]; q[2] = f * r[1]; q[3] = f * r[2]
 
 
 cdef inline void mat_mul3(const double* A, const double* B, double* C) noexcept nogil:

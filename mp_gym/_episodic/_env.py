@@ -13,12 +13,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from mp_gym._checks import check_array, check_choice, check_int
-from mp_gym._episodic._rollout import (
-    EpisodeOutcome,
-    poses_to_actions,
-    run_closed_loop,
-    run_fast,
-)
+from mp_gym._episodic._rollout import EpisodeOutcome, run_closed_loop, run_poses
 from mp_gym._episodic._search import OBJECTIVES, search_stdevs, success_objective
 from mp_gym._episodic._tasks import ADAPTERS, TaskAdapter
 
@@ -296,9 +291,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         poses = self._poses(theta, context)
         env = self.env
         env.reset(options={"context": context})
-        actions = poses_to_actions(env, poses, self.adapter.gripper)
-        runner = run_fast if execution == "fast" else run_closed_loop
-        outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
+        runner = run_poses if execution == "fast" else run_closed_loop
+        outcome: EpisodeOutcome = runner(env, poses, self.adapter.gripper,
+                                         record=return_trajectory)
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}
         info["theta_clipped"] = clipped
         info.setdefault("is_success", False)

@@ -16,12 +16,11 @@ from gymnasium import spaces
 
 from mp_gym._checks import check_array, check_choice, check_positive
 from mp_gym._episodic._env import EpisodicMPEnv
-from mp_gym._episodic._rollout import _quat_exp, _quat_log, _quat_mul, poses_to_actions
+from mp_gym._episodic._rollout import poses_to_actions
 from mp_gym._episodic._search import OBJECTIVES, success_objective
+from mp_gym.policies._rotations import quaternion_exp, quaternion_log, quaternion_product
 
 __all__ = ["ResidualMPEnv"]
-
-_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -230,9 +229,9 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
             action[p] = base[p] + self.residual_position * r[:3]
             if r[3:].any():
                 rotvec = slice(index.start + 3, index.stop)
-                q = _quat_mul(_quat_exp(self.residual_rotation * r[3:], 1.0),
-                              _quat_exp(base[rotvec], 1.0))
-                action[rotvec] = _quat_log(q, _IDENTITY)
+                q = quaternion_product(quaternion_exp(self.residual_rotation * r[3:]),
+                                       quaternion_exp(base[rotvec]))
+                action[rotvec] = quaternion_log(q)
         return np.clip(action, self._act_low, self._act_high)
 
     def _observation(self, inner_obs: np.ndarray) -> np.ndarray:

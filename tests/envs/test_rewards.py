@@ -65,7 +65,7 @@ def test_limit_and_rate_penalties() -> None:
 
 def test_kernel_safety_penalties_match_reference() -> None:
     """The per-step penalties computed in the kernel equal the reference functions."""
-    from mp_gym.envs._base import LIMIT_MARGIN, VELOCITY_FRACTION
+    from mp_gym.envs._base import PENALTY_BAND, VELOCITY_FRACTION
     from mp_gym.envs.panda_reach import PandaReach
 
     env = PandaReach()
@@ -78,7 +78,7 @@ def test_kernel_safety_penalties_match_reference() -> None:
     env.data.qvel[arm.dof_adr] = qd
     env._observe()
     low, high = arm.joint_range.T
-    expected_limit = rewards.joint_limit_penalty(q, low, high, LIMIT_MARGIN)
+    expected_limit = rewards.joint_limit_penalty(q, low, high, PENALTY_BAND)
     expected_vel = rewards.velocity_limit_penalty(qd, arm.velocity_limits, VELOCITY_FRACTION)
     # same sums in another order: 1e-14
     np.testing.assert_allclose(env._safety[:2], [expected_limit, expected_vel], rtol=1e-12)

@@ -1,0 +1,141 @@
+"""The one step tail of :class:`~mp_gym.envs._base.MPGymEnv`, shared by ``step`` and
+``run_targets``, and the episode types.
+
+``step`` runs it on one control step, ``run_targets`` on the control steps of a whole pose-target
+trajectory (rows of an :class:`EpisodeRecord`); the per-row arithmetic is the same, so both give
+the same rewards, success and info bit for bit.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from mp_gym.envs._controller_kernels import (
+    FLAG_ACTION_CLIPPED,
+    FLAG_IK_RESIDUAL,
+    FLAG_JOINT_LIMIT,
+    FLAG_TARGET_CLIPPED,
+)
+
+__all__ = ["SAFETY_WEIGHTS", "BatchTerms", "EpisodeOutcome", "EpisodeRecord", "finish_steps"]
+
+SAFETY_WEIGHTS = {"joint_limit": 1.0, "joint_velocity": 0.1, "collision": 0.1, "action_rate": 0.01}
+"""Weights of the common safety terms (each term is ``-weight * penalty``)."""
+
+
+class EpisodeRecord(NamedTuple):
+    """State after every control step of :meth:`MPGymEnv.run_targets` (n = steps done).
+
+    ``obs`` (n, n_robot_obs) the robot part of the observation, ``tcp`` (n, n_arms, 13) measured
+    TCP states (pos, quat wxyz, linear and angular velocity), ``safety`` (n, 4) joint-limit,
+    velocity and action-rate penalties and the count of disallowed arm contacts, ``sensor_peaks``
+    (n, nsensordata) the elementwise maximum of |sensordata| over the control step's physics
+    steps, ``sensordata`` (n, nsensordata), ``qpos`` (n, nq), ``qvel`` (n, nv) at its end,
+    ``ik_residual`` (n, n_arms, 2) FK(q_ref) against the target (m, rad), ``flags`` (n,) the
+    kernel's FLAG_* bits, ``targets`` (n, n_arms, 7) the commanded poses.
+    """
+
+    obs: np.ndarray
+    tcp: np.ndarray
+    safety: np.ndarray
+    sensor_peaks: np.ndarray
+    sensordata: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    ik_residual: np.ndarray
+    flags: np.ndarray
+    targets: np.ndarray
+
+    def rows(self, stop: int) -> EpisodeRecord:
+        """The first ``stop`` control steps."""
+        return EpisodeRecord(*(a[:stop] for a in self))
+
+
+class BatchTerms(NamedTuple):
+    """Task terms of n control steps: ``success`` (n,) bool, ``dense`` / ``terminal`` reward
+    terms and ``metrics``, each a dict of (n,) arrays (same keys as the per-step hooks)."""
+
+    success: np.ndarray
+    dense: dict[str, np.ndarray]
+    terminal: dict[str, np.ndarray]
+    metrics: dict[str, np.ndarray]
+
+
+class EpisodeOutcome(NamedTuple):
+    """Result of :meth:`MPGymEnv.run_targets`.
+
+    ``episode_return`` the sum of the per-step rewards (in step order), ``success`` the last
+    step's ``is_success``, ``info`` the last step's info dict (as ``step`` returns it),
+    ``trajectory`` the :class:`EpisodeRecord` when requested (else ``None``) and ``tcp0``
+    (n_arms, 13) the TCP state before the first step.
+    """
+
+    episode_return: float
+    success: bool
+    info: dict[str, Any]
+    trajectory: EpisodeRecord | None = None
+    tcp0: np.ndarray | None = None
+
+    @property
+    def tcp(self) -> np.ndarray | None:
+        """Measured TCP poses (n_done + 1, n_arms, 7), the initial one first (if recorded)."""
+        if self.trajectory is None or self.tcp0 is None:
+            return None
+        return np.concatenate([self.tcp0[None, :, :7], self.trajectory.tcp[:, :, :7]])
+
+
+def _controller_info(flags: int, residual: np.ndarray) -> dict[str, Any]:
+    return {
+        "action_clipped": bool(flags & FLAG_ACTION_CLIPPED),
+        "target_clipped": bool(flags & FLAG_TARGET_CLIPPED),
+        "joint_limit_saturated": bool(flags & FLAG_JOINT_LIMIT),
+        "ik_unreachable": bool(flags & FLAG_IK_RESIDUAL),
+        "ik_residual": float(residual[:, 0].max()),
+        "ik_residual_angle": float(residual[:, 1].max()),
+    }
+
+
+def finish_steps(
+    env: Any, flags: np.ndarray, residual: np.ndarray, safety: np.ndarray, terms: BatchTerms
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """Hold counter, success, reward composition and the last row's info of n control steps.
+
+    Advances ``env._step_count``, ``env._hold`` and ``env._success_any``; returns the rewards
+    (n,) and the info dict of the last step. ``safety`` (n, 4) as in :class:`EpisodeRecord`,
+    ``residual`` (n, n_arms, 2).
+    """
+    n = flags.shape[0]
+    last = env._step_count + 1 + np.arange(n) >= env.episode_steps
+    is_success = np.zeros(n, dtype=bool)
+    hold, any_success = env._hold, env._success_any
+    for i, now in enumerate(terms.success.tolist()):
+        hold = hold + 1 if now else 0
+        any_success = any_success or now
+        is_success[i] = now and hold >= env.hold_steps
+    env._step_count += n
+    env._hold, env._success_any = hold, any_success
+    parts: dict[str, np.ndarray] = {}
+    if env.reward_variant == "sparse":
+        parts["success"] = np.where(last & is_success, 1.0, 0.0)
+    else:
+        if env.reward_variant == "dense":
+            parts.update(terms.dense)
+        else:
+            for name, value in terms.terminal.items():
+                parts[name] = np.where(last, value, 0.0)
+        w = SAFETY_WEIGHTS
+        parts["joint_limit"] = -w["joint_limit"] * safety[:, 0]
+        parts["joint_velocity"] = -w["joint_velocity"] * safety[:, 1]
+        parts["collision"] = -w["collision"] * safety[:, 3]
+        parts["action_rate"] = -w["action_rate"] * safety[:, 2]
+    rewards = sum(parts.values())  # in term order, elementwise: the scalar sum of step
+    info = _controller_info(int(flags[-1]), residual[-1])
+    for name, value in parts.items():
+        info["reward_" + name] = float(value[-1])
+    info["is_success"] = bool(is_success[-1])
+    info["success_any"] = any_success
+    for name, value in terms.metrics.items():
+        info[name] = value[-1].item() if isinstance(value, np.ndarray) else value
+    return np.asarray(rewards, dtype=float), info

@@ -4,17 +4,21 @@ One PandaReach episode (CartesianDMP imitation, θ = 0, per-context mode; 150 co
 10 physics steps = 1500 ``mj_step``) is run
 
 - ``closed_loop``: ``env.step`` of the step-based task per control step;
-- ``fast``: the open-loop fast path, one episode per call;
+- ``batch``: the batch path, ``EpisodicMPEnv.run_episode`` with ``execution="fast"``
+  (primitive rollout, then ``MPGymEnv.run_targets``: the control steps in compiled code, the
+  reward terms vectorised once per episode);
+- ``run_targets``: the step-based env alone, ``reset`` + ``run_targets`` of the episode's poses;
 - ``fast_batch_1thread`` / ``fast_batch_2threads``: ``EpisodicMPEnv.evaluate`` on a batch of
   held-out contexts with ``n_threads`` 1 and 2;
 - ``pool_1worker`` / ``pool_2workers``: :class:`mp_gym.evaluators.ProcessPoolEvaluator` (model
   loaded once per worker) on the same batch;
 
-against ``raw_physics``: the servo commands the fast path computes for that episode replayed
-with ``mujoco.rollout`` (compiled, one core, no controller, observation or reward), timed in the
-same run. The single-episode figures and, separately, the batch figures are timed round-robin
-(the same load for all), medians over repeats (a batch: its wall time). Ratios are episodes per
-second over the raw-physics episodes per second of one core.
+against ``raw_physics``: the episode's servo commands (sampled at the end of every control
+step and held over its 10 physics steps) replayed with ``mujoco.rollout`` (compiled, one core,
+no controller, observation or reward), timed in the same run. The single-episode figures and,
+separately, the batch figures are timed round-robin (the same load for all), medians over
+repeats (a batch: its wall time). Ratios are episodes per second over the raw-physics episodes
+per second of one core, and the batch path over the closed loop.
 
 Run ``python benchmarks/bench_episodes.py`` (``--quick`` for a smoke run); results go to
 ``benchmarks/results/bench_episodes.json``.
@@ -36,7 +40,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import interleaved_medians, write_results
 
-from mp_gym._episodic._rollout import _physics_targets, poses_to_actions
 from mp_gym.episodic import EpisodeFactory
 from mp_gym.evaluators import ProcessPoolEvaluator
 from mp_gym.pipeline import held_out_contexts
@@ -45,20 +48,19 @@ ENV_ID = "mp_gym/PandaReach-v0"
 
 
 def raw_physics_episode(env: Any, context: np.ndarray) -> Callable[[], None]:
-    """A function that replays the fast path's servo commands of one episode with
-    ``mujoco.rollout`` from the episode's initial state (the raw physics cost)."""
+    """A function that replays the servo commands of one episode with ``mujoco.rollout`` from
+    the episode's initial state (the raw physics cost)."""
     inner = env.env
-    theta = np.zeros(env.theta_size)
+    poses = env.pose_trajectory(np.zeros(env.theta_size), context)
     inner.reset(options={"context": context})
-    actions = poses_to_actions(inner, env.pose_trajectory(theta, context), env.adapter.gripper)
-    data = inner.data
-    for offset, actuator, width in inner._grip_index:
-        data.ctrl[actuator] = width * 0.5 * (actions[0, offset] + 1.0)
-    plan = inner.controller.track(*_physics_targets(inner, actions), physics=False)
-    ctrl = np.array(plan.ctrl, dtype=float)[None]  # (1, nstep, nu)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.zeros((1, mujoco.mj_stateSize(inner.model, spec)))
-    mujoco.mj_getState(inner.model, data, state0[0], spec)
+    mujoco.mj_getState(inner.model, inner.data, state0[0], spec)
+    ctrl = []
+    for k in range(1, poses.shape[0]):  # the servo commands at the end of every control step
+        inner.run_targets(poses[k:k + 1], env.adapter.gripper)
+        ctrl.append(inner.data.ctrl.copy())
+    ctrl = np.repeat(np.array(ctrl), inner.frame_skip, axis=0)[None]  # (1, nstep, nu)
     out = np.zeros((1, ctrl.shape[1], state0.shape[1]))
     sim = mujoco.MjData(inner.model)
     models, nstep = [inner.model], ctrl.shape[1]
@@ -70,6 +72,19 @@ def raw_physics_episode(env: Any, context: np.ndarray) -> Callable[[], None]:
     run()
     if not np.all(np.isfinite(out)):
         raise RuntimeError("the replayed episode diverged")
+    return run
+
+
+def run_targets_episode(env: Any, context: np.ndarray) -> Callable[[], None]:
+    """``reset`` + ``run_targets`` of the step-based env with the episode's poses."""
+    inner = env.env
+    poses = env.pose_trajectory(np.zeros(env.theta_size), context)[1:]
+    gripper = env.adapter.gripper
+
+    def run() -> None:
+        inner.reset(options={"context": context})
+        inner.run_targets(poses, gripper)
+
     return run
 
 
@@ -91,7 +106,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     single = interleaved_medians({
         "raw_physics": raw,
         "closed_loop": lambda: env.run_episode(theta, contexts[0], execution="closed_loop"),
-        "fast": lambda: env.run_episode(theta, contexts[0], execution="fast"),
+        "batch": lambda: env.run_episode(theta, contexts[0], execution="fast"),
+        "run_targets": run_targets_episode(env, contexts[0]),
     }, repeats)
     rates = {name: 1.0 / seconds for name, seconds in single.items()}
     threaded = EpisodeFactory(ENV_ID, kwargs={"n_threads": 2}).make_env()
@@ -121,12 +137,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print("|---|---|---|")
     for name, rate in rates.items():
         print(f"| {name} | {rate:.1f} | {ratios[name]:.2f} |")
+    batch_vs_closed = rates["batch"] / rates["closed_loop"]
+    print(f"batch path: {ratios['batch']:.2f}x raw physics (target >= 0.9), "
+          f"{batch_vs_closed:.2f}x the closed loop (target >= 1.25); run_targets alone "
+          f"{ratios['run_targets']:.2f}x raw physics")
     print(f"pool scaling 2 vs 1 worker: {rates['pool_2workers'] / rates['pool_1worker']:.2f}x; "
           f"threads 2 vs 1: {rates['fast_batch_2threads'] / rates['fast_batch_1thread']:.2f}x")
     results = {"env_id": ENV_ID, "quick": args.quick, "repeats": repeats,
                "batch_repeats": batch_repeats, "batch_size": n_batch,
                "physics_steps_per_episode": n_physics, "episodes_per_second": rates,
-               "ratio_to_raw_physics": ratios,
+               "ratio_to_raw_physics": ratios, "batch_over_closed_loop": batch_vs_closed,
+               "median_seconds": {**single, **batches},
                "pool_scaling": rates["pool_2workers"] / rates["pool_1worker"],
                "thread_scaling": rates["fast_batch_2threads"] / rates["fast_batch_1thread"],
                "load_average": {"before": load_before, "after": os.getloadavg()[0]}}

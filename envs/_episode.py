@@ -107,15 +107,16 @@ def finish_steps(
     ``residual`` (n, n_arms, 2).
     """
     n = flags.shape[0]
-    last = env._step_count + 1 + np.arange(n) >= env.episode_steps
-    is_success = np.zeros(n, dtype=bool)
-    hold, any_success = env._hold, env._success_any
-    for i, now in enumerate(terms.success.tolist()):
-        hold = hold + 1 if now else 0
-        any_success = any_success or now
-        is_success[i] = now and hold >= env.hold_steps
+    index = np.arange(n)
+    last = env._step_count + 1 + index >= env.episode_steps
+    now = np.asarray(terms.success, dtype=bool)
+    # hold counter (steps in a row with success, this one included), carried in from before
+    last_failure = np.maximum.accumulate(np.where(now, -1, index))
+    hold = np.where(now, np.where(last_failure < 0, env._hold + index + 1, index - last_failure), 0)
+    is_success = now & (hold >= env.hold_steps)
+    any_success = bool(env._success_any or now.any())
     env._step_count += n
-    env._hold, env._success_any = hold, any_success
+    env._hold, env._success_any = int(hold[-1]), any_success
     parts: dict[str, np.ndarray] = {}
     if env.reward_variant == "sparse":
         parts["success"] = np.where(last & is_success, 1.0, 0.0)

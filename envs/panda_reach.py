@@ -35,6 +35,7 @@ import numpy as np
 from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
 
 __all__ = [
@@ -132,10 +133,27 @@ class PandaReach(MPGymEnv):
     def _after_observe(self) -> None:
         tcp = self._tcp[0].tolist()
         g = self._goal
-        distance = math.sqrt((tcp[0] - g[0]) ** 2 + (tcp[1] - g[1]) ** 2 + (tcp[2] - g[2]) ** 2)
+        d0, d1, d2 = tcp[0] - g[0], tcp[1] - g[1], tcp[2] - g[2]
+        distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         angle = rewards.quat_angle(tcp[3:7], g[3:7])
-        speed = math.sqrt(tcp[7] ** 2 + tcp[8] ** 2 + tcp[9] ** 2)
+        speed = math.sqrt(tcp[7] * tcp[7] + tcp[8] * tcp[8] + tcp[9] * tcp[9])
         self._errors = (distance, angle, speed)
+
+    def _batch_terms(self, record: EpisodeRecord) -> BatchTerms:
+        """The per-step terms vectorised over an episode (same operations, same order)."""
+        tcp, g = record.tcp[:, 0], self._goal
+        d0, d1, d2 = tcp[:, 0] - g[0], tcp[:, 1] - g[1], tcp[:, 2] - g[2]
+        distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        angle = rewards.quat_angle(tcp[:, 3:7], np.array(g[3:7]))
+        speed = np.sqrt(tcp[:, 7] * tcp[:, 7] + tcp[:, 8] * tcp[:, 8] + tcp[:, 9] * tcp[:, 9])
+        success = ((distance < self.position_tolerance) & (angle < self.angle_tolerance)
+                   & (speed < self.speed_tolerance))
+        reach = rewards.tolerance(distance, (0.0, self.position_tolerance), 0.2)
+        orient = 0.5 * rewards.tolerance(angle, (0.0, self.angle_tolerance), 1.0)
+        terminal = {"final_reach": 10.0 * reach, "final_orientation": 10.0 * orient,
+                    "final_speed": -10.0 * np.maximum(0.0, speed - self.speed_tolerance)}
+        metrics = {"position_error": distance, "angle_error": angle, "tcp_speed": speed}
+        return BatchTerms(success, {"reach": reach, "orientation": orient}, terminal, metrics)
 
     # ------------------------------------------------------------------ success and reward
     def _success(self) -> bool:

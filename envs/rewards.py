@@ -3,7 +3,9 @@
 The shaping follows dm_control's ``rewards.tolerance`` (Tassa et al., "DeepMind Control Suite",
 2018): 1 inside ``bounds``, decaying with a sigmoid outside so that it equals
 ``value_at_margin`` at distance ``margin``. Penalties return values ≥ 0 (tasks subtract them
-with their weights). Every function accepts scalars or arrays and never mutates its inputs.
+with their weights). Every function accepts scalars or arrays and never mutates its inputs; the array paths use the
+scalar paths' operations in the same order (transcendental functions through :mod:`math`), so
+a term vectorised over an episode equals the per-step term bit for bit.
 
 >>> float(tolerance(0.0, bounds=(0.0, 0.01), margin=0.1))
 1.0
@@ -14,6 +16,7 @@ with their weights). Every function accepts scalars or arrays and never mutates 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -30,23 +33,28 @@ __all__ = [
 SIGMOIDS = ("gaussian", "linear", "quadratic", "long_tail", "reciprocal")
 
 
-def _sigmoid(x: np.ndarray, value_at_1: float, kind: str) -> np.ndarray:
-    """Map distance in margins ``x >= 0`` to (0, 1] with ``f(0) = 1`` and ``f(1) = value_at_1``."""
+def _libm(function: Any, x: np.ndarray) -> np.ndarray:
+    """``function`` (from :mod:`math`) elementwise: the rounding of the scalar path, so a term
+    vectorised over an episode equals the per-step term bit for bit."""
+    return np.fromiter(map(function, x.ravel().tolist()), float, x.size).reshape(x.shape)
+
+
+def _sigmoid(d: np.ndarray, value_at_1: float, kind: str) -> np.ndarray:
+    """Map distance in margins ``d >= 0`` to (0, 1] with ``f(0) = 1`` and ``f(1) = value_at_1``
+    (the operations of :func:`_tolerance_scalar`, elementwise)."""
     if kind == "gaussian":
-        scale = np.sqrt(-2.0 * np.log(value_at_1))
-        return np.exp(-0.5 * (x * scale) ** 2)
+        t = d * math.sqrt(-2.0 * math.log(value_at_1))
+        return _libm(math.exp, -0.5 * (t * t))
     if kind == "long_tail":
-        scale = np.sqrt(1.0 / value_at_1 - 1.0)
-        return 1.0 / ((x * scale) ** 2 + 1.0)
+        return 1.0 / (d * d * (1.0 / value_at_1 - 1.0) + 1.0)
     if kind == "reciprocal":
-        scale = 1.0 / value_at_1 - 1.0
-        return 1.0 / (np.abs(x) * scale + 1.0)
+        return 1.0 / (d * (1.0 / value_at_1 - 1.0) + 1.0)
     if kind == "linear":
-        scaled = x * (1.0 - value_at_1)
-        return np.where(np.abs(scaled) < 1.0, 1.0 - scaled, 0.0)
+        scaled = d * (1.0 - value_at_1)
+        return np.where(scaled < 1.0, 1.0 - scaled, 0.0)
     if kind == "quadratic":
-        scaled = x * np.sqrt(1.0 - value_at_1)
-        return np.where(np.abs(scaled) < 1.0, 1.0 - scaled**2, 0.0)
+        scaled = d * math.sqrt(1.0 - value_at_1)
+        return np.where(scaled < 1.0, 1.0 - scaled * scaled, 0.0)
     raise ValueError(f"`sigmoid` must be one of {', '.join(map(repr, SIGMOIDS))}; got {kind!r}")
 
 
@@ -87,7 +95,8 @@ def tolerance(
     if margin == 0:
         return np.where(inside, 1.0, 0.0)
     distance = np.where(x < lower, lower - x, x - upper) / margin
-    return np.where(inside, 1.0, _sigmoid(distance, value_at_margin, sigmoid))
+    return np.where(inside, 1.0, _sigmoid(np.where(inside, 0.0, distance), value_at_margin,
+                                          sigmoid))
 
 
 def _tolerance_scalar(
@@ -101,8 +110,8 @@ def _tolerance_scalar(
         return 0.0
     d = (lower - x if x < lower else x - upper) / margin
     if kind == "gaussian":
-        scale = math.sqrt(-2.0 * math.log(value_at_1))
-        return math.exp(-0.5 * (d * scale) ** 2)
+        t = d * math.sqrt(-2.0 * math.log(value_at_1))
+        return math.exp(-0.5 * (t * t))
     if kind == "long_tail":
         return 1.0 / (d * d * (1.0 / value_at_1 - 1.0) + 1.0)
     if kind == "reciprocal":
@@ -124,8 +133,10 @@ def quat_angle(q1: npt.ArrayLike, q2: npt.ArrayLike) -> np.ndarray:
     if isinstance(q1, list) and isinstance(q2, list):
         dot = abs(q1[0] * q2[0] + q1[1] * q2[1] + q1[2] * q2[2] + q1[3] * q2[3])
         return 2.0 * math.acos(min(dot, 1.0))
-    dot = np.abs(np.sum(np.asarray(q1, dtype=float) * np.asarray(q2, dtype=float), axis=-1))
-    return 2.0 * np.arccos(np.minimum(dot, 1.0))
+    q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
+    dot = np.abs(q1[..., 0] * q2[..., 0] + q1[..., 1] * q2[..., 1] + q1[..., 2] * q2[..., 2]
+                 + q1[..., 3] * q2[..., 3])  # the scalar path's order of operations
+    return 2.0 * _libm(math.acos, np.minimum(dot, 1.0))
 
 
 def joint_limit_penalty(

@@ -82,3 +82,24 @@ def test_run_targets_continues_after_steps_and_checks_input() -> None:
     bad[2, 0, 1] = np.nan
     with pytest.raises(ValueError, match="finite"):
         env.run_targets(bad)
+
+
+@pytest.mark.parametrize("variant", ["dense", "sparse"])
+def test_successful_reach_by_run_targets_equals_step(variant: str) -> None:
+    """The demonstrator succeeds: the hold counter and success_any agree as well."""
+    from mp_gym.envs.panda_reach import PandaReach, demonstrate, poses_to_actions
+
+    stepped = PandaReach(action_mode="absolute", reward_variant=variant)
+    batch = PandaReach(action_mode="absolute", reward_variant=variant)
+    stepped.reset(seed=5)
+    actions = poses_to_actions(stepped, demonstrate(stepped)[1])
+    total = 0.0
+    for action in actions:
+        _, reward, _, _, info = stepped.step(action)
+        total += reward
+    assert info["is_success"]
+    batch.reset(seed=5)
+    poses = np.concatenate([actions[:, None, :3], rotvec_to_quat(
+        np.ascontiguousarray(actions[:, 3:6]))[:, None]], axis=-1)
+    outcome = batch.run_targets(poses, actions[:, 6])
+    assert outcome.success and outcome.info == info and outcome.episode_return == total

@@ -23,28 +23,7 @@ touch without the collision penalty, e.g. the pushed box). Class attributes: ``c
 ``_task_obs`` only changes at reset). During ``step`` the measured TCP states are in
 ``self._tcp`` (narm, 13: pos, quat, linear and angular velocity) before ``_after_observe``.
 
-Conventions (TASKS.md)
-----------------------
-Observation, per arm: joint positions (nj), joint velocities (nj), TCP position (3),
-TCP quaternion wxyz (4; its sign puts it in the hemisphere of the home TCP orientation, so it
-is continuous for every orientation within 180° of home), gripper opening (1, arms with a
-gripper); then the task observation, then the context vector. ``observation_layout`` maps
-names (``q``, ``qd``, ``tcp_pos``, ``tcp_quat``, ``gripper`` with the arm prefix, ``task``,
-``context``) to slices.
-
-Action, per arm: 6 pose entries then 1 gripper entry for arms with a gripper (−1 closed … +1
-open, linear in the opening width).
-
-- ``action_mode="delta"`` (default): ``(dx, dy, dz)`` in m and a world-frame rotation vector in
-  rad applied to the previous *target* pose; the Box bounds are the per-step limits
-  ``max_delta_pos`` / ``max_delta_rot`` (per component).
-- ``action_mode="absolute"``: target position (within the task workspace) and orientation as a
-  rotation vector (|r| ≤ π); the target moves at most ``max_delta_pos`` (m) and
-  ``max_delta_rot`` (rad) per step towards it.
-
-Out-of-bounds actions are clipped to the Box (``info["action_clipped"]`` is then True); target
-positions are clipped to the workspace. NaN/inf or a wrong shape raise ``ValueError``. Within a
-step the controller moves the target linearly (slerp) over ``frame_skip`` physics steps.
+Observation and action conventions (TASKS.md): see :mod:`mp_gym.envs._layout`.
 
 Reward variants: ``dense`` (task dense terms + safety), ``temporal_sparse`` (task terminal terms
 on the last step, zero before, + per-step safety), ``sparse`` (``success`` = 1 on the last step
@@ -69,11 +48,8 @@ that implements ``_batch_terms(record) -> BatchTerms`` (its reward terms, succes
 vectorised over an :class:`~mp_gym.envs._episode.EpisodeRecord`) is scored once per episode,
 other tasks by their per-step hooks after every control step.
 
-Controller flags in every step's ``info``: ``target_clipped`` (a target position left the
-workspace), ``joint_limit_saturated`` (a joint reference was held at its range minus the
-controller's margin), ``ik_unreachable`` (FK(q_ref) ended the step farther than
-``IK_POSITION_THRESHOLD`` = 5 mm or ``IK_ANGLE_THRESHOLD`` = 0.05 rad from the target),
-``ik_residual`` / ``ik_residual_angle`` (that distance, m / rad, worst arm).
+Controller flags in every step's ``info`` (``target_clipped``, ``joint_limit_saturated``,
+``ik_unreachable``, ``ik_residual``, ``ik_residual_angle``): see :mod:`mp_gym.envs._episode`.
 
 Per-physics-step peaks: after every control step ``self.sensor_peaks`` (ndarray,
 (model.nsensordata,)) holds the elementwise maximum of ``|data.sensordata|`` over that step's
@@ -91,7 +67,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from mp_gym._checks import check_array, check_choice, check_int, check_positive, check_vector
+from mp_gym._checks import check_choice, check_int, check_positive, check_vector
 from mp_gym.envs._controller import CartesianController
 from mp_gym.envs._controller_kernels import FLAG_ACTION_CLIPPED, FLAG_DIVERGED, STATUS_BAD_INPUT
 from mp_gym.envs._env_state import env_state, restore_env_state
@@ -101,8 +77,15 @@ from mp_gym.envs._episode import (
     EpisodeOutcome,
     EpisodeRecord,
     finish_steps,
+    run_targets,
 )
-from mp_gym.envs._layout import PENALTY_BAND, VELOCITY_FRACTION, setup_layout
+from mp_gym.envs._layout import (
+    PENALTY_BAND,
+    VELOCITY_FRACTION,
+    make_renderer,
+    render_image,
+    setup_layout,
+)
 from mp_gym.envs._scene import Scene
 
 __all__ = ["PENALTY_BAND", "REWARD_VARIANTS", "SAFETY_WEIGHTS", "VELOCITY_FRACTION",
@@ -177,16 +160,13 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self.max_delta_pos = check_positive(max_delta_pos, "max_delta_pos")
         self.max_delta_rot = check_positive(max_delta_rot, "max_delta_rot")
         self.hold_time = check_positive(hold_time, "hold_time", allow_zero=True)
-        if render_mode is not None:
-            check_choice(render_mode, "render_mode", RENDER_MODES)
-        self.render_mode = render_mode
+        self.render_mode = render_mode and check_choice(render_mode, "render_mode", RENDER_MODES)
         self.width = check_int(width, "width", minimum=1)
         self.height = check_int(height, "height", minimum=1)
         if self.width > 640 or self.height > 480:
             raise ValueError(f"`width`/`height` must be at most 640/480; got {width}/{height}")
         self.camera = camera
         self.render_quality = check_choice(render_quality, "render_quality", ("fast", "high"))
-
         self.scene: Scene = self._build_scene()
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
@@ -355,73 +335,17 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             Target TCP pose of every arm at the end of each control step: position (m) and
             unit quaternion wxyz. Positions outside the workspace are clipped (flagged).
         gripper : float or array-like, shape (n,) or (n, n_arms)
-            Gripper command (−1 closed … +1 open) per step and arm; arms without a gripper
-            ignore it.
+            Gripper command (−1 closed … +1 open) per step and arm (ignored without gripper).
         record : bool
             Keep the :class:`~mp_gym.envs._episode.EpisodeRecord` in the outcome.
 
-        Runs ``min(n, episode_steps - steps so far)`` steps, fewer if the simulation
-        diverges (then ``info["error"]``, as ``step``). Equal, bit for bit, to ``step`` with
-        the equivalent absolute actions (see the module docstring).
+        Runs ``min(n, episode_steps - steps so far)`` steps (fewer if the simulation diverges:
+        ``info["error"]``), bit-identical to ``step`` with the equivalent absolute actions.
         """
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before run_targets()")
-        poses = np.ascontiguousarray(check_array(poses, "poses", (None, self.n_arms, 7)))
-        n = min(poses.shape[0], self.episode_steps - self._step_count)
-        grip = np.ascontiguousarray(np.broadcast_to(
-            np.asarray(gripper, dtype=float).reshape(-1, 1) if np.ndim(gripper) == 1
-            else np.asarray(gripper, dtype=float), (poses.shape[0], self.n_arms)))
-        rec = self._new_record(n, poses[:n])
-        tcp0 = self._tcp.copy()
-        kernel, batch = self._kernel, type(self)._batch_terms is not MPGymEnv._batch_terms
-        args = (rec.obs, rec.tcp, rec.safety, self._peak_rows, rec.qpos, rec.qvel,
-                self._sensor_rows, rec.ik_residual, rec.flags)
-        total, info, done = 0.0, {}, 0
-        for k0, k1 in ([(0, n)] if batch else ((k, k + 1) for k in range(n))):
-            steps = kernel.run(poses, grip, k0, k1, *args)
-            if steps == STATUS_BAD_INPUT:
-                raise ValueError("`poses` and `gripper` must contain only finite values")
-            done = k0 + steps
-            diverged = bool(rec.flags[done - 1] & FLAG_DIVERGED)
-            good = done - 1 if diverged else done
-            self._sync(rec, done - 1)
-            if good > k0:
-                if batch:
-                    terms = self._batch_terms(rec.rows(good))
-                    self._after_observe()
-                else:
-                    terms = self._step_terms()
-                rewards, info = self._finish_step(
-                    rec.flags[k0:good], rec.ik_residual[k0:good], rec.safety[k0:good], terms)
-                total += sum(rewards.tolist())
-            if diverged:
-                info = self._diverged(int(rec.flags[done - 1]))[4]
-                break
-        if not self.static_task_obs:
-            self._obs[self._task_slice] = self._task_obs()
-        self._last_obs = self._obs.copy()
-        trajectory = rec.rows(done) if record else None
-        return EpisodeOutcome(total, bool(info.get("is_success", False)), info, trajectory, tcp0)
-
-    def _new_record(self, n: int, targets: np.ndarray) -> EpisodeRecord:
-        m, ns = self.model, self.model.nsensordata
-        self._peak_rows = np.zeros((n, max(ns, 1)))
-        self._sensor_rows = np.zeros((n, max(ns, 1)))
-        return EpisodeRecord(
-            np.zeros((n, self._n_robot_obs)), np.zeros((n, self.n_arms, 13)), np.zeros((n, 4)),
-            self._peak_rows[:, :ns], self._sensor_rows[:, :ns], np.zeros((n, m.nq)),
-            np.zeros((n, m.nv)), np.zeros((n, self.n_arms, 2)), np.zeros(n, dtype=np.int32),
-            targets,
-        )
-
-    def _sync(self, rec: EpisodeRecord, k: int) -> None:
-        """The env's step buffers <- row k of the record (the state after that step)."""
-        self._obs[: self._n_robot_obs] = rec.obs[k]
-        self._tcp[:] = rec.tcp[k]
-        self._safety[:] = rec.safety[k]
-        self.sensor_peaks[:] = rec.sensor_peaks[k]
-        if not self.static_task_obs:
-            self._obs[self._task_slice] = self._task_obs()
+        batch = type(self)._batch_terms is not MPGymEnv._batch_terms
+        return run_targets(self, poses, gripper, record, batch)
 
     def _batch_terms(self, record: EpisodeRecord) -> BatchTerms | None:
         """Task terms vectorised over the control steps of ``record`` (optional hook).
@@ -441,11 +365,9 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._after_observe()
         return obs
 
-    def _arm_names(self) -> list[str]:
-        """Arm name prefixes, in arm order (the observation layout's key prefixes)."""
+    def _arm_names(self) -> list[str]:  # the observation layout's key prefixes, arm order
         return [arm.prefix for arm in self.arms]
 
-    # ------------------------------------------------------------------ state access
     def tcp_state(self, arm_index: int = 0) -> np.ndarray:
         """Measured TCP state of one arm after the last step: pos (3), quat (4), lin/ang vel."""
         return self._tcp[arm_index].copy()
@@ -461,17 +383,8 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             gym.logger.warn("render() called without render_mode; pass render_mode='rgb_array'")
             return None
         if self._renderer is None:
-            if self.render_quality == "fast":
-                self.model.vis.quality.offsamples = 0  # no antialiasing
-            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-            if self.render_mode == "depth_array":
-                self._renderer.enable_depth_rendering()
-        renderer = self._renderer
-        renderer.update_scene(self.data, camera=self.camera)
-        if self.render_quality == "fast":
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        return renderer.render().copy()
+            self._renderer = make_renderer(self)
+        return render_image(self, self._renderer)
 
     def close(self) -> None:
         """Release the renderer."""
@@ -479,7 +392,6 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             self._renderer.close()
             self._renderer = None
 
-    # ------------------------------------------------------------------ pickling
     def __getstate__(self) -> dict[str, Any]:
         return env_state(self)
 

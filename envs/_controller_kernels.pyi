@@ -1,17 +1,19 @@
-# Stub of the compiled controller kernel; documented in _controller.py.
+# Stub of the compiled controller kernel (chain FK/DLS/physics); documented in _controller.py.
 import numpy as np
 
+STATUS_OK: int
+STATUS_BAD_INPUT: int
+FLAG_DIVERGED: int
+FLAG_ACTION_CLIPPED: int
+FLAG_TARGET_CLIPPED: int
+FLAG_IK_RESIDUAL: int
+FLAG_JOINT_LIMIT: int
+
 class ControllerKernel:
+    address: int
     narm: int
-    gain: float
-    damping: float
-    ns_gain: float
-    dt: float
     def __init__(
-        self, step_address: int, model_address: int, data_address: int,
-        qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, act_length: np.ndarray,
-        warnings: np.ndarray,
-        arms: list[dict],
+        self, step_address: int, model_address: int, data_address: int, arms: list[dict],
         gain: float, damping: float, ns_gain: float, dt: float,
     ) -> None: ...
     def set_reference(self, a: int, q: np.ndarray) -> None: ...
@@ -22,19 +24,6 @@ class ControllerKernel:
     def fk(self, a: int, q: np.ndarray, pos_out: np.ndarray, quat_out: np.ndarray,
            jac_out: np.ndarray | None = ...) -> None: ...
     def tcp_state(self, out: np.ndarray) -> None: ...
-    def step_action(self, act: np.ndarray, absolute: bool, ws_lo: np.ndarray, ws_hi: np.ndarray,
-                    max_dp: float, max_dr: float, nsub: int, pos_buf: np.ndarray,
-                    quat_buf: np.ndarray) -> int: ...
-    def set_obs_reference(self, a: int, quat: np.ndarray) -> None: ...
-    def env_configure(self, lo: np.ndarray, hi: np.ndarray, pose_offsets: list[int],
-                      grip_offsets: list[int], grip_widths: list[float], ws_lo: np.ndarray,
-                      ws_hi: np.ndarray, max_dp: float, max_dr: float, nsub: int,
-                      absolute: bool, clipped: np.ndarray, prev: np.ndarray, obs: np.ndarray,
-                      tcp: np.ndarray, safety: np.ndarray, limit_margin: float,
-                      vel_fraction: float) -> None: ...
-    def env_step(self, action: np.ndarray) -> int: ...
-    def observe(self, obs: np.ndarray, tcp: np.ndarray, safety: np.ndarray,
-                limit_margin: float, vel_fraction: float) -> int: ...
     def step_to(self, pos: np.ndarray, quat: np.ndarray, nsub: int) -> int: ...
     def track(self, pos: np.ndarray, quat: np.ndarray, vel: np.ndarray, physics: bool,
               q_out: np.ndarray, qd_out: np.ndarray, res_out: np.ndarray,

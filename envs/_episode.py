@@ -4,6 +4,12 @@
 ``step`` runs it on one control step, ``run_targets`` on the control steps of a whole pose-target
 trajectory (rows of an :class:`EpisodeRecord`); the per-row arithmetic is the same, so both give
 the same rewards, success and info bit for bit.
+
+Controller flags in every step's ``info``: ``target_clipped`` (a target position left the
+workspace), ``joint_limit_saturated`` (a joint reference was held at its range minus the
+controller's margin), ``ik_unreachable`` (FK(q_ref) ended the step farther than
+``IK_POSITION_THRESHOLD`` = 5 mm or ``IK_ANGLE_THRESHOLD`` = 0.05 rad from the target),
+``ik_residual`` / ``ik_residual_angle`` (that distance, m / rad, worst arm).
 """
 
 from __future__ import annotations
@@ -12,14 +18,18 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from mp_gym._checks import check_array
 from mp_gym.envs._controller_kernels import (
     FLAG_ACTION_CLIPPED,
+    FLAG_DIVERGED,
     FLAG_IK_RESIDUAL,
     FLAG_JOINT_LIMIT,
     FLAG_TARGET_CLIPPED,
+    STATUS_BAD_INPUT,
 )
 
-__all__ = ["SAFETY_WEIGHTS", "BatchTerms", "EpisodeOutcome", "EpisodeRecord", "finish_steps"]
+__all__ = ["SAFETY_WEIGHTS", "BatchTerms", "EpisodeOutcome", "EpisodeRecord", "finish_steps",
+           "run_targets"]
 
 SAFETY_WEIGHTS = {"joint_limit": 1.0, "joint_velocity": 0.1, "collision": 0.1, "action_rate": 0.01}
 """Weights of the common safety terms (each term is ``-weight * penalty``)."""
@@ -140,3 +150,65 @@ def finish_steps(
     for name, value in terms.metrics.items():
         info[name] = value[-1].item() if isinstance(value, np.ndarray) else value
     return np.asarray(rewards, dtype=float), info
+
+
+def run_targets(env: Any, poses: Any, gripper: Any, record: bool, batch: bool) -> EpisodeOutcome:
+    """:meth:`MPGymEnv.run_targets` (documented there); ``batch``: the task has
+    ``_batch_terms`` (score once per episode), else its per-step hooks after every step."""
+    poses = np.ascontiguousarray(check_array(poses, "poses", (None, env.n_arms, 7)))
+    n = min(poses.shape[0], env.episode_steps - env._step_count)
+    grip = np.ascontiguousarray(np.broadcast_to(
+        np.asarray(gripper, dtype=float).reshape(-1, 1) if np.ndim(gripper) == 1
+        else np.asarray(gripper, dtype=float), (poses.shape[0], env.n_arms)))
+    rec, peak_rows, sensor_rows = _new_record(env, n, poses[:n])
+    tcp0 = env._tcp.copy()
+    kernel = env._kernel
+    args = (rec.obs, rec.tcp, rec.safety, peak_rows, rec.qpos, rec.qvel, sensor_rows,
+            rec.ik_residual, rec.flags)
+    total, info, done = 0.0, {}, 0
+    for k0, k1 in ([(0, n)] if batch else ((k, k + 1) for k in range(n))):
+        steps = kernel.run(poses, grip, k0, k1, *args)
+        if steps == STATUS_BAD_INPUT:
+            raise ValueError("`poses` and `gripper` must contain only finite values")
+        done = k0 + steps
+        diverged = bool(rec.flags[done - 1] & FLAG_DIVERGED)
+        good = done - 1 if diverged else done
+        _sync(env, rec, done - 1)
+        if good > k0:
+            if batch:
+                terms = env._batch_terms(rec.rows(good))
+                env._after_observe()
+            else:
+                terms = env._step_terms()
+            rewards, info = env._finish_step(
+                rec.flags[k0:good], rec.ik_residual[k0:good], rec.safety[k0:good], terms)
+            total += sum(rewards.tolist())
+        if diverged:
+            info = env._diverged(int(rec.flags[done - 1]))[4]
+            break
+    env._last_obs = env._obs.copy()
+    trajectory = rec.rows(done) if record else None
+    return EpisodeOutcome(total, bool(info.get("is_success", False)), info, trajectory, tcp0)
+
+
+def _new_record(env: Any, n: int, targets: np.ndarray
+                ) -> tuple[EpisodeRecord, np.ndarray, np.ndarray]:
+    m, ns = env.model, env.model.nsensordata
+    peak_rows = np.zeros((n, max(ns, 1)))  # the kernel's buffers (at least one column)
+    sensor_rows = np.zeros((n, max(ns, 1)))
+    return EpisodeRecord(
+        np.zeros((n, env._n_robot_obs)), np.zeros((n, env.n_arms, 13)), np.zeros((n, 4)),
+        peak_rows[:, :ns], sensor_rows[:, :ns], np.zeros((n, m.nq)),
+        np.zeros((n, m.nv)), np.zeros((n, env.n_arms, 2)), np.zeros(n, dtype=np.int32),
+        targets,
+    ), peak_rows, sensor_rows
+
+
+def _sync(env: Any, rec: EpisodeRecord, k: int) -> None:
+    """The env's step buffers <- row k of the record (the state after that step)."""
+    env._obs[: env._n_robot_obs] = rec.obs[k]
+    env._tcp[:] = rec.tcp[k]
+    env._safety[:] = rec.safety[k]
+    env.sensor_peaks[:] = rec.sensor_peaks[k]
+    if not env.static_task_obs:
+        env._obs[env._task_slice] = env._task_obs()

@@ -1,7 +1,30 @@
-"""Action and observation layout of :class:`~mp_gym.envs._base.MPGymEnv` and its env kernel.
+"""Action and observation layout (and the renderer set-up) of :class:`~mp_gym.envs._base.MPGymEnv` and its env kernel.
 
 Kept apart from the base class (one concept: which entry of the action and observation vectors
 means what, and the buffers the compiled env kernel writes into).
+
+Conventions (TASKS.md)
+----------------------
+Observation, per arm: joint positions (nj), joint velocities (nj), TCP position (3),
+TCP quaternion wxyz (4; its sign puts it in the hemisphere of the home TCP orientation, so it
+is continuous for every orientation within 180° of home), gripper opening (1, arms with a
+gripper); then the task observation, then the context vector. ``observation_layout`` maps
+names (``q``, ``qd``, ``tcp_pos``, ``tcp_quat``, ``gripper`` with the arm prefix, ``task``,
+``context``) to slices.
+
+Action, per arm: 6 pose entries then 1 gripper entry for arms with a gripper (−1 closed … +1
+open, linear in the opening width).
+
+- ``action_mode="delta"`` (default): ``(dx, dy, dz)`` in m and a world-frame rotation vector in
+  rad applied to the previous *target* pose; the Box bounds are the per-step limits
+  ``max_delta_pos`` / ``max_delta_rot`` (per component).
+- ``action_mode="absolute"``: target position (within the task workspace) and orientation as a
+  rotation vector (|r| ≤ π); the target moves at most ``max_delta_pos`` (m) and
+  ``max_delta_rot`` (rad) per step towards it.
+
+Out-of-bounds actions are clipped to the Box (``info["action_clipped"]`` is then True); target
+positions are clipped to the workspace. NaN/inf or a wrong shape raise ``ValueError``. Within a
+step the controller moves the target linearly (slerp) over ``frame_skip`` physics steps.
 """
 
 from __future__ import annotations
@@ -16,7 +39,7 @@ from gymnasium import spaces
 from mp_gym.envs._env_kernel import EnvKernel
 
 __all__ = ["IK_ANGLE_THRESHOLD", "IK_POSITION_THRESHOLD", "PENALTY_BAND", "VELOCITY_FRACTION",
-           "arm_geom_mask", "setup_layout"]
+           "arm_geom_mask", "make_renderer", "render_image", "setup_layout"]
 
 PENALTY_BAND = 0.1
 """Joint-limit penalty band (rad) inside the joint ranges (the controller's own reference margin
@@ -124,3 +147,22 @@ def setup_layout(env: Any) -> None:
         env._clipped, env._prev_action, env._obs, env._tcp, env._safety, env._peaks,
         env._arm_geoms, env._allowed,
     )
+
+
+def make_renderer(env: Any) -> mujoco.Renderer:
+    """The offscreen renderer of ``env`` (``render_quality="fast"``: no antialiasing)."""
+    if env.render_quality == "fast":
+        env.model.vis.quality.offsamples = 0
+    renderer = mujoco.Renderer(env.model, env.height, env.width)
+    if env.render_mode == "depth_array":
+        renderer.enable_depth_rendering()
+    return renderer
+
+
+def render_image(env: Any, renderer: mujoco.Renderer) -> np.ndarray:
+    """Image of ``env``'s current state from its camera (``fast``: no shadows, reflections)."""
+    renderer.update_scene(env.data, camera=env.camera)
+    if env.render_quality == "fast":
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+    return renderer.render().copy()

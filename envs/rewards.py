@@ -39,22 +39,29 @@ def _libm(function: Any, x: np.ndarray) -> np.ndarray:
     return np.fromiter(map(function, x.ravel().tolist()), float, x.size).reshape(x.shape)
 
 
-def _sigmoid(d: np.ndarray, value_at_1: float, kind: str) -> np.ndarray:
-    """Map distance in margins ``d >= 0`` to (0, 1] with ``f(0) = 1`` and ``f(1) = value_at_1``
-    (the operations of :func:`_tolerance_scalar`, elementwise)."""
+def _scalar_where(condition: bool, a: float, b: float) -> float:
+    return a if condition else b
+
+
+def _sigmoid(d: Any, value_at_1: float, kind: str, exp: Any = None, where: Any = np.where) -> Any:
+    """Map distance in margins ``d >= 0`` to (0, 1] with ``f(0) = 1`` and ``f(1) = value_at_1``.
+
+    One set of operations for both paths: arrays (``exp`` = libm elementwise, ``np.where``) and
+    Python floats (:func:`_tolerance_scalar`: ``math.exp``, a conditional expression).
+    """
     if kind == "gaussian":
         t = d * math.sqrt(-2.0 * math.log(value_at_1))
-        return _libm(math.exp, -0.5 * (t * t))
+        return (exp or (lambda x: _libm(math.exp, x)))(-0.5 * (t * t))
     if kind == "long_tail":
         return 1.0 / (d * d * (1.0 / value_at_1 - 1.0) + 1.0)
     if kind == "reciprocal":
         return 1.0 / (d * (1.0 / value_at_1 - 1.0) + 1.0)
     if kind == "linear":
         scaled = d * (1.0 - value_at_1)
-        return np.where(scaled < 1.0, 1.0 - scaled, 0.0)
+        return where(scaled < 1.0, 1.0 - scaled, 0.0)
     if kind == "quadratic":
         scaled = d * math.sqrt(1.0 - value_at_1)
-        return np.where(scaled < 1.0, 1.0 - scaled * scaled, 0.0)
+        return where(scaled < 1.0, 1.0 - scaled * scaled, 0.0)
     raise ValueError(f"`sigmoid` must be one of {', '.join(map(repr, SIGMOIDS))}; got {kind!r}")
 
 
@@ -109,20 +116,7 @@ def _tolerance_scalar(
     if margin == 0:
         return 0.0
     d = (lower - x if x < lower else x - upper) / margin
-    if kind == "gaussian":
-        t = d * math.sqrt(-2.0 * math.log(value_at_1))
-        return math.exp(-0.5 * (t * t))
-    if kind == "long_tail":
-        return 1.0 / (d * d * (1.0 / value_at_1 - 1.0) + 1.0)
-    if kind == "reciprocal":
-        return 1.0 / (d * (1.0 / value_at_1 - 1.0) + 1.0)
-    if kind == "linear":
-        scaled = d * (1.0 - value_at_1)
-        return 1.0 - scaled if scaled < 1.0 else 0.0
-    if kind == "quadratic":
-        scaled = d * math.sqrt(1.0 - value_at_1)
-        return 1.0 - scaled * scaled if scaled < 1.0 else 0.0
-    raise ValueError(f"`sigmoid` must be one of {', '.join(map(repr, SIGMOIDS))}; got {kind!r}")
+    return _sigmoid(d, value_at_1, kind, math.exp, _scalar_where)
 
 
 def quat_angle(q1: npt.ArrayLike, q2: npt.ArrayLike) -> np.ndarray:

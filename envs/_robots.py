@@ -19,16 +19,26 @@ from mp_gym._checks import check_real, check_vector
 from mp_gym.assets import asset_path
 
 __all__ = [
+    "PANDA_FRICTION_LOSS",
     "PANDA_HOME",
     "RobotConfig",
     "actuator_of_joint",
     "check_position_servos",
     "panda",
     "robot_from_mjcf",
+    "route_gravity_compensation",
     "ur5e_like",
 ]
 
 PANDA_HOME = (0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 4)
+PANDA_FRICTION_LOSS = (0.2731, 0.4361, 0.3203, 0.6397, 0.4195, 0.1515, 0.2824)
+"""Coulomb friction (N·m) of the Panda joints: half the amplitude φ1 of the sigmoid friction
+model identified by Gaz et al. (2019, "Dynamic Identification of the Franka Emika Panda Robot
+With Retrieval of Feasible Parameters Using Penalty-Based Optimization", IEEE RA-L 4(4),
+Table: φ1 = 0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489), whose torque
+φ1/(1 + exp(−φ2(q̇ + φ3))) − const runs from about −φ1/2 to +φ1/2 within ≈ 1/φ2 ≈ 0.1 rad/s of
+rest, the shape of MuJoCo's regularised ``frictionloss``. The paper identifies no separate
+viscous term, so the joints keep zero damping."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +68,9 @@ class RobotConfig:
         Gripper ctrl value that opens the gripper.
     rest_qpos : tuple of float or None
         Nullspace rest posture.
+    friction_loss : tuple of float or None
+        Coulomb friction (N·m) of each arm joint (MuJoCo ``frictionloss``); ``None`` keeps the
+        MJCF's.
     name : str
         Human-readable name.
     """
@@ -73,6 +86,7 @@ class RobotConfig:
     rest_qpos: tuple[float, ...] | None = None
     root_body: str | None = None
     name: str = "robot"
+    friction_loss: tuple[float, ...] | None = None
 
     @property
     def n_joints(self) -> int:
@@ -93,6 +107,7 @@ def panda() -> RobotConfig:
         gripper_open=0.08,
         root_body="link0",
         name="panda",
+        friction_loss=PANDA_FRICTION_LOSS,
     )
 
 
@@ -215,3 +230,24 @@ def check_position_servos(model: mujoco.MjModel, actuator_ids: Sequence[int], fi
                 f"actuator {name!r} in {file} must be a position servo (kp > 0, kv >= 0) for the "
                 f"controller; got gain {model.actuator_gainprm[i, :3]}, bias {bias}"
             )
+
+
+def route_gravity_compensation(spec: mujoco.MjSpec, robot: RobotConfig) -> None:
+    """Arm joints get their gravity compensation through the actuators (``actgravcomp``) and
+    the joint's total actuator torque is limited to its actuator's ``forcerange``, so the
+    compensation counts against the motor limits (87/12 N·m on the Panda); applies the
+    robot's ``friction_loss``. Must run on the arm's spec before compiling (a compiled model
+    ignores it)."""
+    force_range = {}
+    for act in spec.actuators:
+        limited = act.forcelimited != mujoco.mjtLimited.mjLIMITED_FALSE
+        if act.trntype == mujoco.mjtTrn.mjTRN_JOINT and limited and act.forcerange[1] > 0:
+            force_range[act.target] = np.array(act.forcerange, dtype=float)
+    for k, name in enumerate(robot.joint_names):
+        joint = spec.joint(name)
+        joint.actgravcomp = True
+        if name in force_range:
+            joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            joint.actfrcrange = force_range[name]
+        if robot.friction_loss is not None:
+            joint.frictionloss = float(robot.friction_loss[k])

@@ -41,6 +41,7 @@ from mp_gym.envs._robots import (
     check_position_servos,
     panda,
     robot_from_mjcf,
+    route_gravity_compensation,
     ur5e_like,
 )
 
@@ -218,6 +219,7 @@ class SceneBuilder:
         frame = self.spec.worldbody.add_frame(
             pos=base, quat=[math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
         )
+        route_gravity_compensation(child, robot)
         child.option.integrator = self.spec.option.integrator
         child.option.timestep = self.spec.option.timestep
         with _quiet_empty_prefix():

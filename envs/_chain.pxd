@@ -41,6 +41,12 @@ ctypedef struct Chain:
     double qlo[MAXARM][MAXJ]     # reference bounds: joint range shrunk by limit_margin
     double qhi[MAXARM][MAXJ]
     double vmax[MAXARM][MAXJ]
+    double amax[MAXARM][MAXJ]    # reference acceleration (rad/s^2) and jerk (rad/s^3) limits
+    double jmax[MAXARM][MAXJ]
+    double qdd[MAXARM][MAXJ]     # reference acceleration over the last physics step
+    double acc_peak[MAXARM][MAXJ]   # since reset: max |reference acceleration| ...
+    double jerk_peak[MAXARM][MAXJ]  # ... max |reference jerk| ...
+    double meas_peak[MAXARM][MAXJ]  # ... and max |measured acceleration| (d.qacc)
     double kvkp[MAXARM][MAXJ]
     int qpos_adr[MAXARM][MAXJ]
     int dof_adr[MAXARM][MAXJ]
@@ -141,7 +147,7 @@ cdef inline void chain_update(Chain* c, int a, const double* pd, const double* q
     cdef double z[MAXJ]
     cdef double qdot[MAXJ]
     cdef int i, j, k, n = c.nj[a]
-    cdef double s, scale, qn, det
+    cdef double s, scale, qn, det, acc
     chain_fk(c, a, &c.q[a][0], p, R, axes, anchors)
     chain_jac(c, a, p, axes, anchors, J)
     mat2quat(R, quat)
@@ -178,7 +184,28 @@ cdef inline void chain_update(Chain* c, int a, const double* pd, const double* q
         if fabs(s) * scale > c.vmax[a][j]:
             scale = c.vmax[a][j] / fabs(s)
     for j in range(n):
-        qn = c.q[a][j] + scale * qdot[j] * c.dt
+        # acceleration and jerk limits of the reference (per joint, at the physics rate)
+        # towards the velocity error e with the largest acceleration from which the jerk
+        # limit still brakes to zero acceleration as e reaches zero: sqrt(2 j |e|), at most a
+        s = scale * qdot[j] - c.qd[a][j]
+        bound = sqrt(2.0 * c.jmax[a][j] * fabs(s))
+        if bound > c.amax[a][j]:
+            bound = c.amax[a][j]
+        acc = s / c.dt
+        if acc > bound:
+            acc = bound
+        elif acc < -bound:
+            acc = -bound
+        if acc - c.qdd[a][j] > c.jmax[a][j] * c.dt:
+            acc = c.qdd[a][j] + c.jmax[a][j] * c.dt
+        elif acc - c.qdd[a][j] < -c.jmax[a][j] * c.dt:
+            acc = c.qdd[a][j] - c.jmax[a][j] * c.dt
+        s = c.qd[a][j] + acc * c.dt
+        if s > c.vmax[a][j]:
+            s = c.vmax[a][j]
+        elif s < -c.vmax[a][j]:
+            s = -c.vmax[a][j]
+        qn = c.q[a][j] + s * c.dt
         # clamp to the range minus the margin, but never pull a reference that starts
         # outside that band back in one step (no velocity spike in the feed-forward)
         if qn < c.qlo[a][j] and qn < c.q[a][j]:
@@ -187,6 +214,14 @@ cdef inline void chain_update(Chain* c, int a, const double* pd, const double* q
         elif qn > c.qhi[a][j] and qn > c.q[a][j]:
             qn = c.qhi[a][j] if c.q[a][j] < c.qhi[a][j] else c.q[a][j]
             c.saturated = FLAG_JOINT_LIMIT
+        acc = ((qn - c.q[a][j]) / c.dt - c.qd[a][j]) / c.dt
+        if fabs(acc) > c.acc_peak[a][j]:
+            c.acc_peak[a][j] = fabs(acc)
+        if fabs(acc - c.qdd[a][j]) / c.dt > c.jerk_peak[a][j]:
+            c.jerk_peak[a][j] = fabs(acc - c.qdd[a][j]) / c.dt
+        # a stop at the range bound is not an acceleration to carry on with (no rebound)
+        c.qdd[a][j] = c.amax[a][j] if acc > c.amax[a][j] else (
+            -c.amax[a][j] if acc < -c.amax[a][j] else acc)
         c.qd[a][j] = (qn - c.q[a][j]) / c.dt
         c.q[a][j] = qn
         if c.act_id[a][j] >= 0:
@@ -215,7 +250,7 @@ cdef inline int chain_warn_total(const Chain* c) noexcept nogil:
 cdef inline int chain_physics_step(Chain* c, double* peaks) noexcept nogil:
     """mj_step; FLAG_DIVERGED on a MuJoCo reset warning or non-finite qpos. ``peaks``
     (nsensordata,) or NULL: elementwise maximum of |sensordata| is accumulated into it."""
-    cdef int i, total
+    cdef int i, a, j, total
     cdef double v
     c.step_fn(c.m, c.d)
     total = chain_warn_total(c)
@@ -225,6 +260,11 @@ cdef inline int chain_physics_step(Chain* c, double* peaks) noexcept nogil:
     for i in range(c.m.nq):
         if not isfinite(c.d.qpos[i]):
             return FLAG_DIVERGED
+    for a in range(c.narm):
+        for j in range(c.nj[a]):
+            v = fabs(c.d.qacc[c.dof_adr[a][j]])
+            if v > c.meas_peak[a][j]:
+                c.meas_peak[a][j] = v
     if peaks != NULL:
         for i in range(c.m.nsensordata):
             v = fabs(c.d.sensordata[i])

@@ -15,8 +15,12 @@ Discrete time: the error uses the desired pose at the start of the physics step 
 feed-forward twist the one over the step, so in steady state FK(q_ref) lands exactly on the
 desired pose at its end (taking the error at the end instead leads the reference by one sample,
 v·Δt ≈ 0.8 mm at 0.4 m/s).
-:math:`\\dot q` is scaled uniformly to respect the joint velocity limits, integrated, clamped to
-the joint ranges minus ``limit_margin``, and the servos receive
+:math:`\\dot q` is scaled uniformly to respect the joint velocity limits, then limited per joint at
+the physics rate to the robot's acceleration and jerk limits (``RobotConfig.acceleration_limits``
+/ ``jerk_limits``, the Franka datasheet values for the Panda): the reference acceleration
+:math:`(\\dot q - \\dot q_{prev})/\\Delta t` may change by at most :math:`j_{max} \\Delta t` per
+step and stay within :math:`\\pm a_{max}`; the result is integrated, clamped to the joint ranges
+minus ``limit_margin``, and the servos receive
 ``ctrl = q_ref + (kv/kp) q̇`` (velocity feed-forward cancels the servo lag).
 
 The inner loop is compiled (``_chain.pxd``, wrapped by ``_controller_kernels.pyx``): forward
@@ -98,6 +102,10 @@ def _quat_to_mat(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def _limits(values: Sequence[float] | None, n: int) -> np.ndarray:
+    return np.full(n, np.inf) if values is None else np.asarray(values, dtype=float)
+
+
 def _chain(model: mujoco.MjModel, data: mujoco.MjData, arm: ArmInfo) -> dict:
     """Serial-chain description of one arm for the kernel (see _controller_kernels.pyx)."""
     site_body = int(model.site_bodyid[arm.site_id])
@@ -151,6 +159,8 @@ def _chain(model: mujoco.MjModel, data: mujoco.MjData, arm: ArmInfo) -> dict:
         "lo": lo,
         "hi": hi,
         "vmax": arm.velocity_limits,
+        "amax": _limits(arm.robot.acceleration_limits, arm.n_joints),
+        "jmax": _limits(arm.robot.jerk_limits, arm.n_joints),
         "kvkp": arm.kv / arm.kp,
         "qpos_adr": arm.qpos_adr,
         "dof_adr": arm.dof_adr,
@@ -222,6 +232,12 @@ class CartesianController:
     def reset(self) -> None:
         """Take the measured joint positions as reference and FK(q_ref) as targets."""
         self._kernel.set_reference_from_data()
+
+    def peaks(self, arm_index: int) -> dict[str, np.ndarray]:
+        """Per-joint peaks of one arm since the last ``reset``: ``acceleration`` and ``jerk``
+        of the reference (rad/s², rad/s³) and ``measured_acceleration`` (``data.qacc``)."""
+        acc, jerk, measured = self._kernel.peaks(check_int(arm_index, "arm_index", minimum=0))
+        return {"acceleration": acc, "jerk": jerk, "measured_acceleration": measured}
 
     def reference(self, arm_index: int) -> tuple[np.ndarray, np.ndarray]:
         """Joint reference ``q_ref`` and its velocity of one arm."""

@@ -75,6 +75,8 @@ cdef class ControllerKernel:
                 c.qlo[a][i] = arm["lo"][i]
                 c.qhi[a][i] = arm["hi"][i]
                 c.vmax[a][i] = arm["vmax"][i]
+                c.amax[a][i] = arm["amax"][i]
+                c.jmax[a][i] = arm["jmax"][i]
                 c.kvkp[a][i] = arm["kvkp"][i]
                 c.qpos_adr[a][i] = arm["qpos_adr"][i]
                 c.dof_adr[a][i] = arm["dof_adr"][i]
@@ -133,6 +135,7 @@ cdef class ControllerKernel:
         for j in range(self.c.nj[a]):
             self.c.q[a][j] = q[j]
             self.c.qd[a][j] = 0.0
+            self.c.qdd[a][j] = 0.0
 
     def set_reference_from_data(self):
         """q_ref <- measured q for every arm, targets <- FK(q_ref)."""
@@ -143,8 +146,20 @@ cdef class ControllerKernel:
             for j in range(c.nj[a]):
                 c.q[a][j] = c.d.qpos[c.qpos_adr[a][j]]
                 c.qd[a][j] = 0.0
+                c.qdd[a][j] = 0.0
+                c.acc_peak[a][j] = 0.0
+                c.jerk_peak[a][j] = 0.0
+                c.meas_peak[a][j] = 0.0
             chain_fk(c, a, &c.q[a][0], &c.tgt_pos[a][0], R, NULL, NULL)
             mat2quat(R, &c.tgt_quat[a][0])
+
+    def peaks(self, int a):
+        """Since the last reset: max |reference acceleration|, |reference jerk| and |measured
+        acceleration| per joint of arm a (three arrays (nj,))."""
+        n = self.c.nj[a]
+        return (np.array([self.c.acc_peak[a][j] for j in range(n)]),
+                np.array([self.c.jerk_peak[a][j] for j in range(n)]),
+                np.array([self.c.meas_peak[a][j] for j in range(n)]))
 
     def reference(self, int a):
         return (np.array([self.c.q[a][j] for j in range(self.c.nj[a])]),

@@ -17,6 +17,7 @@ cdef extern from "mujoco/mujoco.h" nogil:
         mjtNum time
         mjtNum* qpos
         mjtNum* qvel
+        mjtNum* qacc
         mjtNum* ctrl
         mjtNum* actuator_length
         mjtNum* sensordata

@@ -19,8 +19,11 @@ from mp_gym._checks import check_real, check_vector
 from mp_gym.assets import asset_path
 
 __all__ = [
+    "PANDA_ACCELERATION_LIMITS",
     "PANDA_FRICTION_LOSS",
     "PANDA_HOME",
+    "PANDA_JERK_LIMITS",
+    "PANDA_VELOCITY_LIMITS",
     "RobotConfig",
     "actuator_of_joint",
     "check_position_servos",
@@ -31,6 +34,11 @@ __all__ = [
 ]
 
 PANDA_HOME = (0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 4)
+PANDA_VELOCITY_LIMITS = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
+PANDA_ACCELERATION_LIMITS = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
+PANDA_JERK_LIMITS = (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0)
+"""Joint velocity (rad/s), acceleration (rad/s²) and jerk (rad/s³) limits of the Franka Emika
+Panda (manufacturer's datasheet, the ``kMaxJoint*`` constants of libfranka)."""
 PANDA_FRICTION_LOSS = (0.2731, 0.4361, 0.3203, 0.6397, 0.4195, 0.1515, 0.2824)
 """Coulomb friction (N·m) of the Panda joints: half the amplitude φ1 of the sigmoid friction
 model identified by Gaz et al. (2019, "Dynamic Identification of the Franka Emika Panda Robot
@@ -71,6 +79,9 @@ class RobotConfig:
     friction_loss : tuple of float or None
         Coulomb friction (N·m) of each arm joint (MuJoCo ``frictionloss``); ``None`` keeps the
         MJCF's.
+    acceleration_limits, jerk_limits : tuple of float or None
+        Joint acceleration (rad/s²) and jerk (rad/s³) limits of the controller's reference;
+        ``None``: unlimited.
     name : str
         Human-readable name.
     """
@@ -87,6 +98,8 @@ class RobotConfig:
     root_body: str | None = None
     name: str = "robot"
     friction_loss: tuple[float, ...] | None = None
+    acceleration_limits: tuple[float, ...] | None = None
+    jerk_limits: tuple[float, ...] | None = None
 
     @property
     def n_joints(self) -> int:
@@ -100,7 +113,7 @@ def panda() -> RobotConfig:
         xml_path=str(asset_path("panda", "panda.xml")),
         joint_names=tuple(f"joint{i}" for i in range(1, 8)),
         tcp_site="tcp",
-        velocity_limits=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
+        velocity_limits=PANDA_VELOCITY_LIMITS,
         home_qpos=PANDA_HOME,
         actuator_names=tuple(f"actuator{i}" for i in range(1, 8)),
         gripper_actuator="gripper",
@@ -108,6 +121,8 @@ def panda() -> RobotConfig:
         root_body="link0",
         name="panda",
         friction_loss=PANDA_FRICTION_LOSS,
+        acceleration_limits=PANDA_ACCELERATION_LIMITS,
+        jerk_limits=PANDA_JERK_LIMITS,
     )
 
 

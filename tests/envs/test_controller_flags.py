@@ -21,11 +21,12 @@ def test_a_reachable_move_raises_no_flag() -> None:
     env = PandaReach()
     env.reset(seed=0)
     action = np.zeros(7)
-    action[0], action[6] = 0.002, 1.0  # 10 cm/s forward
-    for _ in range(20):
+    action[6] = 1.0
+    for k in range(40):  # forward, speeding up to 10 cm/s over 0.4 s
+        action[0] = 0.002 * min(1.0, (k + 1) / 20)
         *_, info = env.step(action)
-        # FK(q_ref) lands on the target at the end of a step up to the DLS lag (µm)
-        assert _quiet(info) and info["ik_residual"] < 1e-5 and info["ik_residual_angle"] < 1e-5
+        assert _quiet(info) and info["ik_residual"] < 1e-3 and info["ik_residual_angle"] < 1e-3
+    assert info["ik_residual"] < 1e-5  # at constant speed FK(q_ref) lands on the target
 
 
 def test_workspace_clip_is_flagged_in_both_action_modes() -> None:
@@ -47,28 +48,30 @@ def test_workspace_clip_is_flagged_in_both_action_modes() -> None:
 
 
 def test_unreachable_target_is_flagged_with_its_residual() -> None:
-    env = PandaReach(action_mode="absolute", max_delta_pos=0.01)  # target at 0.5 m/s
+    env = PandaReach(action_mode="absolute", max_delta_pos=0.004)  # target at 0.2 m/s
     env.reset(seed=0)
     _, quat = env.target_pose()
     far = np.array([0.85, 0.5, 0.8])  # 1.14 m from the shoulder: the Panda reaches 0.855 m
     rotvec = 2 * math.acos(quat[0]) * quat[1:] / np.linalg.norm(quat[1:])
     action = np.concatenate([far, rotvec, [1.0]])
-    infos = [env.step(action)[4] for _ in range(60)]
+    infos = [env.step(action)[4] for _ in range(100)]
     assert infos[-1]["ik_unreachable"]
-    assert infos[-1]["ik_residual"] > 0.1  # metres: the target stays far out of reach
-    assert not any(i["ik_unreachable"] for i in infos[:5])  # followed while within reach
+    assert infos[-1]["ik_residual"] > 0.1  # metres: the target runs on, out of reach
+    assert infos[0]["ik_residual"] < infos[-1]["ik_residual"] / 10
 
 
 def test_joint_seven_at_its_limit_is_flagged() -> None:
     env = PandaReach()
     env.reset(seed=0)
     yaw = np.array([0.0, 0.0, 0.0, 0.0, 0.0, env.max_delta_rot, 1.0])  # about the TCP axis
-    infos = [env.step(yaw)[4] for _ in range(41)]
-    saturated = [i["joint_limit_saturated"] for i in infos]
-    assert not any(saturated[:40]) and saturated[40]  # measured: the 41st 0.1 rad step
+    infos = []
+    while not (infos and infos[-1]["joint_limit_saturated"]) and len(infos) < 100:
+        infos.append(env.step(yaw)[4])
+    assert 20 < len(infos) < 100  # q7 starts 2.1 rad from the bound, 0.1 rad per step
     q7 = env.controller.reference(0)[0][6]
     low = env.arms[0].joint_range[6, 0] + env.controller.limit_margin
-    assert q7 == pytest.approx(low, abs=1e-12)  # held at the range minus the margin
+    # held at the range minus the margin (within the step it may brake back off it)
+    assert q7 == pytest.approx(low, abs=0.05)
     more = [env.step(yaw)[4] for _ in range(5)]
     assert all(i["joint_limit_saturated"] for i in more)
     assert more[-1]["ik_unreachable"] and more[-1]["ik_residual_angle"] > 0.3  # runs away
@@ -111,16 +114,15 @@ def test_sensor_peaks_are_the_maximum_over_the_physics_steps() -> None:
     rotvec = 2 * math.acos(quat[0]) * quat[1:] / np.linalg.norm(quat[1:])
     action = np.concatenate([pos + [0.0, 0.0, -0.02], rotvec, [1.0]])
     ten.step(action)
+    ten.step(action)
     assert np.all(ten.sensor_peaks >= np.abs(ten.data.sensordata))
-    assert ten.sensor_peaks[0] > abs(ten.data.sensordata[0])  # the joint slows before the end
     one.step(action)
     np.testing.assert_array_equal(one.sensor_peaks, np.abs(one.data.sensordata))
     peaks = ten.sensor_peaks.copy()
     ten.reset(seed=0)
-    outcome = ten.run_targets(np.concatenate([action[:3], [0, 0, 0, 0]])[None, None]
-                              + np.array([0, 0, 0, *_rotvec_quat(rotvec)])[None, None], 1.0,
-                              record=True)
-    np.testing.assert_array_equal(outcome.trajectory.sensor_peaks[0], peaks)
+    target = np.concatenate([action[:3], _rotvec_quat(rotvec)])
+    outcome = ten.run_targets(np.stack([target, target])[:, None], 1.0, record=True)
+    np.testing.assert_array_equal(outcome.trajectory.sensor_peaks[1], peaks)
 
 
 def _rotvec_quat(r: np.ndarray) -> np.ndarray:

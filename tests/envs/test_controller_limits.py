@@ -53,3 +53,26 @@ def test_joint_friction_is_the_published_identification() -> None:
     # half the sigmoid amplitude phi_1 of Gaz et al. (2019)
     phi1 = np.array([0.54615, 0.87224, 0.64068, 1.2794, 0.83904, 0.30301, 0.56489])
     np.testing.assert_allclose(PANDA_FRICTION_LOSS, phi1 / 2, atol=1e-4)
+
+
+def test_reference_stays_within_the_acceleration_and_jerk_limits() -> None:
+    """A reach demonstration stepped at 50 Hz: the reference obeys the Franka limits at every
+    physics step; without the limits the same targets exceed them (the check can fail)."""
+    import dataclasses
+
+    from mp_gym.envs._robots import PANDA_ACCELERATION_LIMITS, PANDA_JERK_LIMITS
+    from mp_gym.envs.panda_reach import PandaReach, demonstrate, poses_to_actions
+
+    peaks = {}
+    for name, robot in (("limited", panda()), ("unlimited", dataclasses.replace(
+            panda(), acceleration_limits=None, jerk_limits=None))):
+        env = PandaReach(robot=robot)
+        env.reset(seed=2)
+        for action in poses_to_actions(env, demonstrate(env)[1]):
+            *_, info = env.step(action)
+        assert info["is_success"]
+        peaks[name] = env.controller.peaks(0)
+    limited, unlimited = peaks["limited"], peaks["unlimited"]
+    assert np.all(limited["acceleration"] <= np.array(PANDA_ACCELERATION_LIMITS) * (1 + 1e-9))
+    assert np.all(limited["jerk"] <= np.array(PANDA_JERK_LIMITS) * (1 + 1e-9))
+    assert np.any(unlimited["acceleration"] > PANDA_ACCELERATION_LIMITS)

@@ -3,12 +3,14 @@
 Foundations: :class:`SceneBuilder` (scene composition with ``mujoco.MjSpec``), the arm
 descriptions (:func:`panda`, :func:`ur5e_like`, :func:`robot_from_mjcf`),
 :class:`CartesianController` (compiled DLS reference + servo feed-forward),
-:func:`check_trajectory` (kinematic feasibility) and :class:`MPGymEnv` (task base class).
+:func:`check_trajectory` (kinematic feasibility) and :class:`MPGymEnv` (task base class; one
+episode loop: ``step`` and ``run_targets`` -> :class:`EpisodeOutcome`).
 Tasks are registered as Gymnasium ids by ``import mp_gym`` (e.g. ``mp_gym/PandaReach-v0``).
 """
 
 from mp_gym.envs._base import REWARD_VARIANTS, MPGymEnv
 from mp_gym.envs._controller import CartesianController, TrackResult
+from mp_gym.envs._episode import BatchTerms, EpisodeOutcome, EpisodeRecord
 from mp_gym.envs._feasibility import FeasibilityReport, check_trajectory
 from mp_gym.envs._robots import RobotConfig, panda, robot_from_mjcf, ur5e_like
 from mp_gym.envs._scene import DUAL_ARM_Y, ArmInfo, Scene, SceneBuilder
@@ -20,8 +22,11 @@ __all__ = [
     "DUAL_ARM_Y",
     "REWARD_VARIANTS",
     "ArmInfo",
+    "BatchTerms",
     "CartesianController",
     "DualPandaPanelRotate",
+    "EpisodeOutcome",
+    "EpisodeRecord",
     "FeasibilityReport",
     "MPGymEnv",
     "PandaBoxPush",

@@ -161,6 +161,20 @@ cdef class ControllerKernel:
                 np.array([self.c.jerk_peak[a][j] for j in range(n)]),
                 np.array([self.c.meas_peak[a][j] for j in range(n)]))
 
+    def reference_state(self, int a):
+        """(q_ref, its velocity, its acceleration) of arm a: what the limiter carries on."""
+        n = self.c.nj[a]
+        return (np.array([self.c.q[a][j] for j in range(n)]),
+                np.array([self.c.qd[a][j] for j in range(n)]),
+                np.array([self.c.qdd[a][j] for j in range(n)]))
+
+    def set_reference_state(self, int a, double[::1] q, double[::1] qd, double[::1] qdd):
+        cdef int j
+        for j in range(self.c.nj[a]):
+            self.c.q[a][j] = q[j]
+            self.c.qd[a][j] = qd[j]
+            self.c.qdd[a][j] = qdd[j]
+
     def reference(self, int a):
         return (np.array([self.c.q[a][j] for j in range(self.c.nj[a])]),
                 np.array([self.c.qd[a][j] for j in range(self.c.nj[a])]))

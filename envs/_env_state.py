@@ -32,7 +32,7 @@ def env_state(env: Any) -> dict[str, Any]:
             "safety": env._safety.copy(),
             "previous_quaternions": env._kernel.previous_quaternions(),
             "targets": [env.controller.target(a) for a in range(env.n_arms)],
-            "references": [env.controller.reference(a)[0] for a in range(env.n_arms)],
+            "references": [env.controller._kernel.reference_state(a) for a in range(env.n_arms)],
         }
     return {
         "kwargs": env._init_kwargs,
@@ -78,6 +78,6 @@ def restore_env_state(env: Any, state: dict[str, Any]) -> None:
             zip(episode["targets"], episode["references"], strict=True)
         ):
             env.controller.set_target(a, pos, quat)
-            env.controller.set_reference(a, q)
+            env.controller._kernel.set_reference_state(a, *q)  # q_ref, velocity, acceleration
         env._needs_reset = False
         env._after_observe()

@@ -9,8 +9,9 @@
   physics step), as fractions of the Franka limits, and the replay's success.
 
 Run ``python benchmarks/controller_limits.py``; results go to
-``benchmarks/results/controller_limits.json`` (``--unlimited``: without the acceleration and
-jerk limits of the reference, for comparison; ``controller_limits_unlimited.json``).
+``benchmarks/results/controller_limits.json`` with the reference limited to the acceleration and
+jerk limits (``LIMIT_REFERENCE_RATES``, off by default); ``--unlimited``: without them (the
+default robot), ``controller_limits_unlimited.json``.
 """
 
 from __future__ import annotations
@@ -116,10 +117,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Measure, print, write the JSON; returns the results."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--unlimited", action="store_true",
-                        help="no acceleration/jerk limits on the reference (comparison)")
+                        help="no acceleration/jerk limits on the reference (the default robot)")
     args = parser.parse_args(argv)
-    if args.unlimited:  # panda() reads these at call time
-        _robots.PANDA_ACCELERATION_LIMITS = _robots.PANDA_JERK_LIMITS = None
+    _robots.LIMIT_REFERENCE_RATES = not args.unlimited  # panda() reads it at call time
     results: dict[str, Any] = {"tracking": {"one_arm": tracking(1), "two_arms": tracking(2)},
                                "limited": not args.unlimited}
     for name, value in results["tracking"].items():

@@ -319,8 +319,8 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     def _diverged(self, flags: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         self._step_count += 1
         self._needs_reset = True
-        info = {"action_clipped": bool(flags & FLAG_ACTION_CLIPPED), "error": _DIVERGED, "is_success": False,
-                "success_any": self._success_any}
+        info = {"action_clipped": bool(flags & FLAG_ACTION_CLIPPED), "error": _DIVERGED,
+                "is_success": False, "success_any": self._success_any}
         self._obs[:] = self._last_obs
         return self._last_obs.copy(), 0.0, False, True, info  # last finite observation
 

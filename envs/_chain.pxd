@@ -6,7 +6,14 @@
 from libc.math cimport cos, fabs, isfinite, sin, sqrt
 
 from _kernel_status cimport FLAG_DIVERGED, FLAG_JOINT_LIMIT
-from _mujoco_data cimport mj_step_fn, mjData, mjModel, mjWARN_BADQACC, mjWARN_BADQPOS, mjWARN_BADQVEL
+from _mujoco_data cimport (
+    mj_step_fn,
+    mjData,
+    mjModel,
+    mjWARN_BADQACC,
+    mjWARN_BADQPOS,
+    mjWARN_BADQVEL,
+)
 from _pose_math cimport axis_rot, cholesky_solve6, mat2quat, mat_mul3, mat_vec3
 from _quaternion cimport q_error, q_exp, q_mul
 

@@ -17,7 +17,8 @@ desired pose at its end (taking the error at the end instead leads the reference
 v·Δt ≈ 0.8 mm at 0.4 m/s).
 :math:`\\dot q` is scaled uniformly to respect the joint velocity limits, then limited per joint at
 the physics rate to the robot's acceleration and jerk limits (``RobotConfig.acceleration_limits``
-/ ``jerk_limits``, the Franka datasheet values for the Panda): the reference acceleration
+/ ``jerk_limits``; the Franka datasheet values for the Panda when
+``mp_gym.envs._robots.LIMIT_REFERENCE_RATES`` is set, off by default): the reference acceleration
 :math:`(\\dot q - \\dot q_{prev})/\\Delta t` may change by at most :math:`j_{max} \\Delta t` per
 step and stay within :math:`\\pm a_{max}`; the result is integrated, clamped to the joint ranges
 minus ``limit_margin``, and the servos receive

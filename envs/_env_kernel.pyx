@@ -117,7 +117,8 @@ cdef class EnvKernel:
             if absolute:  # move at most max_dp / max_dr towards the commanded pose
                 for k in range(3):
                     pos[3 * a + k] = act[k]
-                n = sqrt((pos[3 * a] - c.tgt_pos[a][0]) ** 2 + (pos[3 * a + 1] - c.tgt_pos[a][1]) ** 2
+                n = sqrt((pos[3 * a] - c.tgt_pos[a][0]) ** 2
+                         + (pos[3 * a + 1] - c.tgt_pos[a][1]) ** 2
                          + (pos[3 * a + 2] - c.tgt_pos[a][2]) ** 2)
                 if n > self.max_dp:
                     for k in range(3):

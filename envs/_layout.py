@@ -1,7 +1,7 @@
-"""Action and observation layout (and the renderer set-up) of :class:`~mp_gym.envs._base.MPGymEnv` and its env kernel.
+"""Action and observation layout of :class:`~mp_gym.envs._base.MPGymEnv` and its env kernel.
 
 Kept apart from the base class (one concept: which entry of the action and observation vectors
-means what, and the buffers the compiled env kernel writes into).
+means what, and the buffers the compiled env kernel writes into), and the renderer set-up.
 
 Conventions (TASKS.md)
 ----------------------

@@ -39,6 +39,11 @@ PANDA_ACCELERATION_LIMITS = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
 PANDA_JERK_LIMITS = (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0)
 """Joint velocity (rad/s), acceleration (rad/s²) and jerk (rad/s³) limits of the Franka Emika
 Panda (manufacturer's datasheet, the ``kMaxJoint*`` constants of libfranka)."""
+LIMIT_REFERENCE_RATES = False
+"""Whether :func:`panda` limits the controller's reference to the acceleration and jerk limits.
+Off by default: the per-joint limiter inside the DLS loop kept every shipped demonstration within
+the limits and successful, but drove one held-out contextual PandaReach imitation into a joint
+limit (the loop overshoots when a limit binds); a trajectory-level limiter is needed first."""
 PANDA_FRICTION_LOSS = (0.2731, 0.4361, 0.3203, 0.6397, 0.4195, 0.1515, 0.2824)
 """Coulomb friction (N·m) of the Panda joints: half the amplitude φ1 of the sigmoid friction
 model identified by Gaz et al. (2019, "Dynamic Identification of the Franka Emika Panda Robot
@@ -121,8 +126,8 @@ def panda() -> RobotConfig:
         root_body="link0",
         name="panda",
         friction_loss=PANDA_FRICTION_LOSS,
-        acceleration_limits=PANDA_ACCELERATION_LIMITS,
-        jerk_limits=PANDA_JERK_LIMITS,
+        acceleration_limits=PANDA_ACCELERATION_LIMITS if LIMIT_REFERENCE_RATES else None,
+        jerk_limits=PANDA_JERK_LIMITS if LIMIT_REFERENCE_RATES else None,
     )
 
 

@@ -3,9 +3,9 @@
 The shaping follows dm_control's ``rewards.tolerance`` (Tassa et al., "DeepMind Control Suite",
 2018): 1 inside ``bounds``, decaying with a sigmoid outside so that it equals
 ``value_at_margin`` at distance ``margin``. Penalties return values ≥ 0 (tasks subtract them
-with their weights). Every function accepts scalars or arrays and never mutates its inputs; the array paths use the
-scalar paths' operations in the same order (transcendental functions through :mod:`math`), so
-a term vectorised over an episode equals the per-step term bit for bit.
+with their weights). Every function accepts scalars or arrays and never mutates its inputs;
+the array paths use the scalar paths' operations in the same order (transcendental functions
+through :mod:`math`), so a term vectorised over an episode equals the per-step term bit for bit.
 
 >>> float(tolerance(0.0, bounds=(0.0, 0.01), margin=0.1))
 1.0

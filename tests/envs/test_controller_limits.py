@@ -64,8 +64,9 @@ def test_reference_stays_within_the_acceleration_and_jerk_limits() -> None:
     from mp_gym.envs.panda_reach import PandaReach, demonstrate, poses_to_actions
 
     peaks = {}
-    for name, robot in (("limited", panda()), ("unlimited", dataclasses.replace(
-            panda(), acceleration_limits=None, jerk_limits=None))):
+    limited_panda = dataclasses.replace(panda(), acceleration_limits=PANDA_ACCELERATION_LIMITS,
+                                        jerk_limits=PANDA_JERK_LIMITS)
+    for name, robot in (("limited", limited_panda), ("unlimited", panda())):
         env = PandaReach(robot=robot)
         env.reset(seed=2)
         for action in poses_to_actions(env, demonstrate(env)[1]):

@@ -30,8 +30,9 @@ def env_state(env: Any) -> dict[str, Any]:
             "allowed": env._allowed.copy(),
             "last_obs": env._last_obs.copy(),
             "safety": env._safety.copy(),
+            "previous_quaternions": env._kernel.previous_quaternions(),
             "targets": [env.controller.target(a) for a in range(env.n_arms)],
-            "references": [env.controller.reference(a)[0] for a in range(env.n_arms)],
+            "references": [env.controller._kernel.reference_state(a) for a in range(env.n_arms)],
         }
     return {
         "kwargs": env._init_kwargs,
@@ -69,13 +70,14 @@ def restore_env_state(env: Any, state: dict[str, Any]) -> None:
         env._hold = episode["hold"]
         env._success_any = episode["success_any"]
         env._prev_action[:] = episode["prev_action"]
-        env._allowed = episode["allowed"]
+        env._allowed[:] = episode["allowed"]  # shared with the env kernel
         env._last_obs = episode["last_obs"].copy()
         env._safety[:] = episode["safety"]
+        env._kernel.set_previous_quaternions(episode["previous_quaternions"])
         for a, ((pos, quat), q) in enumerate(
             zip(episode["targets"], episode["references"], strict=True)
         ):
             env.controller.set_target(a, pos, quat)
-            env.controller.set_reference(a, q)
+            env.controller._kernel.set_reference_state(a, *q)  # q_ref, velocity, acceleration
         env._needs_reset = False
         env._after_observe()

@@ -14,12 +14,7 @@ from gymnasium import spaces
 from mp_gym import _registration
 from mp_gym._checks import check_array, check_choice, check_int
 from mp_gym._episodic._primitives import ImitationTable, copy_primitive
-from mp_gym._episodic._rollout import (
-    EpisodeOutcome,
-    poses_to_actions,
-    run_closed_loop,
-    run_fast,
-)
+from mp_gym._episodic._rollout import EpisodeOutcome, run_closed_loop, run_poses
 from mp_gym._episodic._search import OBJECTIVES, search_stdevs, success_objective
 from mp_gym._evaluators._base import Evaluation
 from mp_gym._specs._run import MODES, check_mode
@@ -275,9 +270,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         from mp_gym.envs.protocol import context_seed  # physics fixed per context (#11)
 
         env.reset(seed=context_seed(context), options={"context": context})
-        actions = poses_to_actions(env, poses, self._gripper(theta, context))
-        runner = run_fast if execution == "fast" else run_closed_loop
-        outcome: EpisodeOutcome = runner(env, actions, record=return_trajectory)
+        runner = run_poses if execution == "fast" else run_closed_loop
+        outcome: EpisodeOutcome = runner(env, poses, self._gripper(theta, context),
+                                         record=return_trajectory)
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}
         info["theta_clipped"] = clipped
         info.setdefault("is_success", False)

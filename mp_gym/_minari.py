@@ -265,9 +265,13 @@ def record_demonstrations(env_id: str, n_episodes: int, output: str | os.PathLik
     module, name = DEMONSTRATORS[env_id].split(":")
     demonstrator: Callable[[Any, int], Any] = getattr(importlib.import_module(module), name)
     env = _make(env_id, env_kwargs)
+    seeds = range(first_seed, first_seed + n_episodes)
+    # the context of each seed, drawn first: the episode then resets with (seed, context),
+    # exactly the seed and options the dataset stores, so recover_environment() replays it
+    contexts = [env.unwrapped.reset(seed=seed)[1]["context"] for seed in seeds]
     with _EpisodeRecorder(env.unwrapped) as recorder:
-        for seed in range(first_seed, first_seed + n_episodes):
-            demonstrator(env.unwrapped, seed)
+        for seed, context in zip(seeds, contexts, strict=True):
+            demonstrator(env.unwrapped, seed, context=context)
     try:
         return _write(env, recorder.episodes, output, dataset_id, f"mp_gym scripted "
                       f"demonstrator ({DEMONSTRATORS[env_id]})",

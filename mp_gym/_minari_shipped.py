@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 
 from mp_gym._minari import (
-    DEFAULT_FIRST_SEED,
     _EpisodeRecorder,
     _make,
     _target_path,
@@ -23,17 +22,6 @@ from mp_gym._minari import (
 )
 
 __all__ = ["export_demo_set"]
-
-
-def _demo_seed(env_id: str, context_index: int) -> int:
-    """Reset seed under which a shipped demonstration was generated (see ``make_demo_set``)."""
-    if env_id == "mp_gym/PandaBoxPush-v0":
-        from mp_gym.envs.panda_box_push import DEMO_SEEDS
-
-        return int(DEMO_SEEDS[context_index])
-    if env_id == "mp_gym/DualPandaPanelRotate-v0":
-        return 0  # the context is given through the options
-    return DEFAULT_FIRST_SEED + context_index
 
 
 def _follow_actions(env: Any, pose: np.ndarray, gripper: float) -> np.ndarray:
@@ -77,7 +65,7 @@ def export_demo_set(env_id: str, output: str | os.PathLike[str], *,
     dataset_id = dataset_id or dataset_id_for(env_id, "shipped")
     _target_path(output, dataset_id)
     with np.load(asset_path("demos", task_spec(env_id).demo_file), allow_pickle=False) as data:
-        T, Y, contexts, index = data["T"], data["Y"], data["contexts"], data["context_index"]
+        T, Y, contexts, seeds = data["T"], data["Y"], data["contexts"], data["seeds"]
     env = _make(env_id, None)
     base = env.unwrapped
     gripper = task_spec(env_id).gripper  # the constant gripper action of the task
@@ -86,8 +74,8 @@ def export_demo_set(env_id: str, output: str | os.PathLike[str], *,
         poses = poses[:, 1:]
     with _EpisodeRecorder(base) as recorder:
         for i in range(Y.shape[0]):
-            base.reset(seed=_demo_seed(env_id, int(index[i])),
-                       options={"context": contexts[i]})
+            # each demonstration was recorded under its own training seed at its context
+            base.reset(seed=int(seeds[i]), options={"context": contexts[i]})
             for pose in poses[i]:
                 _, _, terminated, truncated, _ = base.step(_follow_actions(base, pose, gripper))
                 if terminated or truncated:

@@ -265,7 +265,8 @@ def test_every_help_shows_the_defaults():
                 shown = formatter._get_help_string(action)
                 assert "default" in shown, (name, action.dest, shown)
     text = " ".join(sub.choices["optimize"].format_help().split())
-    assert "stop when the best candidate reaches this success rate (default: 1.0)" in text
+    # run-spec options default to the --config file's, else to the default their help names
+    assert "stop when the best candidate reaches this success rate (default 1.0)" in text
 
 
 def test_the_demo_replaces_its_own_run_and_says_so(tmp_path, capsys):

@@ -19,7 +19,7 @@ def env() -> EpisodicMPEnv:
 
 def test_layout_and_coupling(env: EpisodicMPEnv) -> None:
     assert env.primitive_name == "DualCartesianDMP"
-    assert env.theta_size == 12 * 10 + 12 + 1
+    assert env.theta_size == 12 * env.task_spec.n_weights_per_dim + 12 + 1
     context = np.array([0.30, np.deg2rad(70.0), -1.0])
     _, _, coupling = env.imitations.entry(context)
     assert isinstance(coupling, CouplingTermDualCartesianPose)

@@ -57,9 +57,11 @@ def test_dataset_layout_and_recovered_env(reach_root, monkeypatch):
     env.close()
 
 
-def test_record_load_fit_equals_fit_of_shipped_npz(reach_root):
-    """Episode 0 (seed 1000, no noise) is the shipped set's demonstration 0."""
-    path = reach_root / dataset_id_for(REACH)
+def test_record_load_fit_equals_fit_of_shipped_npz(tmp_path):
+    """The shipped set exported to Minari (each demonstration replayed under its own seed and
+    context), loaded and fitted, gives the primitive of fitting the .npz."""
+    export_demo_set(REACH, tmp_path)
+    path = tmp_path / dataset_id_for(REACH, "shipped")
     demos = load_demonstrations(path, REACH)
     with np.load(asset_path("demos", "panda_reach.npz")) as data:
         T, Y = data["T"], data["Y"][0]

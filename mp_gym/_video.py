@@ -17,10 +17,13 @@ VIDEO_SUFFIXES = (".gif", ".mp4")
 GOAL_CAPTIONS = {
     "PandaReach": "Goal: bring the gripper to the green sphere and turn it like the sphere's "
                   "coloured axes",
-    "PandaBoxPush": "Goal: drag the orange box onto the green square and turn it like the "
-                    "square",
-    "DualPandaPanelRotate": "Goal: both arms turn the blue panel, held at its handles, onto "
-                            "the green outline",
+    "PandaBoxPush": "Goal: push the orange box with the rod onto the green square and turn it "
+                    "like the square",
+    "DualPandaPanelRotate": "Goal: both arms grip the blue panel at its handles, lift it and "
+                            "turn it onto the green outline",
+    "PandaPickPlace": "Goal: pick up the cube and place it at the green marker (on the table: "
+                      "let go; in the air: hold it)",
+    "PandaDoorOpen": "Goal: lift the door's lever to unlatch it, then pull the door open",
 }
 """One line per task saying what a frame shows (keyed by the task's class name)."""
 

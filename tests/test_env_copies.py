@@ -74,12 +74,7 @@ def test_copies_are_independent_and_bit_identical(env_id, how):
     env = gym.make(env_id).unwrapped
     env.reset(seed=3)
     _steps(env, actions[:before])
-    try:
-        clone = COPIES[how](env)
-    except TypeError as exc:
-        if "__cinit__" in str(exc):  # compiled primitives: their pickling is compat's (#16)
-            pytest.xfail(f"primitive of {env_id} not picklable yet: {exc}")
-        raise
+    clone = COPIES[how](env)  # the episodic envs' primitives pickle through to_dict
     assert clone is not env
     _same(_steps(clone, actions[before:]), expected)  # the copy continues the run
     _same(_steps(env, actions[before:]), expected)  # and left the original alone

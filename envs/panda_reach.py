@@ -325,6 +325,7 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3) -> dict[str,
     own training seed (randomised start noise) at its context; demo 0 of each context is
     noise-free, the others have noise 0.1 (duration ±10 %, bump ~5 mm).
     """
+    from mp_gym.envs._demo_tools import canonical_quaternions
     from mp_gym.envs.protocol import train_seeds
 
     env = PandaReach()
@@ -342,6 +343,8 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3) -> dict[str,
             times, poses = demonstrate(env, rng=rng, noise=0.0 if k == 0 else 0.1,
                                        start=env.target_pose(0))
             info, measured = execute(env, poses)
+            poses = poses.copy()  # the sign convention of every shipped set
+            poses[:, 3:] = canonical_quaternions(poses[:, 3:])
             arrays["Y"].append(poses)
             arrays["Y_measured"].append(measured)
             arrays["contexts"].append(context)

@@ -41,7 +41,9 @@ def test_ids_are_registered_whichever_is_imported_first(order):
             "sum(i.startswith('mp_gym/') for i in gym.registry))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
-    assert out == "PandaReach 7", out
+    from mp_gym._registration import environments
+
+    assert out == f"PandaReach {len(environments())}", out
 
 
 def test_public_callables_have_docstrings():

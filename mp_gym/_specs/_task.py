@@ -137,6 +137,12 @@ class TaskSpec:
         object.__setattr__(self, "primitives", tuple(self.primitives))
         object.__setattr__(self, "search_scales", _frozen(self.search_scales))
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # pickle, copy and cloudpickle (envs hold their spec): the frozen mapping as a dict
+        return (type(self), (self.name, self.entry_point, self.adapter, self.primitives,
+                             self.demo_file, self.n_weights_per_dim, self.gripper,
+                             dict(self.search_scales), self.version))
+
     @property
     def env_id(self) -> str:
         """Id of the step-based env, e.g. ``"mp_gym/PandaReach-v0"``."""

@@ -42,9 +42,11 @@ def test_workspace_clip_is_flagged_in_both_action_modes() -> None:
     delta = PandaReach()
     delta.reset(seed=0)
     up = np.array([0.0, 0.0, delta.max_delta_pos, 0.0, 0.0, 0.0, 1.0])
+    z0 = delta.target_pose()[0][2]  # the randomised start: about 0.52 m high
     flagged = [delta.step(up)[4]["target_clipped"] for _ in range(40)]
-    # the home target is 0.521 m high: 2 cm steps cross the 0.8 m workspace top at step 14
-    assert not any(flagged[:13]) and all(flagged[13:])
+    # steps of max_delta_pos cross the workspace top after (top - z0) / step of them
+    first = math.floor((delta.workspace_high[2] - z0) / delta.max_delta_pos)
+    assert not any(flagged[:first]) and all(flagged[first + 1:])
 
 
 def test_unreachable_target_is_flagged_with_its_residual() -> None:

@@ -69,7 +69,7 @@ def test_reference_stays_within_the_acceleration_and_jerk_limits() -> None:
     for name, robot in (("limited", limited_panda), ("unlimited", panda())):
         env = PandaReach(robot=robot)
         env.reset(seed=2)
-        for action in poses_to_actions(env, demonstrate(env)[1]):
+        for action in poses_to_actions(env, demonstrate(env, start=env.target_pose(0))[1]):
             *_, info = env.step(action)
         assert info["is_success"]
         peaks[name] = env.controller.peaks(0)

@@ -8,10 +8,9 @@ Shared ``.pxd`` files are cimported by their bare name (``from _dmp_core cimport
 the folders are on the Cython include path.
 """
 
+import importlib.util
 import os
 from pathlib import Path
-
-import importlib.util
 
 import numpy
 from Cython.Build import cythonize

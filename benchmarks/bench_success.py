@@ -34,10 +34,10 @@ import numpy as np
 from _timing import markdown_table, write_results
 
 import mp_gym  # noqa: F401  (registers the ids)
-from mp_gym.specs import task_spec
 from mp_gym.envs.demonstrator_success import DEMONSTRATORS
 from mp_gym.envs.protocol import context_seed, error_margin
 from mp_gym.pipeline import _factory, held_out_contexts, make_evaluator, refine
+from mp_gym.specs import task_spec
 
 TASKS = {
     "mp_gym/PandaReach-v0": {},

@@ -108,7 +108,7 @@ def demo_peaks(task: str) -> dict[str, Any]:
                 limit = limits_j if key == "jerk" else limits_a
                 worst[key] = max(worst[key], float(np.max(value / limit)))
     env.close()
-    return {"demos": int(len(contexts)), "replay_success": wins,
+    return {"demos": len(contexts), "replay_success": wins,
             "peak_over_limit": worst,
             "peaks": {k: v.round(3).tolist() for k, v in peaks_abs.items()}}
 

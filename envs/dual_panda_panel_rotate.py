@@ -45,7 +45,6 @@ from mp_gym._checks import check_choice, check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
-from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._grasp import (
     GraspMonitor,
     configure_friction_solver,
@@ -53,6 +52,7 @@ from mp_gym.envs._grasp import (
     internal_wrench,
     pad_geom_ids,
 )
+from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._panel import (
     PANEL_DEPTH,
     PANEL_THICKNESS,

@@ -42,9 +42,9 @@ import numpy as np
 from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
+from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._markers import add_goal_marker
 from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
-from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
 from mp_gym.policies._rotations import quaternion_slerp
 

@@ -19,7 +19,7 @@ from mp_gym import _gl
 
 _gl.select_platform()  # before anything imports mujoco
 
-from mp_gym import _registration  # noqa: E402, F401  (registers the Gymnasium ids)
+from mp_gym import _registration  # noqa: E402  (registers the Gymnasium ids)
 from mp_gym._version import __version__  # noqa: E402
 from mp_gym.errors import (  # noqa: E402
     MPGymError,

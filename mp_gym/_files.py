@@ -162,7 +162,7 @@ class RunLock:
 
     def __enter__(self) -> RunLock:
         self.folder.mkdir(parents=True, exist_ok=True)
-        file = open(self.path, "a+")  # noqa: SIM115  (held until __exit__)
+        file = open(self.path, "a+")
         try:
             import fcntl
         except ImportError:  # pragma: no cover - Windows

@@ -80,7 +80,7 @@ def restore(path: Path, task_id: str, config: dict[str, Any],
         field = "numpy"
         numpy_state = decode(document["numpy"], arrays, None)
         if numpy_state is not None:
-            np.random.RandomState().set_state(numpy_state)  # noqa: NPY002  (validates it)
+            np.random.RandomState().set_state(numpy_state)
         state["numpy"] = numpy_state
         field = "rng"
         state["rng"].bit_generator.state = document["rng"]

@@ -61,8 +61,8 @@ from mp_gym.policies._pose import (
     relative_pose,
     transforms_to_poses,
 )
-from mp_gym.policies._potential_field import plot_potential_field_2d, potential_field_2d
 from mp_gym.policies._pose_dmp import CARTESIAN_STEP_FUNCTIONS
+from mp_gym.policies._potential_field import plot_potential_field_2d, potential_field_2d
 from mp_gym.policies._prodmp import ProDMP
 from mp_gym.policies._promp import ProMP
 from mp_gym.policies._promp_tools import blend_promps, via_points

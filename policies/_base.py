@@ -9,8 +9,8 @@ import numpy as np
 import numpy.typing as npt
 
 from mp_gym._checks import check_array, check_int, check_positive, check_real
-from mp_gym.policies._compat_utils import length_message
 from mp_gym.errors import NotImitatedError
+from mp_gym.policies._compat_utils import length_message
 
 __all__ = [
     "DMP_STEP_FUNCTIONS",

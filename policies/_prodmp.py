@@ -42,7 +42,6 @@ from mp_gym.errors import NotImitatedError
 
 from ._forcing_term import rbf_centers_and_widths
 from ._persistence import Persistent, register_persistent
-from ._rotations import minimum_jerk
 from ._promp_basis import (
     as_random_state,
     blockwise_variance,
@@ -50,6 +49,7 @@ from ._promp_basis import (
     observation_cov,
     split_demos,
 )
+from ._rotations import minimum_jerk
 
 __all__ = ["ProDMP"]
 

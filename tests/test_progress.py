@@ -11,7 +11,7 @@ from mp_gym import _progress
 from mp_gym._progress import ProgressLine, format_duration
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from optimize.runs import toy_run  # noqa: E402
+from optimize.runs import toy_run
 
 
 def test_lines_are_rate_limited_and_complete():

@@ -7,7 +7,6 @@ import os
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-
 from mp_gym._checks import check_choice, check_int, check_positive
 from mp_gym._evaluators._base import (
     EpisodeFactory,

@@ -139,7 +139,6 @@ def render_model(env_id: str, path: Path, seed: int, output: Path, *, size: tupl
 def run(args: argparse.Namespace) -> int:
     """Render and report; returns the exit code."""
     from mp_gym._checks import check_int
-
     from mp_gym._files import check_output_file
 
     every = check_int(args.every, "--every", minimum=1)

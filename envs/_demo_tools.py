@@ -4,24 +4,35 @@
 - :func:`world_rotvec`: the world-frame rotation vector ``r`` with ``q_b = exp(r) q_a``, which is
   what a ``delta`` action of :class:`~mp_gym.envs._base.MPGymEnv` applies to the target;
 - :func:`solve_ik`: damped least-squares IK on the controller's kinematic model, used to place
-  the arms at a reset pose.
+  the arms at a reset pose;
+- :func:`home_pose`, :func:`demo_times`, :func:`demo_actions`, :func:`run_open_loop` and
+  :func:`record_demo_set`: the open-loop single-arm demonstrators' shared pieces (the
+  pick-and-place and door tasks): the start pose, the control-step times, the delta actions
+  following a pose sequence, one executed demonstration and the recorded demonstration set.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
 if TYPE_CHECKING:
+    from mp_gym.envs._base import MPGymEnv
     from mp_gym.envs._controller import CartesianController
 
 __all__ = [
     "canonical_quaternions",
+    "demo_actions",
+    "demo_times",
+    "home_pose",
     "mat_to_quat",
     "mul_quat",
     "quat_to_mat",
+    "record_demo_set",
+    "run_open_loop",
     "solve_ik",
     "world_rotvec",
 ]
@@ -109,3 +120,96 @@ def solve_ik(
         dq = jac.T @ np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(6), e)
         q = np.clip(q + dq, lo, hi)
     return q, err
+
+
+def home_pose(env: MPGymEnv) -> tuple[np.ndarray, np.ndarray]:
+    """TCP position (3) and quaternion (4) of arm 0 at its home joint values."""
+    pos, quat, _ = env.controller.forward_kinematics(0, np.asarray(env.arms[0].home_qpos))
+    return np.asarray(pos), np.asarray(quat)
+
+
+def demo_times(env: MPGymEnv, duration: float | None = None, from_zero: bool = False
+               ) -> np.ndarray:
+    """Times of the control steps after reset (``dt``, ``2 dt``, … up to the episode's end or
+    ``duration``; with ``from_zero`` from 0, the start pose)."""
+    steps = env.episode_steps if duration is None else round(duration / env.dt)
+    return env.dt * np.arange(0 if from_zero else 1, steps + 1)
+
+
+def demo_actions(env: MPGymEnv, poses: np.ndarray, gripper: np.ndarray) -> np.ndarray:
+    """Delta actions (n, 7) that make ``env``'s target follow ``poses`` with ``gripper``."""
+    actions = np.zeros((len(poses), 7))
+    pos, quat = env.target_pose(0)
+    for i in range(len(poses)):
+        actions[i, :3] = poses[i, :3] - pos
+        actions[i, 3:6] = world_rotvec(quat, poses[i, 3:])
+        actions[i, 6] = gripper[i]
+        pos, quat = poses[i, :3], poses[i, 3:]
+    return actions
+
+
+def run_open_loop(env: MPGymEnv, seed: int, options: dict | None,
+                  context: np.ndarray | None,
+                  plan: Callable[[MPGymEnv], tuple[np.ndarray, np.ndarray, np.ndarray]]
+                  ) -> dict[str, Any]:
+    """Reset with ``seed`` (and ``context``, if given), execute the demonstration ``plan(env)``
+    (times, poses, gripper) with :func:`demo_actions` and return the last step's info."""
+    if context is not None:  # the same call as the other tasks' demonstrators
+        options = {**(options or {}), "context": context}
+    env = env.unwrapped
+    env.reset(seed=seed, options=options)
+    _, poses, gripper = plan(env)
+    info: dict[str, Any] = {}
+    for action in demo_actions(env, poses, gripper):
+        _, _, _, truncated, info = env.step(action)
+        if truncated:
+            break
+    return info
+
+
+def record_demo_set(
+    env: MPGymEnv, n_contexts: int, demos_per_context: int, seed: int, extra: str,
+    plan: Callable[[MPGymEnv, np.ndarray, np.random.Generator],
+                   tuple[np.ndarray, np.ndarray]],
+    measure: Callable[[MPGymEnv], Any],
+) -> dict[str, np.ndarray]:
+    """A recorded demonstration set of an open-loop single-arm demonstrator (deterministic).
+
+    The contexts of ``reset(seed=s)`` for the first ``n_contexts`` training seeds
+    (:mod:`mp_gym.envs.protocol`); each demo resets with its own training seed and the context,
+    then ``plan(env, context, rng)`` gives its poses (n, 7) and gripper actions (n,) (``rng``
+    seeded with ``seed``, for the demo's variation), executed with :func:`demo_actions`;
+    ``measure(env)`` after every step is recorded as the array ``extra``. Closes ``env``.
+    Arrays: ``T`` (n,), ``Y`` (N, n, 7), ``gripper`` (N, n), ``Y_measured`` (N, n, 7),
+    ``extra`` (N, n, ...), ``contexts``, ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
+    """
+    from mp_gym.envs.protocol import train_seeds
+
+    rng = np.random.default_rng(seed)
+    keys = ("Y", "gripper", "Y_measured", extra, "contexts", "context_index", "seeds",
+            "success")
+    arrays: dict[str, list] = {k: [] for k in keys}
+    seeds = train_seeds(n_contexts * (demos_per_context + 1))
+    for index in range(n_contexts):
+        env.reset(seed=seeds[index])
+        context = env.context.copy()
+        for d in range(demos_per_context):
+            episode_seed = seeds[n_contexts + index * demos_per_context + d]
+            env.reset(seed=episode_seed, options={"context": context})
+            poses, gripper = plan(env, context, rng)
+            measured = np.zeros_like(poses)
+            recorded = []
+            info: dict[str, Any] = {}
+            for i, action in enumerate(demo_actions(env, poses, gripper)):
+                _, _, _, _, info = env.step(action)
+                measured[i] = env.tcp_state(0)[:7]
+                recorded.append(np.array(measure(env), dtype=float))
+            measured[:, 3:] = canonical_quaternions(measured[:, 3:], poses[:, 3:])
+            for key, value in (("Y", poses), ("gripper", gripper), ("Y_measured", measured),
+                               (extra, np.array(recorded)), ("contexts", context),
+                               ("context_index", index), ("seeds", episode_seed),
+                               ("success", bool(info["is_success"]))):
+                arrays[key].append(value)
+    env.close()
+    times = env.dt * np.arange(1, env.episode_steps + 1)
+    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

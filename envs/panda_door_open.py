@@ -46,7 +46,15 @@ import numpy as np
 
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
-from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, world_rotvec
+from mp_gym.envs._demo_tools import (
+    canonical_quaternions,
+    demo_actions,
+    demo_times,
+    home_pose,
+    mat_to_quat,
+    record_demo_set,
+    run_open_loop,
+)
 from mp_gym.envs._door import (
     DOOR_HEIGHT,
     GRASP_HEIGHT,
@@ -333,11 +341,6 @@ def gripper_schedule(times: np.ndarray, time_scale: float = 1.0) -> np.ndarray:
     return np.where(times >= CLOSE_TIME * time_scale, -1.0, PREOPEN_ACTION)
 
 
-def _home_pose(env: PandaDoorOpen) -> tuple[np.ndarray, np.ndarray]:
-    pos, quat, _ = env.controller.forward_kinematics(0, np.asarray(env.arms[0].home_qpos))
-    return np.asarray(pos), np.asarray(quat)
-
-
 def demonstration(env: PandaDoorOpen, context: np.ndarray | None = None,
                   duration: float | None = None, from_zero: bool = False,
                   turn_angle: float = TURN_ANGLE, open_angle: float = OPEN_ANGLE
@@ -346,40 +349,26 @@ def demonstration(env: PandaDoorOpen, context: np.ndarray | None = None,
     (one per control step after reset; with ``from_zero`` from t = 0, the start pose)."""
     env = env.unwrapped
     context = env.context if context is None else np.asarray(context, dtype=float)
-    steps = env.episode_steps if duration is None else round(duration / env.dt)
-    times = env.dt * np.arange(0 if from_zero else 1, steps + 1)
-    pos, quat = _home_pose(env)
+    times = demo_times(env, duration, from_zero)
+    pos, quat = home_pose(env)
     poses = door_pose_trajectory(context, times, pos, quat, turn_angle, open_angle)
     return times, poses, gripper_schedule(times)
-
-
-def demo_actions(env: PandaDoorOpen, poses: np.ndarray, gripper: np.ndarray) -> np.ndarray:
-    """Delta actions (n, 7) that make ``env``'s target follow ``poses`` with ``gripper``."""
-    actions = np.zeros((len(poses), 7))
-    pos, quat = env.target_pose(0)
-    for i in range(len(poses)):
-        actions[i, :3] = poses[i, :3] - pos
-        actions[i, 3:6] = world_rotvec(quat, poses[i, 3:])
-        actions[i, 6] = gripper[i]
-        pos, quat = poses[i, :3], poses[i, 3:]
-    return actions
 
 
 def run_demonstrator(env: PandaDoorOpen, seed: int, options: dict | None = None, *,
                      context: np.ndarray | None = None,
                      turn_angle: float = TURN_ANGLE) -> dict[str, Any]:
     """Reset with ``seed``, execute the demonstration and return the last step's info."""
-    if context is not None:  # the same call as the other tasks' demonstrators
-        options = {**(options or {}), "context": context}
-    env = env.unwrapped
-    env.reset(seed=seed, options=options)
-    _, poses, gripper = demonstration(env, turn_angle=turn_angle)
-    info: dict[str, Any] = {}
-    for action in demo_actions(env, poses, gripper):
-        _, _, _, truncated, info = env.step(action)
-        if truncated:
-            break
-    return info
+    return run_open_loop(env, seed, options, context,
+                         lambda e: demonstration(e, turn_angle=turn_angle))
+
+
+def _varied_demo(env: PandaDoorOpen, context: np.ndarray, rng: np.random.Generator
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Poses and gripper of the demonstration opening to 0.45 rad × (1 + N(0, 0.05))."""
+    opening = OPEN_ANGLE * (1.0 + 0.05 * rng.standard_normal())
+    _, poses, gripper = demonstration(env, open_angle=opening)
+    return poses, gripper
 
 
 def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 0
@@ -393,34 +382,5 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 
     ``Y_measured`` (N, n, 7), ``angles`` (N, n, 2) hinge and lever angles, ``contexts``
     (N, 4), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
     """
-    from mp_gym.envs.protocol import train_seeds
-
-    rng = np.random.default_rng(seed)
-    env = PandaDoorOpen()
-    keys = ("Y", "gripper", "Y_measured", "angles", "contexts", "context_index", "seeds",
-            "success")
-    arrays: dict[str, list] = {k: [] for k in keys}
-    seeds = train_seeds(n_contexts * (demos_per_context + 1))
-    for index in range(n_contexts):
-        env.reset(seed=seeds[index])
-        context = env.context.copy()
-        for d in range(demos_per_context):
-            episode_seed = seeds[n_contexts + index * demos_per_context + d]
-            env.reset(seed=episode_seed, options={"context": context})
-            opening = OPEN_ANGLE * (1.0 + 0.05 * rng.standard_normal())
-            _, poses, gripper = demonstration(env, open_angle=opening)
-            measured, angles = np.zeros_like(poses), np.zeros((len(poses), 2))
-            info: dict[str, Any] = {}
-            for i, action in enumerate(demo_actions(env, poses, gripper)):
-                _, _, _, _, info = env.step(action)
-                measured[i] = env.tcp_state(0)[:7]
-                angles[i] = env.door_angles()
-            measured[:, 3:] = canonical_quaternions(measured[:, 3:], poses[:, 3:])
-            for key, value in (("Y", poses), ("gripper", gripper), ("Y_measured", measured),
-                               ("angles", angles), ("contexts", context),
-                               ("context_index", index), ("seeds", episode_seed),
-                               ("success", bool(info["is_success"]))):
-                arrays[key].append(value)
-    env.close()
-    times = env.dt * np.arange(1, env.episode_steps + 1)
-    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}
+    return record_demo_set(PandaDoorOpen(), n_contexts, demos_per_context, seed, "angles",
+                           _varied_demo, PandaDoorOpen.door_angles)

@@ -51,7 +51,14 @@ import numpy as np
 
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
-from mp_gym.envs._demo_tools import canonical_quaternions, world_rotvec
+from mp_gym.envs._demo_tools import (
+    canonical_quaternions,
+    demo_actions,  # noqa: F401 (re-exported: the tests replay with it)
+    demo_times,
+    home_pose,
+    record_demo_set,
+    run_open_loop,
+)
 from mp_gym.envs._grasp import (
     GraspMonitor,
     configure_friction_solver,
@@ -311,47 +318,29 @@ def demonstration(env: PandaPickPlace, context: np.ndarray | None = None,
     """
     env = env.unwrapped
     context = env.context if context is None else np.asarray(context, dtype=float)
-    steps = env.episode_steps if duration is None else round(duration / env.dt)
-    times = env.dt * np.arange(0 if from_zero else 1, steps + 1)
-    start_pos, start_quat = _home_pose(env)
+    times = demo_times(env, duration, from_zero)
+    start_pos, start_quat = home_pose(env)
     poses = pick_place_poses(context, times, start_pos, start_quat, HOME_AXIS_YAW)
     poses[:, 3:] = canonical_quaternions(poses[:, 3:])
     return times, poses, gripper_schedule(context, times)
-
-
-def _home_pose(env: PandaPickPlace) -> tuple[np.ndarray, np.ndarray]:
-    arm = env.arms[0]
-    pos, quat, _ = env.controller.forward_kinematics(0, np.asarray(arm.home_qpos))
-    return np.asarray(pos), np.asarray(quat)
-
-
-def demo_actions(env: PandaPickPlace, poses: np.ndarray, gripper: np.ndarray) -> np.ndarray:
-    """Delta actions (n, 7) that make ``env``'s target follow ``poses`` with ``gripper``."""
-    actions = np.zeros((len(poses), 7))
-    pos, quat = env.target_pose(0)
-    for i in range(len(poses)):
-        actions[i, :3] = poses[i, :3] - pos
-        actions[i, 3:6] = world_rotvec(quat, poses[i, 3:])
-        actions[i, 6] = gripper[i]
-        pos, quat = poses[i, :3], poses[i, 3:]
-    return actions
 
 
 def run_demonstrator(env: PandaPickPlace, seed: int, options: dict | None = None, *,
                      context: np.ndarray | None = None
                      ) -> dict[str, Any]:
     """Reset with ``seed``, execute the demonstration and return the last step's info."""
-    if context is not None:  # the same call as the other tasks' demonstrators
-        options = {**(options or {}), "context": context}
-    env = env.unwrapped
-    env.reset(seed=seed, options=options)
-    _, poses, gripper = demonstration(env)
-    info: dict[str, Any] = {}
-    for action in demo_actions(env, poses, gripper):
-        _, _, _, truncated, info = env.step(action)
-        if truncated:
-            break
-    return info
+    return run_open_loop(env, seed, options, context, demonstration)
+
+
+def _noisy_demo(env: PandaPickPlace, context: np.ndarray, rng: np.random.Generator
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Poses and gripper of the demonstration with every waypoint moved by N(0, 2 mm)."""
+    noisy = context.copy()
+    noisy[[0, 1, 3, 4]] += 0.002 * rng.standard_normal(4)
+    noisy[5] = max(noisy[5] + (0.0 if env.table_goal else 0.002 * rng.standard_normal()),
+                   CUBE_HALF)
+    _, poses, gripper = demonstration(env, noisy)
+    return poses, gripper
 
 
 def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 0
@@ -365,38 +354,5 @@ def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 
     (N, n) gripper actions, ``Y_measured`` (N, n, 7) executed TCP poses, ``cube`` (N, n, 7)
     cube poses, ``contexts`` (N, 6), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
     """
-    from mp_gym.envs.protocol import train_seeds
-
-    rng = np.random.default_rng(seed)
-    env = PandaPickPlace()
-    keys = ("Y", "gripper", "Y_measured", "cube", "contexts", "context_index", "seeds",
-            "success")
-    arrays: dict[str, list] = {k: [] for k in keys}
-    seeds = train_seeds(n_contexts * (demos_per_context + 1))
-    for index in range(n_contexts):
-        env.reset(seed=seeds[index])
-        context = env.context.copy()
-        for d in range(demos_per_context):
-            episode_seed = seeds[n_contexts + index * demos_per_context + d]
-            env.reset(seed=episode_seed, options={"context": context})
-            noisy = context.copy()
-            noisy[[0, 1, 3, 4]] += 0.002 * rng.standard_normal(4)
-            noisy[5] = max(noisy[5] + (0.0 if env.table_goal else 0.002 * rng.standard_normal()),
-                           CUBE_HALF)
-            _, poses, gripper = demonstration(env, noisy)
-            measured = np.zeros_like(poses)
-            cube = np.zeros_like(poses)
-            info: dict[str, Any] = {}
-            for i, action in enumerate(demo_actions(env, poses, gripper)):
-                _, _, _, _, info = env.step(action)
-                measured[i] = env.tcp_state(0)[:7]
-                cube[i] = env.cube_pose()
-            measured[:, 3:] = canonical_quaternions(measured[:, 3:], poses[:, 3:])
-            for key, value in (("Y", poses), ("gripper", gripper), ("Y_measured", measured),
-                               ("cube", cube), ("contexts", context),
-                               ("context_index", index), ("seeds", episode_seed),
-                               ("success", bool(info["is_success"]))):
-                arrays[key].append(value)
-    env.close()
-    times = env.dt * np.arange(1, env.episode_steps + 1)
-    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}
+    return record_demo_set(PandaPickPlace(), n_contexts, demos_per_context, seed, "cube",
+                           _noisy_demo, PandaPickPlace.cube_pose)

@@ -60,7 +60,8 @@ from mp_gym.envs._panel import (
     panel_grasp_frames,
     panel_inertial,
 )
-from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
+from mp_gym.envs._randomise import PhysicsRanges
+from mp_gym.envs._randomised_task import RandomisedTask
 from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
 from mp_gym.policies._rotations import minimum_jerk
 
@@ -105,7 +106,7 @@ def _panel_pose0() -> np.ndarray:
     return pose
 
 
-class DualPandaPanelRotate(RandomisedPhysics, MPGymEnv):
+class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
     """Two Pandas lift and rotate a panel held by friction grasps (see the module docstring).
 
     Parameters
@@ -142,12 +143,11 @@ class DualPandaPanelRotate(RandomisedPhysics, MPGymEnv):
             raise ValueError(f"`widths` must lie in [0.30, 0.50] m; got {widths!r}")
         self.force_limit = check_positive(force_limit, "force_limit")
         self.torque_limit = check_positive(torque_limit, "torque_limit")
-        self._init_physics(randomise)
         self._clear_grasp_metrics()
         self._err = (0.0, 0.0)
-        super().__init__(**kwargs)
+        super().__init__(randomise=randomise, **kwargs)
         self._init_kwargs.update(widths=self.widths, force_limit=self.force_limit,
-                                 torque_limit=self.torque_limit, randomise=self.randomise)
+                                 torque_limit=self.torque_limit)
 
     def _clear_grasp_metrics(self) -> None:
         self._wrench = (0.0, 0.0)
@@ -351,13 +351,10 @@ class DualPandaPanelRotate(RandomisedPhysics, MPGymEnv):
         state = super().__getstate__()
         state["grasp"] = (self._wrench, list(self._peak), self._slip, self._closed,
                           self._failed, self._err, [m.state() for m in self.monitors])
-        state["physics"] = self._physics_state()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
-        self._restore_physics(state["physics"])
-        mujoco.mj_forward(self.model, self.data)
         (self._wrench, self._peak, self._slip, self._closed, self._failed, self._err,
          monitors) = state["grasp"]
         self._peak = list(self._peak)

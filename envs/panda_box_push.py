@@ -38,7 +38,8 @@ from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import canonical_quaternions, mul_quat, world_rotvec
 from mp_gym.envs._push_planner import dubins_path
-from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics, refresh_constants
+from mp_gym.envs._randomise import PhysicsRanges, refresh_constants
+from mp_gym.envs._randomised_task import RandomisedTask
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
 __all__ = [
@@ -102,15 +103,10 @@ def add_rod(hand: mujoco.MjsBody, tcp_offset: float = 0.1034) -> None:
     hand.add_site(name="rod_tip", pos=[0, 0, tip], size=[0.005], group=4)
 
 
-class PandaBoxPush(RandomisedPhysics, MPGymEnv):
+class PandaBoxPush(RandomisedTask, MPGymEnv):
     """One Panda pushes a closed box to a target pose with a rod (see the module docstring).
 
-    Parameters
-    ----------
-    randomise : bool
-        Draw the physics parameters at every reset (default); ``False`` uses the nominal ones.
-    **kwargs
-        Passed to :class:`~mp_gym.envs._base.MPGymEnv`.
+    Parameters: those of :class:`~mp_gym.envs._randomised_task.RandomisedTask`.
     """
 
     default_episode_duration: ClassVar[float] = 4.0
@@ -127,9 +123,7 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
     })
 
     def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
-        self._init_physics(randomise)
-        super().__init__(**kwargs)
-        self._init_kwargs.update(randomise=self.randomise)
+        super().__init__(randomise=randomise, **kwargs)
         b = self._box
         self._box_mass0 = float(self.model.body_mass[b])
         self._box_inertia0 = self.model.body_inertia[b].copy()
@@ -243,16 +237,6 @@ class PandaBoxPush(RandomisedPhysics, MPGymEnv):
     def _metrics(self) -> dict[str, float]:
         pos_err, yaw_err = self._err
         return {"position_error": pos_err, "angle_error": yaw_err}
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = super().__getstate__()
-        state["physics"] = self._physics_state()
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        super().__setstate__(state)
-        self._restore_physics(state["physics"])
-        mujoco.mj_forward(self.model, self.data)
 
 
 def _unit(angle: float) -> np.ndarray:

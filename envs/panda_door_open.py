@@ -74,7 +74,8 @@ from mp_gym.envs._grasp import (
     configure_pads,
     pad_geom_ids,
 )
-from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
+from mp_gym.envs._randomise import PhysicsRanges
+from mp_gym.envs._randomised_task import RandomisedTask
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 from mp_gym.policies._rotations import minimum_jerk, quaternion_slerp
 
@@ -104,15 +105,10 @@ PREOPEN_ACTION = 2.0 * GRIPPER_PREOPEN / 0.08 - 1.0
 """Gripper action of the approach (linear in the opening; 0.08 m is fully open)."""
 
 
-class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
+class PandaDoorOpen(RandomisedTask, MPGymEnv):
     """Unlatch a door by its lever handle and pull it open (see the module docstring).
 
-    Parameters
-    ----------
-    randomise : bool
-        Draw the physics parameters at every reset (default); ``False`` uses the nominal ones.
-    **kwargs
-        Options of :class:`~mp_gym.envs._base.MPGymEnv`.
+    Parameters: those of :class:`~mp_gym.envs._randomised_task.RandomisedTask`.
     """
 
     default_episode_duration: ClassVar[float] = 3.9
@@ -129,11 +125,9 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
     })
 
     def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
-        self._init_physics(randomise)
         self._clear_metrics()
         self.context = 0.5 * (self.context_low + self.context_high)  # before the first reset
-        super().__init__(**kwargs)
-        self._init_kwargs.update(randomise=self.randomise)
+        super().__init__(randomise=randomise, **kwargs)
 
     def _clear_metrics(self) -> None:
         self._angles = (0.0, 0.0)
@@ -292,13 +286,10 @@ class PandaDoorOpen(RandomisedPhysics, MPGymEnv):
         state = super().__getstate__()
         state["door"] = (self._angles, self._unlatched, self._closed, self._slip,
                          {s: ids["monitor"].state() for s, ids in self._ids.items()})
-        state["physics"] = self._physics_state()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
-        self._restore_physics(state["physics"])
-        mujoco.mj_forward(self.model, self.data)
         self._angles, self._unlatched, self._closed, self._slip, monitors = state["door"]
         for s, ids in self._ids.items():
             ids["monitor"].set_state(monitors[s])

@@ -71,7 +71,8 @@ from mp_gym.envs._pick_planner import (
     is_table_goal,
     pick_place_poses,
 )
-from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
+from mp_gym.envs._randomise import PhysicsRanges
+from mp_gym.envs._randomised_task import RandomisedTask
 from mp_gym.envs._scene import Scene, SceneBuilder, panda
 
 __all__ = [
@@ -94,15 +95,10 @@ DEMO_SUCCESS_RATE = 1.0
 100/100 at 2 cm (and at 5 and 7 cm), ``python -m mp_gym.envs.demonstrator_success``."""
 
 
-class PandaPickPlace(RandomisedPhysics, MPGymEnv):
+class PandaPickPlace(RandomisedTask, MPGymEnv):
     """Pick a cube by friction and place it on the table or hold it in the air (module doc).
 
-    Parameters
-    ----------
-    randomise : bool
-        Draw the physics parameters at every reset (default); ``False`` uses the nominal ones.
-    **kwargs
-        Options of :class:`~mp_gym.envs._base.MPGymEnv`.
+    Parameters: those of :class:`~mp_gym.envs._randomised_task.RandomisedTask`.
     """
 
     default_episode_duration: ClassVar[float] = 4.4
@@ -122,12 +118,10 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
     })
 
     def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
-        self._init_physics(randomise)
         self._clear_metrics()
         self._goal = (0.0, 0.0, 0.0)  # the context's goal and kind (set at reset)
         self._table = True
-        super().__init__(**kwargs)
-        self._init_kwargs.update(randomise=self.randomise)
+        super().__init__(randomise=randomise, **kwargs)
 
     def _clear_metrics(self) -> None:
         self._err = 0.0
@@ -285,13 +279,10 @@ class PandaPickPlace(RandomisedPhysics, MPGymEnv):
         state = super().__getstate__()
         state["pick"] = (self._err, self._closed, self._touch, self._dropped,
                          list(self._holds), self._slip, self.monitor.state())
-        state["physics"] = self._physics_state()
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
-        self._restore_physics(state["physics"])
-        mujoco.mj_forward(self.model, self.data)
         (self._err, self._closed, self._touch, self._dropped, holds, self._slip,
          monitor) = state["pick"]
         self._holds = list(holds)

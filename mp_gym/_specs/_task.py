@@ -13,7 +13,7 @@ Importing this module imports neither gymnasium nor mujoco.
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -59,6 +59,31 @@ class TaskAdapter(abc.ABC):
         and goal set from the context (:meth:`start`, :meth:`goal`).
         """
         return None
+
+    @staticmethod
+    def episode_demonstration(env: Any, context: np.ndarray, demonstrate: Callable[..., tuple]
+                              ) -> tuple[np.ndarray, np.ndarray]:
+        """Times from 0 and poses of ``demonstrate(env, context, duration=…, from_zero=True)``
+        (a scripted demonstrator returning times, poses, gripper) over the whole episode."""
+        T, Y, _ = demonstrate(env, context, duration=env.episode_steps * env.dt,
+                              from_zero=True)
+        return T, Y
+
+    def reference_demonstration(self, env: Any, context: np.ndarray,
+                                demonstrate: Callable[..., tuple] | None = None
+                                ) -> tuple[np.ndarray, ...]:
+        """The reference context of ``context`` (:meth:`contextual_reference`) and its
+        demonstration (times, a copy of the poses, then any further items of
+        ``demonstrate(env, reference)``, default :meth:`demonstration`), for
+        :meth:`contextual_demonstration` to move to ``context``; each reference's
+        demonstration is computed once per adapter."""
+        reference = self.contextual_reference(env, context)
+        cache = self.__dict__.setdefault("_references", {})
+        key = reference.tobytes()
+        if key not in cache:
+            cache[key] = (demonstrate or self.demonstration)(env, reference)
+        T, Y, *rest = cache[key]
+        return (reference, T, Y.copy(), *rest)
 
     def reference_context(self, env: Any) -> np.ndarray:
         """The context whose demonstration the contextual primitive imitates (box centre)."""

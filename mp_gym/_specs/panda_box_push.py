@@ -83,13 +83,8 @@ class PandaBoxPushAdapter(TaskAdapter):
         """
         from mp_gym.envs.panda_box_push import BOX_START
 
-        reference = self.contextual_reference(env, context)
-        cache = self.__dict__.setdefault("_references", {})
-        key = reference.tobytes()
-        if key not in cache:
-            cache[key] = self._run_demonstrator(env, reference)
-        T, Y, progress = cache[key]
-        Y = Y.copy()
+        reference, T, Y, progress = self.reference_demonstration(env, context,
+                                                                 self._run_demonstrator)
         dx, dy, dyaw = (float(v) for v in context[3:6])
         c, s = np.cos(dyaw), np.sin(dyaw)
         rel = Y[:, :2] - BOX_START

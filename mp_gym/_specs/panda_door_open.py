@@ -28,9 +28,7 @@ class PandaDoorOpenAdapter(TaskAdapter):
         from mp_gym.envs.panda_door_open import demonstration
 
         # the whole episode (the primitive then holds still: no extrapolation past its end)
-        T, Y, _ = demonstration(env, context, duration=env.episode_steps * env.dt,
-                                from_zero=True)
-        return T, Y
+        return self.episode_demonstration(env, context, demonstration)
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
         return self.contextual_demonstration(env, context)[1][-1]
@@ -57,13 +55,7 @@ class PandaDoorOpenAdapter(TaskAdapter):
         from mp_gym.envs.panda_door_open import PHASES
         from mp_gym.policies._rotations import minimum_jerk
 
-        reference = self.contextual_reference(env, context)
-        cache = self.__dict__.setdefault("_references", {})
-        key = reference.tobytes()
-        if key not in cache:
-            cache[key] = self.demonstration(env, reference)
-        T, Y = cache[key]
-        Y = Y.copy()
+        reference, T, Y = self.reference_demonstration(env, context)
         h_ref, g_ref = self._hinge_and_grasp(reference)
         h_ctx, g_ctx = self._hinge_and_grasp(np.asarray(context, dtype=float))
         a, b = g_ref - h_ref, g_ctx - h_ctx

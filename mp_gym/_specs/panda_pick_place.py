@@ -33,9 +33,7 @@ class PandaPickPlaceAdapter(TaskAdapter):
         # the whole episode, holding after the movement: past its execution time a DMP's
         # forcing term (normalised basis functions) keeps the last weight's push (measured:
         # imitating only the 3.9 s movement, the TCP rose 28 cm in the last 0.5 s)
-        T, Y, _ = demonstration(env, context, duration=env.episode_steps * env.dt,
-                                from_zero=True)
-        return T, Y
+        return self.episode_demonstration(env, context, demonstration)
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
         return self.contextual_demonstration(env, context)[1][-1]
@@ -57,13 +55,7 @@ class PandaPickPlaceAdapter(TaskAdapter):
         from mp_gym.envs._pick_planner import PHASES, grasp_yaw
         from mp_gym.policies._rotations import minimum_jerk, quaternion_product
 
-        reference = self.contextual_reference(env, context)
-        cache = self.__dict__.setdefault("_references", {})
-        key = reference.tobytes()
-        if key not in cache:
-            cache[key] = self.demonstration(env, reference)
-        T, Y = cache[key]
-        Y = Y.copy()
+        reference, T, Y = self.reference_demonstration(env, context)
         context = np.asarray(context, dtype=float)
         blend = minimum_jerk((T - PHASES["close"]) / (PHASES["carry"] - PHASES["close"]))[0]
         approach = minimum_jerk(T / PHASES["approach"])[0]

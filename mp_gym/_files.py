@@ -87,16 +87,22 @@ def check_output_file(path: str | os.PathLike[str], what: str = "--output") -> P
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} {os.fspath(path)!r} is a folder; expected a file name")
-    existing = _first_existing(path.parent)
+    _check_writable_folder(path, path.parent, what)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputError(f"{what} {os.fspath(path)!r} is read-only")
+    return path
+
+
+def _check_writable_folder(path: Path, folder: Path, what: str) -> None:
+    """Raise :class:`OutputError` (about ``path``) unless the nearest existing one of
+    ``folder`` and its parents is a writable folder."""
+    existing = _first_existing(folder)
     if not existing.is_dir():
         raise OutputError(f"{what} {os.fspath(path)!r}: {os.fspath(existing)!r} is a file, "
                           "not a folder")
     if not os.access(existing, os.W_OK | os.X_OK):
         raise OutputError(f"{what} {os.fspath(path)!r}: {os.fspath(existing)!r} is not "
                           "writable")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise OutputError(f"{what} {os.fspath(path)!r} is read-only")
-    return path
 
 
 def check_output_dir(path: str | os.PathLike[str], *, what: str = "--output",
@@ -123,13 +129,7 @@ def check_output_dir(path: str | os.PathLike[str], *, what: str = "--output",
     path = Path(path)
     if resume and overwrite:
         raise OutputError("--resume and --overwrite exclude each other")
-    existing = _first_existing(path)
-    if not existing.is_dir():
-        raise OutputError(f"{what} {os.fspath(path)!r}: {os.fspath(existing)!r} is a file, "
-                          "not a folder")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise OutputError(f"{what} {os.fspath(path)!r}: {os.fspath(existing)!r} is not "
-                          "writable")
+    _check_writable_folder(path, path, what)
     if path.is_dir():
         for name in (*run_files, checkpoint or ""):
             if name and (path / name).exists() and not os.access(path / name, os.W_OK):

@@ -28,11 +28,15 @@ sensors of the base env they become per-physics-step checks).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from mp_gym._checks import check_positive
+
+if TYPE_CHECKING:
+    from mp_gym.envs._scene import SceneBuilder
 
 __all__ = [
     "GRIP_FORCE_LIMIT",
@@ -41,6 +45,7 @@ __all__ = [
     "GraspMonitor",
     "configure_friction_solver",
     "configure_pads",
+    "grasping_panda_builder",
     "grip_action",
     "internal_wrench",
     "pad_geom_ids",
@@ -116,6 +121,18 @@ def configure_friction_solver(spec: mujoco.MjSpec, impratio: float = IMPRATIO) -
     """
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = check_positive(impratio, "impratio")
+
+
+def grasping_panda_builder() -> SceneBuilder:
+    """A scene builder holding one Panda (no prefix) whose finger pads grasp by friction
+    (:func:`configure_pads`, :func:`configure_friction_solver`)."""
+    from mp_gym.envs._scene import SceneBuilder, panda
+
+    builder = SceneBuilder()
+    builder.add_arm(panda())
+    configure_pads(builder.spec, "")
+    configure_friction_solver(builder.spec)
+    return builder
 
 
 def pad_geom_ids(model: mujoco.MjModel, prefix: str) -> tuple[int, int]:

@@ -70,13 +70,12 @@ from mp_gym.envs._door import (
 )
 from mp_gym.envs._grasp import (
     GraspMonitor,
-    configure_friction_solver,
-    configure_pads,
+    grasping_panda_builder,
     pad_geom_ids,
 )
 from mp_gym.envs._randomise import PhysicsRanges
 from mp_gym.envs._randomised_task import RandomisedTask
-from mp_gym.envs._scene import Scene, SceneBuilder, panda
+from mp_gym.envs._scene import Scene
 from mp_gym.policies._rotations import minimum_jerk, quaternion_slerp
 
 __all__ = [
@@ -137,10 +136,7 @@ class PandaDoorOpen(RandomisedTask, MPGymEnv):
 
     # ------------------------------------------------------------------ scene
     def _build_scene(self) -> Scene:
-        builder = SceneBuilder()
-        builder.add_arm(panda())
-        configure_pads(builder.spec, "")
-        configure_friction_solver(builder.spec)
+        builder = grasping_panda_builder()
         for side, name in SIDES.items():
             add_door(builder.worldbody, name, side)
         scene = builder.compile()

@@ -61,8 +61,7 @@ from mp_gym.envs._demo_tools import (
 )
 from mp_gym.envs._grasp import (
     GraspMonitor,
-    configure_friction_solver,
-    configure_pads,
+    grasping_panda_builder,
     pad_geom_ids,
 )
 from mp_gym.envs._pick_planner import (
@@ -73,7 +72,7 @@ from mp_gym.envs._pick_planner import (
 )
 from mp_gym.envs._randomise import PhysicsRanges
 from mp_gym.envs._randomised_task import RandomisedTask
-from mp_gym.envs._scene import Scene, SceneBuilder, panda
+from mp_gym.envs._scene import Scene
 
 __all__ = [
     "DEMO_SUCCESS_RATE",
@@ -133,10 +132,7 @@ class PandaPickPlace(RandomisedTask, MPGymEnv):
 
     # ------------------------------------------------------------------ scene
     def _build_scene(self) -> Scene:
-        builder = SceneBuilder()
-        builder.add_arm(panda())
-        configure_pads(builder.spec, "")
-        configure_friction_solver(builder.spec)
+        builder = grasping_panda_builder()
         cube = builder.worldbody.add_body(name="cube", pos=[*WORK_CENTRE, CUBE_HALF])
         cube.add_freejoint(name="cube_free")
         cube.add_geom(name="cube_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_HALF] * 3,

@@ -172,7 +172,7 @@ def test_cli_refuses_an_old_pickle_checkpoint_in_one_line(tmp_path):
 @pytest.mark.parametrize(("reader", "size"), [("read_yaml", 20_000), ("read_yaml", 100_000),
                                               ("read_json", 100_000)])
 def test_nested_brackets_are_refused_at_once(tmp_path, reader, size):
-    from policies import _persistence
+    from mp_gym.policies import _persistence
 
     path = tmp_path / "primitive"
     path.write_text("[" * (size // 2) + "]" * (size // 2))

@@ -59,13 +59,18 @@ def _commands(blocker: Path) -> dict[str, list[str]]:
 
 
 @pytest.mark.parametrize("command", list(_commands(Path("x"))))
-def test_an_output_under_a_file_is_one_line_before_any_work(tmp_path, capsys, command):
+def test_an_output_under_a_file_is_one_line_before_any_work(tmp_path, capsys, monkeypatch,
+                                                            command):
+    from mp_gym.envs._base import MPGymEnv
+
+    def no_simulation(*args, **kwargs):  # refused before computing: no env is ever built
+        raise RuntimeError("a simulation was built before the output path was checked")
+
+    monkeypatch.setattr(MPGymEnv, "__init__", no_simulation)
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    start = time.perf_counter()
     code = main(_commands(blocker)[command])
     _one_line_error(capsys, code, "is a file, not a folder")
-    assert time.perf_counter() - start < 5.0  # refused before computing (no episodes ran)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
 

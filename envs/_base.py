@@ -218,9 +218,10 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         finally:
             self._np_random = own
 
+    @abc.abstractmethod
     def success_tolerances(self) -> dict[str, float]:
-        """Terminal metric (``info`` key) -> tolerance of this env's success criterion."""
-        raise NotImplementedError(f"{type(self).__name__} does not state its success tolerances")
+        """Terminal metric (``info`` key) -> tolerance of this env's success criterion (the
+        episodic success objective and the error margins read it; a task must state it)."""
 
     @abc.abstractmethod
     def _success(self) -> bool:

@@ -97,6 +97,9 @@ class _SensorTask(MPGymEnv):
     def _sample_context(self) -> np.ndarray:
         return np.zeros(1)
 
+    def success_tolerances(self) -> dict[str, float]:
+        return {}
+
     def _success(self) -> bool:
         return False
 

@@ -79,7 +79,7 @@ def run_targets_episode(env: Any, context: np.ndarray) -> Callable[[], None]:
     """``reset`` + ``run_targets`` of the step-based env with the episode's poses."""
     inner = env.env
     poses = env.pose_trajectory(np.zeros(env.theta_size), context)[1:]
-    gripper = env.adapter.gripper
+    gripper = env._gripper(np.zeros(env.theta_size), context)
 
     def run() -> None:
         inner.reset(options={"context": context})

@@ -1,27 +1,9 @@
 """Base class of the mp_gym MuJoCo tasks (Gymnasium 1.x API, model built from a spec).
 
-A task subclasses :class:`MPGymEnv` and implements four hooks (plus optional ones):
-
-- ``_build_scene(self) -> Scene``: compose the scene with :class:`~mp_gym.envs._scene.SceneBuilder`
-  (arms, objects) and compile it. Called once in ``__init__``.
-- ``_sample_context(self) -> ndarray``: draw the context vector from ``self.np_random``
-  (shape ``(len(context_low),)``, within ``[context_low, context_high]``).
-- ``_success(self) -> bool``: the instantaneous success condition (the base class judges it at
-  the end after ``hold_time`` seconds and reports ``success_any``).
-- ``_task_reward_terms(self) -> (dense, terminal)``: two dicts of float reward terms; the
-  base class adds the safety terms and composes them per reward variant (below).
-
-Subclasses set their own attributes before calling ``super().__init__(**kwargs)`` (the scene
-is built inside it). Optional hooks: ``_after_observe(self)`` (shared per-step quantities),
-``_reset_task(self)`` (put objects/goal markers into ``self.data`` for
-``self.context``; called after the home keyframe is loaded, before ``mj_forward``),
-``_task_obs(self) -> ndarray`` (object poses; shape fixed per task), ``_metrics(self) -> dict``
-(task metrics for ``info``), ``_allowed_contact_geoms(self) -> set[int]`` (geoms the arms may
-touch without the collision penalty, e.g. the pushed box). Class attributes: ``context_low`` /
-``context_high`` (required), ``context_names``, ``default_episode_duration`` (s),
-``workspace_low`` / ``workspace_high`` (target-position box, m), ``static_task_obs`` (True when
-``_task_obs`` only changes at reset). During ``step`` the measured TCP states are in
-``self._tcp`` (narm, 13: pos, quat, linear and angular velocity) before ``_after_observe``.
+A task subclasses :class:`MPGymEnv` and implements the hooks of
+:class:`~mp_gym.envs._task_hooks.TaskHooks` (scene, context, success, reward terms; see
+there). This module is the machinery around them: construction, ``reset``, ``step``,
+``run_targets``, rendering and pickling.
 
 Observation and action conventions (TASKS.md): see :mod:`mp_gym.envs._layout`.
 
@@ -60,7 +42,6 @@ physics step; add the sensors in ``_build_scene``.
 
 from __future__ import annotations
 
-import abc
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -75,7 +56,6 @@ from mp_gym.envs._episode import (
     SAFETY_WEIGHTS,
     BatchTerms,
     EpisodeOutcome,
-    EpisodeRecord,
     finish_steps,
     run_targets,
 )
@@ -87,6 +67,7 @@ from mp_gym.envs._layout import (
     setup_layout,
 )
 from mp_gym.envs._scene import Scene
+from mp_gym.envs._task_hooks import TaskHooks
 from mp_gym.envs._visual_meshes import visual_meshes_enabled
 
 __all__ = ["PENALTY_BAND", "REWARD_VARIANTS", "SAFETY_WEIGHTS", "VELOCITY_FRACTION",
@@ -98,8 +79,9 @@ RENDER_MODES = ("rgb_array", "depth_array")
 _DIVERGED = "simulation diverged (non-finite state or bad acceleration)"
 
 
-class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
-    """Common machinery of the mp_gym tasks; see the module docstring for the hooks.
+class MPGymEnv(TaskHooks, gym.Env[np.ndarray, np.ndarray]):
+    """Common machinery of the mp_gym tasks; the hooks a task implements are those of
+    :class:`~mp_gym.envs._task_hooks.TaskHooks`.
 
     Parameters
     ----------
@@ -124,14 +106,6 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
-    default_episode_duration: ClassVar[float] = 3.0
-    context_low: ClassVar[np.ndarray]
-    context_high: ClassVar[np.ndarray]
-    context_names: ClassVar[tuple[str, ...]] = ()
-    static_task_obs: ClassVar[bool] = False
-    """True when ``_task_obs`` only changes at reset (then it is not recomputed per step)."""
-    workspace_low: ClassVar[tuple[float, float, float]] = (0.1, -0.6, 0.01)
-    workspace_high: ClassVar[tuple[float, float, float]] = (0.9, 0.6, 0.9)
 
     def __new__(cls, *args: Any, **kwargs: Any) -> MPGymEnv:
         # Constructor arguments are kept for pickling (rebuild, then restore the state).
@@ -196,62 +170,6 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._renderer: mujoco.Renderer | None = None
         self._needs_reset = True
         self.context = np.zeros(len(self.context_low))
-
-    # ------------------------------------------------------------------ hooks
-    @abc.abstractmethod
-    def _build_scene(self) -> Scene:
-        """Compose and compile the task's scene."""
-
-    @abc.abstractmethod
-    def _sample_context(self) -> np.ndarray:
-        """Draw a context vector from ``self.np_random``."""
-
-    def sample_context(self, rng: np.random.Generator | None = None) -> np.ndarray:
-        """A context of the task's distribution drawn with ``rng`` (default: the env's own
-        ``np_random``, as ``reset`` draws it); the env's state is left unchanged."""
-        if rng is None:
-            return np.array(self._sample_context(), dtype=float)
-        own = self._np_random
-        self._np_random = rng
-        try:
-            return np.array(self._sample_context(), dtype=float)
-        finally:
-            self._np_random = own
-
-    @abc.abstractmethod
-    def success_tolerances(self) -> dict[str, float]:
-        """Terminal metric (``info`` key) -> tolerance of this env's success criterion (the
-        episodic success objective and the error margins read it; a task must state it)."""
-
-    @abc.abstractmethod
-    def _success(self) -> bool:
-        """Instantaneous success condition."""
-
-    @abc.abstractmethod
-    def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
-        """Dense and terminal task reward terms (floats; same keys every step)."""
-
-    def _reset_task(self) -> None:
-        """Place objects and markers for ``self.context`` (default: nothing)."""
-
-    def _task_obs(self) -> np.ndarray:
-        """Task observation (object poses); default empty."""
-        return np.zeros(0)
-
-    def _after_observe(self) -> None:
-        """Compute quantities shared by ``_success``, the rewards and the metrics (default none).
-
-        Called after every observation (in ``reset`` and ``step``); ``self._tcp`` then holds the
-        measured TCP states (narm, 13).
-        """
-
-    def _metrics(self) -> dict[str, float]:
-        """Task metrics for ``info`` (default none)."""
-        return {}
-
-    def _allowed_contact_geoms(self) -> set[int]:
-        """Geoms the arms may touch without the collision penalty (default none)."""
-        return set()
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
@@ -369,17 +287,8 @@ class MPGymEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before run_targets()")
-        batch = type(self)._batch_terms is not MPGymEnv._batch_terms
+        batch = type(self)._batch_terms is not TaskHooks._batch_terms
         return run_targets(self, poses, gripper, record, batch)
-
-    def _batch_terms(self, record: EpisodeRecord) -> BatchTerms | None:
-        """Task terms vectorised over the control steps of ``record`` (optional hook).
-
-        Must equal the per-step hooks (``_after_observe``, ``_success``,
-        ``_task_reward_terms``, ``_metrics``) row by row, bit for bit; ``None`` (the default)
-        makes ``run_targets`` call those hooks after every control step instead.
-        """
-        return None
 
     def _observe(self) -> np.ndarray:
         """Full observation from the current data (reset path; ``step`` updates in place)."""

@@ -114,28 +114,35 @@ def finish_steps(
 
     Advances ``env._step_count``, ``env._hold`` and ``env._success_any``; returns the rewards
     (n,) and the info dict of the last step. ``safety`` (n, 4) as in :class:`EpisodeRecord`,
-    ``residual`` (n, n_arms, 2).
+    ``residual`` (n, n_arms, 2). The rows never pass the episode's end (``run_targets`` and
+    ``step`` stop there), so only row ``episode_steps - 1 - steps so far`` can be the last
+    step of the episode, and success is judged on the last row only (the info's row; the
+    sparse reward's row when it ends the episode).
     """
     n = flags.shape[0]
-    index = np.arange(n)
-    last = env._step_count + 1 + index >= env.episode_steps
+    end_row = env.episode_steps - 1 - env._step_count  # the episode's last step, if < n
     now = np.asarray(terms.success, dtype=bool)
-    # hold counter (steps in a row with success, this one included), carried in from before
-    last_failure = np.maximum.accumulate(np.where(now, -1, index))
-    hold = np.where(now, np.where(last_failure < 0, env._hold + index + 1, index - last_failure), 0)
-    is_success = now & (hold >= env.hold_steps)
-    any_success = bool(env._success_any or now.any())
+    # hold counter of the last row: successes in a row up to it, carried in from before
+    failures = np.flatnonzero(~now)
+    hold = n - 1 - int(failures[-1]) if failures.size else env._hold + n
+    is_success = hold >= env.hold_steps and hold > 0
+    any_success = bool(env._success_any or failures.size < n)
     env._step_count += n
-    env._hold, env._success_any = int(hold[-1]), any_success
+    env._hold, env._success_any = hold, any_success
+    ends = 0 <= end_row < n
     parts: dict[str, np.ndarray] = {}
     if env.reward_variant == "sparse":
-        parts["success"] = np.where(last & is_success, 1.0, 0.0)
+        parts["success"] = success = np.zeros(n)
+        if ends and end_row == n - 1 and is_success:
+            success[-1] = 1.0
     else:
         if env.reward_variant == "dense":
             parts.update(terms.dense)
         else:
             for name, value in terms.terminal.items():
-                parts[name] = np.where(last, value, 0.0)
+                final = parts[name] = np.zeros(n)
+                if ends:
+                    final[end_row] = value[end_row]
         w = SAFETY_WEIGHTS
         parts["joint_limit"] = -w["joint_limit"] * safety[:, 0]
         parts["joint_velocity"] = -w["joint_velocity"] * safety[:, 1]
@@ -145,7 +152,7 @@ def finish_steps(
     info = _controller_info(int(flags[-1]), residual[-1])
     for name, value in parts.items():
         info["reward_" + name] = float(value[-1])
-    info["is_success"] = bool(is_success[-1])
+    info["is_success"] = is_success
     info["success_any"] = any_success
     for name, value in terms.metrics.items():
         info[name] = value[-1].item() if isinstance(value, np.ndarray) else value
@@ -154,13 +161,21 @@ def finish_steps(
 
 def run_targets(env: Any, poses: Any, gripper: Any, record: bool, batch: bool) -> EpisodeOutcome:
     """:meth:`MPGymEnv.run_targets` (documented there); ``batch``: the task has
-    ``_batch_terms`` (score once per episode), else its per-step hooks after every step."""
-    poses = np.ascontiguousarray(check_array(poses, "poses", (None, env.n_arms, 7)))
+    ``_batch_terms`` (score once per episode), else its per-step hooks after every step.
+
+    Without ``record`` the kernel records into buffers kept by the env (no allocation per
+    episode; nothing of them leaves this function); with it into new arrays, returned.
+    """
+    poses = check_array(poses, "poses", (None, env.n_arms, 7), finite=False, copy=False)
+    poses = np.ascontiguousarray(poses)  # the kernel rejects non-finite entries itself
     n = min(poses.shape[0], env.episode_steps - env._step_count)
-    grip = np.ascontiguousarray(np.broadcast_to(
-        np.asarray(gripper, dtype=float).reshape(-1, 1) if np.ndim(gripper) == 1
-        else np.asarray(gripper, dtype=float), (poses.shape[0], env.n_arms)))
-    rec, peak_rows, sensor_rows = _new_record(env, n, poses[:n])
+    grip = np.asarray(gripper, dtype=float)
+    if grip.ndim == 1:
+        grip = grip.reshape(-1, 1)
+    grip = np.ascontiguousarray(np.broadcast_to(grip, (poses.shape[0], env.n_arms)))
+    rec, peak_rows, sensor_rows = _record_buffers(env, n, record)
+    targets = poses[:n].copy() if record else poses[:n]
+    rec = rec._replace(targets=targets)
     tcp0 = env._tcp.copy()
     kernel = env._kernel
     args = (rec.obs, rec.tcp, rec.safety, peak_rows, rec.qpos, rec.qvel, sensor_rows,
@@ -191,8 +206,20 @@ def run_targets(env: Any, poses: Any, gripper: Any, record: bool, batch: bool) -
     return EpisodeOutcome(total, bool(info.get("is_success", False)), info, trajectory, tcp0)
 
 
-def _new_record(env: Any, n: int, targets: np.ndarray
-                ) -> tuple[EpisodeRecord, np.ndarray, np.ndarray]:
+def _record_buffers(env: Any, n: int, new: bool
+                    ) -> tuple[EpisodeRecord, np.ndarray, np.ndarray]:
+    """The record rows of n control steps (``targets`` still empty) and the kernel's sensor
+    buffers (at least one column): new arrays, or the first n rows of the env's own."""
+    if new:
+        return _new_record(env, n)
+    kept = env.__dict__.get("_record_buffers")
+    if kept is None or kept[0].obs.shape[0] < n:
+        kept = env._record_buffers = _new_record(env, max(n, env.episode_steps))
+    rec, peak_rows, sensor_rows = kept
+    return rec.rows(n), peak_rows[:n], sensor_rows[:n]
+
+
+def _new_record(env: Any, n: int) -> tuple[EpisodeRecord, np.ndarray, np.ndarray]:
     m, ns = env.model, env.model.nsensordata
     peak_rows = np.zeros((n, max(ns, 1)))  # the kernel's buffers (at least one column)
     sensor_rows = np.zeros((n, max(ns, 1)))
@@ -200,7 +227,7 @@ def _new_record(env: Any, n: int, targets: np.ndarray
         np.zeros((n, env._n_robot_obs)), np.zeros((n, env.n_arms, 13)), np.zeros((n, 4)),
         peak_rows[:, :ns], sensor_rows[:, :ns], np.zeros((n, m.nq)),
         np.zeros((n, m.nv)), np.zeros((n, env.n_arms, 2)), np.zeros(n, dtype=np.int32),
-        targets,
+        np.zeros((0, env.n_arms, 7)),
     ), peak_rows, sensor_rows
 
 

@@ -60,8 +60,8 @@ def restore(path: Path, task_id: str, config: dict[str, Any],
             fresh: Callable[[], dict[str, Any]]) -> dict[str, Any]:
     """The live state of the checkpoint at ``path``, laid over ``fresh()`` (the state a new
     run of these settings starts from)."""
+    from mp_gym._cma_search import GenerationStats
     from mp_gym._cma_state import decode
-    from mp_gym.optimize import GenerationStats
 
     document = load_checkpoint(path, task_id)
     old = document["config"] if isinstance(document.get("config"), dict) else {}
@@ -115,7 +115,7 @@ def _checked_best(best: Any, size: int) -> dict[str, Any] | None:
 
 def snapshot_result(document: dict[str, Any]) -> Any:
     """The :class:`~mp_gym.optimize.OptimizeResult` of a snapshot document."""
-    from mp_gym.optimize import GenerationStats, OptimizeResult
+    from mp_gym._cma_search import GenerationStats, OptimizeResult
 
     best = document["best"]
     mean_theta = np.array(document["mean_theta"], dtype=float)

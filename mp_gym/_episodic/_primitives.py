@@ -3,7 +3,8 @@
 :class:`ImitationTable` builds, per context, the primitive whose θ = 0 is the imitation there
 (oracle: the demonstration of that context; contextual: one shared imitation per reference
 context with the start and goal of the context) and caches it, never to be changed again:
-:meth:`ImitationTable.poses` applies θ to a fresh :func:`copy_primitive`.
+:meth:`ImitationTable.poses` rolls θ out without changing it (a compiled primitive
+from θ's configuration directly, any other on a fresh :func:`copy_primitive`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from mp_gym._specs._task import TaskAdapter
+from mp_gym.policies._kernel_primitive import KernelPrimitive
 
 __all__ = ["ImitationTable", "copy_primitive"]
 
@@ -106,11 +108,24 @@ class ImitationTable:
         return entry
 
     def poses(self, theta: np.ndarray, context: np.ndarray, times: np.ndarray) -> np.ndarray:
-        """Pose targets (len(times), n_arms, 7) of θ applied to a fresh copy of the imitation
-        at ``context`` (``times``: the control-step grid from 0)."""
+        """Pose targets (len(times), n_arms, 7) of θ applied to the imitation at ``context``
+        (``times``: the control-step grid from 0); nothing cached changes.
+
+        A compiled primitive (:class:`~mp_gym.policies._kernel_primitive.KernelPrimitive`,
+        no coupling or a compiled one) rolls out θ's weights, goal and duration directly
+        (``open_loop_batch`` of one member: no copy, bit-identical to ``open_loop`` of a
+        configured copy); any other primitive is applied to a fresh :func:`copy_primitive`.
+        """
         base, space, coupling = self.entry(context)
-        primitive = space.apply(copy_primitive(base), theta)
-        _, Y = primitive.open_loop(run_t=float(times[-1]), coupling_term=coupling)
+        run_t = float(times[-1])
+        if _batchable(base, coupling):
+            weights, goal, tau = space.config(theta)
+            _, Y = base.open_loop_batch(weights[None], goal[None], np.array([tau]),
+                                        run_t=run_t, coupling_term=coupling)
+            Y = Y[0]
+        else:
+            primitive = space.apply(copy_primitive(base), theta)
+            _, Y = primitive.open_loop(run_t=run_t, coupling_term=coupling)
         n = times.size
         if Y.shape[0] < n:  # the time grid may end one sample early
             Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])
@@ -118,9 +133,17 @@ class ImitationTable:
 
     def time_scale(self, theta: np.ndarray, context: np.ndarray) -> float:
         """θ's execution-time scale of the imitation at ``context`` (1 without a ``duration``
-        part), from a copy: the cached primitive is not changed."""
+        part); the cached primitive is not changed."""
         base, space, _ = self.entry(context)
         if "duration" not in space.slices:
             return 1.0
+        if isinstance(base, KernelPrimitive):
+            return float(space.config(theta).execution_time / space.base_execution_time)
         primitive = space.apply(copy_primitive(base), theta)
         return float(primitive.execution_time_ / space.base_execution_time)
+
+
+def _batchable(primitive: Any, coupling: Any) -> bool:
+    """Whether ``open_loop_batch`` can roll out θ (a compiled primitive and coupling)."""
+    return isinstance(primitive, KernelPrimitive) and (
+        coupling is None or getattr(coupling, "_kernel_spec", None) is not None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import platform
 import statistics
@@ -52,10 +53,33 @@ def machine() -> dict[str, Any]:
             "cpus": os.cpu_count(), "system": platform.system()}
 
 
-def write_results(name: str, payload: dict[str, Any]) -> Path:
-    """Write ``payload`` (plus the machine description) to ``results/<name>.json``."""
-    RESULTS_DIR.mkdir(parents=True, exist_ok=True)
-    path = RESULTS_DIR / f"{name}.json"
+def repeat_parser(doc: str, quick_help: str) -> argparse.ArgumentParser:
+    """A benchmark's command line: ``--quick`` (``quick_help``) and ``--repeats N``; the
+    description is the first paragraph of the module docstring ``doc``."""
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help=quick_help)
+    parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement")
+    return parser
+
+
+def load_average() -> float:
+    """The one-minute load average (other jobs that compete for the cores)."""
+    import os
+
+    return os.getloadavg()[0]
+
+
+def report(name: str | Path, results: dict[str, Any]) -> dict[str, Any]:
+    """Write ``results`` with :func:`write_results`, say where; returns them."""
+    print(f"wrote {write_results(name, results)}")
+    return results
+
+
+def write_results(name: str | Path, payload: dict[str, Any]) -> Path:
+    """Write ``payload`` (plus the machine description) to ``results/<name>.json``, or to
+    ``name`` itself when it is a path ending in ``.json``."""
+    path = Path(name) if str(name).endswith(".json") else RESULTS_DIR / f"{name}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"machine": machine(), **payload}, indent=2) + "\n")
     return path
 

@@ -12,10 +12,8 @@ per ``step()`` call, in microseconds.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
-from _timing import markdown_table, median_seconds, write_results
+from _timing import markdown_table, median_seconds, repeat_parser, write_results
 
 from mp_gym.policies import (
     minimum_jerk_pose_trajectory,
@@ -105,9 +103,7 @@ def bench_batch(repeats: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats and old steps")
-    parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement")
+    parser = repeat_parser(__doc__, "fewer repeats and old steps")
     args = parser.parse_args()
     try:
         import movement_primitives.dmp as old_module

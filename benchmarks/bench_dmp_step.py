@@ -11,10 +11,14 @@ batched open loop over a population of 64 weight vectors.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
-from _timing import interleaved_medians, markdown_table, median_seconds, write_results
+from _timing import (
+    interleaved_medians,
+    markdown_table,
+    median_seconds,
+    repeat_parser,
+    write_results,
+)
 
 from mp_gym.policies import DMP, generate_minimum_jerk
 
@@ -103,9 +107,7 @@ def bench_open_loop(repeats: int, old_module) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="fewer configurations and repeats")
-    parser.add_argument("--repeats", type=int, default=None, help="repeats per measurement")
+    parser = repeat_parser(__doc__, "fewer configurations and repeats")
     parser.add_argument("--no-old-python", action="store_true",
                         help="skip the old library's pure-Python step functions")
     args = parser.parse_args()

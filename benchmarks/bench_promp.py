@@ -14,14 +14,16 @@ Usage: ``python benchmarks/bench_promp.py [--quick]``
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import statistics
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import median_seconds, report
 
 from mp_gym.policies import ProMP
 
@@ -44,12 +46,8 @@ def repeat_call(condition, y: np.ndarray, n_calls: int) -> None:
 
 
 def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    """Median wall time of ``fn()`` over ``repeats`` runs (no warm-up)."""
+    return median_seconds(fn, repeats, warmup=0)
 
 
 def run_case(n_dims: int, OldProMP, repeats: int, quick: bool, rows: list) -> dict:
@@ -141,10 +139,7 @@ def main() -> int:
     print("load average after the run (1, 5, 15 min): "
           + ", ".join(f"{v:.2f}" for v in results["load_average_after"])  # type: ignore[union-attr]
           + " on", os.cpu_count(), "cores (other processes slow both libraries)")
-    out = Path(__file__).resolve().parent / "results" / "bench_promp.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    report("bench_promp", results)
     return 0
 
 

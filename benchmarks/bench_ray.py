@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _timing import interleaved_medians, markdown_table, write_results
+from _timing import interleaved_medians, load_average, markdown_table, report
 
 from mp_gym.episodic import EpisodeFactory
 from mp_gym.evaluators import ProcessPoolEvaluator, RayEvaluator, SerialEvaluator
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--quick", action="store_true", help="small batch, one repeat")
     args = parser.parse_args(argv)
     n_batch, repeats = (8, 1) if args.quick else (64, 5)
-    load_before = os.getloadavg()[0]
+    load_before = load_average()
     factory = EpisodeFactory(ENV_ID)
     contexts, _ = held_out_contexts(ENV_ID, n_batch)
     thetas = np.zeros((n_batch, factory.theta_size))
@@ -81,15 +81,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     rows = [[name, f"{rate:.1f}", f"{rate / rates['serial']:.2f}",
              f"{rate / rates['pool_2workers']:.2f}"] for name, rate in rates.items()]
     print(f"{ENV_ID}: {n_batch} episodes per batch, medians of {repeats}; {os.cpu_count()} "
-          f"CPUs; load average {load_before:.2f} before, {os.getloadavg()[0]:.2f} after; "
+          f"CPUs; load average {load_before:.2f} before, {load_average():.2f} after; "
           f"two-node cluster: {nodes} nodes alive")
     print(markdown_table(["evaluator", "episodes/s", "× serial", "× pool (2)"], rows))
     results = {"env_id": ENV_ID, "quick": args.quick, "batch_size": n_batch,
                "repeats": repeats, "episodes_per_second": rates, "cluster_nodes": nodes,
-               "load_average": {"before": load_before, "after": os.getloadavg()[0]}}
-    path = write_results("bench_ray", results)
-    print(f"wrote {path}")
-    return results
+               "load_average": {"before": load_before, "after": load_average()}}
+    return report("bench_ray", results)
 
 
 if __name__ == "__main__":

@@ -4,10 +4,12 @@ Foundations: :class:`SceneBuilder` (scene composition with ``mujoco.MjSpec``), t
 descriptions (:func:`panda`, :func:`ur5e_like`, :func:`robot_from_mjcf`),
 :class:`CartesianController` (compiled DLS reference + servo feed-forward),
 :func:`check_trajectory` (kinematic feasibility) and :class:`MPGymEnv` (task base class; one
-episode loop: ``step`` and ``run_targets`` -> :class:`EpisodeOutcome`).
+episode loop: ``step`` and ``run_targets`` -> :class:`EpisodeOutcome`; the actions that
+follow a pose trajectory: :func:`poses_to_actions`).
 Tasks are registered as Gymnasium ids by ``import mp_gym`` (e.g. ``mp_gym/PandaReach-v0``).
 """
 
+from mp_gym.envs._actions import poses_to_actions
 from mp_gym.envs._base import REWARD_VARIANTS, MPGymEnv
 from mp_gym.envs._controller import CartesianController, TrackResult
 from mp_gym.envs._episode import BatchTerms, EpisodeOutcome, EpisodeRecord
@@ -41,6 +43,7 @@ __all__ = [
     "TrackResult",
     "check_trajectory",
     "panda",
+    "poses_to_actions",
     "robot_from_mjcf",
     "ur5e_like",
 ]

@@ -41,6 +41,7 @@ import numpy as np
 
 from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
+from mp_gym.envs._actions import poses_to_actions
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._markers import add_goal_marker
@@ -254,40 +255,6 @@ def demonstrate(
     pos += np.sin(np.pi * s)[:, None] ** 2 * bump
     quat = quaternion_slerp(q0, goal_quat, s)  # along the shorter arc
     return times, np.hstack([pos, quat])
-
-
-def poses_to_actions(env: PandaReach, poses: np.ndarray) -> np.ndarray:
-    """Env actions that make the controller target follow ``poses`` (n, 7) from ``poses[0]``.
-
-    Delta mode: position differences and world-frame rotation vectors between consecutive poses;
-    absolute mode: the poses themselves as (position, rotation vector). Gripper stays open.
-    """
-    env = env.unwrapped
-    n = len(poses) - 1
-    actions = np.zeros((n, env.action_space.shape[0]))
-    if env.arms[0].gripper_actuator_id >= 0:
-        actions[:, 6] = 1.0
-    for i in range(n):
-        q_prev, q_next = poses[i, 3:], poses[i + 1, 3:]
-        if env.action_mode == "delta":
-            actions[i, :3] = poses[i + 1, :3] - poses[i, :3]
-            actions[i, 3:6] = _rotvec_between(q_next, q_prev)
-        else:
-            actions[i, :3] = poses[i + 1, :3]
-            actions[i, 3:6] = _rotvec_between(q_next, np.array([1.0, 0.0, 0.0, 0.0]))
-    return actions
-
-
-def _rotvec_between(q1: np.ndarray, q0: np.ndarray) -> np.ndarray:
-    """Rotation vector r with exp(r) q0 = q1 (world frame)."""
-    inv = np.array([q0[0], -q0[1], -q0[2], -q0[3]])
-    d = np.zeros(4)
-    mujoco.mju_mulQuat(d, q1, inv)
-    if d[0] < 0:
-        d = -d
-    r = np.zeros(3)
-    mujoco.mju_quat2Vel(r, d, 1.0)
-    return r
 
 
 def execute(env: PandaReach, poses: np.ndarray) -> tuple[dict[str, Any], np.ndarray]:

@@ -217,6 +217,14 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         theta, _ = self._check_theta(theta)
         return self._poses(theta, self.check_context(context))
 
+    def gripper_commands(self, theta: npt.ArrayLike, context: npt.ArrayLike
+                         ) -> float | np.ndarray:
+        """Gripper action of θ at ``context`` per control step: a float (the task's constant
+        command) or (n_steps,) (its timed events, moved with θ's duration scale), as the
+        episode passes them to ``run_targets`` with :meth:`pose_trajectory` ``[1:]``."""
+        theta, _ = self._check_theta(theta)
+        return self._gripper(theta, self.check_context(context))
+
     def _poses(self, theta: np.ndarray, context: np.ndarray) -> np.ndarray:
         return self.imitations.poses(theta, context, self._times)
 

@@ -133,11 +133,11 @@ class ImitationTable:
 
     def time_scale(self, theta: np.ndarray, context: np.ndarray) -> float:
         """θ's execution-time scale of the imitation at ``context`` (1 without a ``duration``
-        part); the cached primitive is not changed."""
+        part), from a copy: the cached primitive is not changed."""
         base, space, _ = self.entry(context)
         if "duration" not in space.slices:
             return 1.0
-        if isinstance(base, KernelPrimitive):
+        if isinstance(base, KernelPrimitive):  # θ's duration without a copy (as apply sets it)
             return float(space.config(theta).execution_time / space.base_execution_time)
         primitive = space.apply(copy_primitive(base), theta)
         return float(primitive.execution_time_ / space.base_execution_time)

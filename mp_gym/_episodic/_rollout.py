@@ -6,7 +6,8 @@ The pose trajectory ``poses`` (n_steps + 1, n_arms, 7) holds one TCP pose per co
 - **batch path** (:func:`run_poses`): :meth:`MPGymEnv.run_targets` (the env's one episode
   loop; the control steps run in compiled code, the task is scored once per episode).
 - **closed loop** (:func:`run_closed_loop`): ``env.step(action)`` per control step with the
-  equivalent absolute actions (:func:`poses_to_actions`: position, rotation vector, gripper).
+  equivalent absolute actions (:func:`mp_gym.envs.poses_to_actions`: position, rotation
+  vector, gripper; the env clips them to its Box as ``run_targets`` clips the targets).
 """
 
 from __future__ import annotations
@@ -15,32 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from mp_gym.envs._actions import poses_to_actions
 from mp_gym.envs._episode import EpisodeOutcome
-from mp_gym.policies._rotations import quaternion_log
 
-__all__ = ["EpisodeOutcome", "poses_to_actions", "run_closed_loop", "run_poses"]
-
-
-def poses_to_actions(env: Any, poses: np.ndarray, gripper: float) -> np.ndarray:
-    """Absolute actions (n_steps, n_act) of the step-based env for ``poses[1:]``, clipped to
-    the action Box (as the env clips them).
-
-    Parameters
-    ----------
-    env : MPGymEnv
-        With ``action_mode="absolute"``.
-    poses : ndarray, shape (n_steps + 1, n_arms, 7)
-    gripper : float
-        Gripper entry (−1 closed … +1 open) of every arm with a gripper.
-    """
-    n = poses.shape[0] - 1
-    actions = np.zeros((n, env.action_space.shape[0]))
-    for a, index in enumerate(env._pose_index):
-        actions[:, index.start:index.start + 3] = poses[1:, a, :3]
-        actions[:, index.start + 3:index.stop] = quaternion_log(poses[1:, a, 3:])
-    for offset, _, _ in env._grip_index:
-        actions[:, offset] = gripper
-    return np.clip(actions, env._act_low, env._act_high)
+__all__ = ["EpisodeOutcome", "run_closed_loop", "run_poses"]
 
 
 def run_poses(env: Any, poses: np.ndarray, gripper: float, *,

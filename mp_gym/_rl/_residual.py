@@ -16,8 +16,8 @@ from gymnasium import spaces
 
 from mp_gym._checks import check_array, check_choice, check_positive
 from mp_gym._episodic._env import EpisodicMPEnv
-from mp_gym._episodic._rollout import poses_to_actions
 from mp_gym._episodic._search import OBJECTIVES, success_objective
+from mp_gym.envs._actions import poses_to_actions
 from mp_gym.policies._rotations import quaternion_exp, quaternion_log, quaternion_product
 
 __all__ = ["ResidualMPEnv"]
@@ -176,7 +176,8 @@ class ResidualMPEnv(gym.Env[np.ndarray, np.ndarray]):
         context, _ = self.episodic.reset(seed=seed, options=options)
         episodic = self.episodic
         poses = episodic._poses(np.zeros(episodic.theta_size), context)
-        self._base_actions = poses_to_actions(self.env, poses, episodic.task_spec.gripper)
+        self._base_actions = np.clip(poses_to_actions(self.env, poses, episodic.task_spec.gripper),
+                                     self.env._act_low, self.env._act_high)  # within the Box
         self._context = context
         from mp_gym.envs.protocol import context_seed  # the episodic env's physics (#11)
 

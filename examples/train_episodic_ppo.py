@@ -47,16 +47,8 @@ def run(quick: bool = False, output_dir: Path = Path("."), deadline: bool = Fals
                       eval_every=32 if quick else 200, n_eval_contexts=n_eval,
                       env_kwargs=env_kwargs, algo_kwargs=algo_kwargs, output_dir=output_dir,
                       overwrite=True)  # the example owns its output folder
-    before, after = result.history[0], result.history[-1]
-    print(f"held-out success ({n_eval} contexts): imitation {before['success_rate']:.0%}, "
-          f"after {result.episodes} PPO episodes {after['success_rate']:.0%} "
-          f"({after['wall_time_s']:.1f} s)")
-    for row in result.history:
-        train = row["train_success_rate"]
-        print(f"  episodes {row['episodes']:5d}: held-out {row['success_rate']:.0%}, "
-              f"training (with noise) {'—' if train is None else f'{train:.0%}'}")
-    print(f"wrote {output_dir / 'results.json'}, {output_dir / 'learning_curve.png'} and "
-          f"{result.model_path}")
+    print(f"episodic PPO, {n_eval} held-out contexts: {result.summary(rows=True)}")
+    print("wrote " + ", ".join(str(path) for path in result.files))
 
     # Reload the saved model and query θ for a context it was neither trained nor evaluated on.
     model, config = load_rl_model(result.model_path)
@@ -74,7 +66,8 @@ def run(quick: bool = False, output_dir: Path = Path("."), deadline: bool = Fals
     report = evaluate(ENV_ID, theta, mode="contextual", contexts=contexts,
                       env_kwargs=env_kwargs)
     print(f"that θ at that context: success {bool(report.successes[0])}")
-    return {"imitation_success": before["success_rate"], "success": after["success_rate"],
+    return {"imitation_success": result.history[0]["success_rate"],
+            "success": result.success_rate,
             "episodes": result.episodes, "model": result.model_path, "theta": theta}
 
 

@@ -59,17 +59,8 @@ def run(quick: bool = False, output_dir: Path = Path("."), deadline: bool = Fals
                       residual_position=residual_position, eval_every=every * steps,
                       n_eval_contexts=n_eval, env_kwargs=env_kwargs, output_dir=output_dir,
                       overwrite=True)  # the example owns its output folder
-    before, after = result.history[0], result.history[-1]
-    print(f"held-out success ({n_eval} contexts): imitation {before['success_rate']:.0%}, "
-          f"after {result.episodes} SAC episodes ({result.timesteps} steps) "
-          f"{after['success_rate']:.0%} ({after['wall_time_s']:.1f} s)")
-    for row in result.history:
-        train = row["train_success_rate"]
-        print(f"  episodes {row['episodes']:4d}: held-out {row['success_rate']:.0%}, "
-              f"task return {row['mean_task_return']:.2f}, training (with noise) "
-              f"{'—' if train is None else f'{train:.0%}'}")
-    print(f"wrote {output_dir / 'results.json'}, {output_dir / 'learning_curve.png'} and "
-          f"{result.model_path}")
+    print(f"residual SAC, {n_eval} held-out contexts: {result.summary(rows=True)}")
+    print("wrote " + ", ".join(str(path) for path in result.files))
 
     # Reload the saved model and run it closed loop on a context it has never seen.
     model, config = load_rl_model(result.model_path)
@@ -85,7 +76,8 @@ def run(quick: bool = False, output_dir: Path = Path("."), deadline: bool = Fals
     env.close()
     print(f"new context {np.round(contexts[0], 3)}: success {bool(info.get('is_success'))}, "
           f"largest residual action {largest:.3f} of the bound 1")
-    return {"imitation_success": before["success_rate"], "success": after["success_rate"],
+    return {"imitation_success": result.history[0]["success_rate"],
+            "success": result.success_rate,
             "episodes": result.episodes, "model": result.model_path}
 
 

@@ -30,6 +30,15 @@ def _rows(fig: Figure | None, n_dims: int, width: float = 6.0) -> tuple[Figure, 
     return fig, list(axes)
 
 
+def _label_rows(axes: list, dim_names: Sequence[str] | None, legend: bool) -> None:
+    """Y labels of the rows (``dim_names`` or ``y[d]``), the time axis, the legend."""
+    for d, ax in enumerate(axes):
+        ax.set_ylabel(dim_names[d] if dim_names is not None else f"y[{d}]")
+    axes[-1].set_xlabel("t [s]")
+    if legend:
+        axes[0].legend(loc="best", fontsize="small")
+
+
 def plot_trajectories(
     T: npt.ArrayLike,
     Ys: npt.ArrayLike,
@@ -69,11 +78,7 @@ def plot_trajectories(
         label = labels[k] if labels is not None else None
         for d, ax in enumerate(axes):
             ax.plot(T, Y[:, d], label=label if d == 0 else None, **line_kwargs)
-    for d, ax in enumerate(axes):
-        ax.set_ylabel(dim_names[d] if dim_names is not None else f"y[{d}]")
-    axes[-1].set_xlabel("t [s]")
-    if labels is not None:
-        axes[0].legend(loc="best", fontsize="small")
+    _label_rows(axes, dim_names, legend=labels is not None)
     return fig
 
 
@@ -117,10 +122,7 @@ def plot_distribution(
             ax.fill_between(T, mean[:, d] - k * std[:, d], mean[:, d] + k * std[:, d],
                             color=color, alpha=0.15 + 0.15 * i, lw=0)
         ax.plot(T, mean[:, d], color=color, label=label if d == 0 else None)
-        ax.set_ylabel(dim_names[d] if dim_names is not None else f"y[{d}]")
-    axes[-1].set_xlabel("t [s]")
-    if label is not None:
-        axes[0].legend(loc="best", fontsize="small")
+    _label_rows(axes, dim_names, legend=label is not None)
     return fig
 
 

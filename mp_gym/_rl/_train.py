@@ -42,6 +42,32 @@ class RLResult(NamedTuple):
         """Held-out success rate of the final policy."""
         return float(self.history[-1]["success_rate"])
 
+    @property
+    def files(self) -> list[Path]:
+        """The files the run wrote to its ``output_dir`` (none without one): the results,
+        the progress table, the learning curve and the saved model with its sidecar."""
+        if self.model_path is None:
+            return []
+        out = self.model_path.parent
+        return [out / "results.json", out / "progress.csv", out / "learning_curve.png",
+                self.model_path, self.model_path.with_suffix(".json")]
+
+    def summary(self, rows: bool = False) -> str:
+        """One line: the held-out success of the imitation (the first row) and of the final
+        policy, the steps and episodes trained and the wall time; with ``rows`` one more line
+        per evaluation row (held-out success, task return, training success with noise)."""
+        first, last = self.history[0], self.history[-1]
+        lines = [f"held-out success {first['success_rate']:.0%} at step {first['timesteps']} "
+                 f"(the imitation) -> {last['success_rate']:.0%} at step {last['timesteps']}; "
+                 f"{self.timesteps} steps, {self.episodes} episodes, "
+                 f"{last['wall_time_s']:.1f} s"]
+        for row in self.history if rows else ():
+            train = row["train_success_rate"]
+            lines.append(f"  episodes {row['episodes']:5d}: held-out {row['success_rate']:.0%}, "
+                         f"task return {row['mean_task_return']:.2f}, training (with noise) "
+                         f"{'—' if train is None else f'{train:.0%}'}")
+        return "\n".join(lines)
+
 
 def _results_document(config: Any, history: list[dict[str, Any]], budget: int,
                       n_eval: int, first_seed: int, status: str) -> dict[str, Any]:

@@ -13,6 +13,7 @@ Importing this module imports neither gymnasium nor mujoco.
 from __future__ import annotations
 
 import abc
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -167,6 +168,17 @@ class TaskSpec:
         return (type(self), (self.name, self.entry_point, self.adapter, self.primitives,
                              self.demo_file, self.n_weights_per_dim, self.gripper,
                              dict(self.search_scales), self.version))
+
+    @classmethod
+    def conventional(cls, name: str, adapter: type[TaskAdapter], primitives: tuple[str, ...],
+                     **options: Any) -> TaskSpec:
+        """The spec of a task laid out by the convention: its env class ``name`` in
+        ``mp_gym.envs.<snake_name>`` and its demonstrations ``<snake_name>.npz``
+        (``snake_name``: ``name`` in snake case, e.g. ``panda_reach``); ``options`` are the
+        other fields."""
+        snake = re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
+        return cls(name=name, entry_point=f"mp_gym.envs.{snake}:{name}", adapter=adapter,
+                   primitives=primitives, demo_file=f"{snake}.npz", **options)
 
     @property
     def env_id(self) -> str:

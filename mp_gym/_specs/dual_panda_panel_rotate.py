@@ -61,15 +61,10 @@ class DualPandaPanelRotateAdapter(TaskAdapter):
         return CouplingTermDualCartesianPose(desired, self.coupling_lf)
 
 
-SPEC = TaskSpec(
-    name="DualPandaPanelRotate",
-    entry_point="mp_gym.envs.dual_panda_panel_rotate:DualPandaPanelRotate",
-    adapter=DualPandaPanelRotateAdapter,
-    primitives=("DualCartesianDMP",),
-    demo_file="dual_panda_panel_rotate.npz",
-    n_weights_per_dim=20,  # the hold-close, lift, rotate sequence (10: 4.8 mm fit error)
-    gripper=-1.0,  # closed: the friction grasp
-    search_scales={"goal_position": 0.004, "goal_rotation": 0.01, "weights": 0.05,
-                   "duration": 0.03},
-)
+# 20 basis functions for the hold-close, lift, rotate sequence (10: 4.8 mm fit error); the
+# grippers stay closed: the friction grasp
+SPEC = TaskSpec.conventional(
+    "DualPandaPanelRotate", DualPandaPanelRotateAdapter, ("DualCartesianDMP",),
+    n_weights_per_dim=20, gripper=-1.0,
+    search_scales=dict(goal_position=0.004, goal_rotation=0.01, weights=0.05, duration=0.03))
 """DualPandaPanelRotate: two arms turn a panel they hold (context: width, angle, direction)."""

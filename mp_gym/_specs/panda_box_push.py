@@ -107,17 +107,11 @@ class PandaBoxPushAdapter(TaskAdapter):
         return near, f"the target must be at least {MIN_DISTANCE} m from the box start"
 
 
-SPEC = TaskSpec(
-    name="PandaBoxPush",
-    entry_point="mp_gym.envs.panda_box_push:PandaBoxPush",
-    adapter=PandaBoxPushAdapter,
-    primitives=("CartesianDMP",),
-    demo_file="panda_box_push.npz",
-    n_weights_per_dim=60,  # the feedback path of the 4 s push needs narrow basis functions
-    gripper=-1.0,  # closed on the rod
-    # the rod must meet the box's face where it steers it: far below the 5 cm tolerance
-    search_scales={"goal_position": 0.003, "goal_rotation": 0.02, "weights": 0.1,
-                   "duration": 0.01},
-)
+# 60 basis functions: the feedback path of the 4 s push needs narrow ones; the gripper stays
+# closed on the rod; the rod must meet the box's face where it steers it: goal scales far
+# below the 5 cm tolerance
+SPEC = TaskSpec.conventional(
+    "PandaBoxPush", PandaBoxPushAdapter, ("CartesianDMP",), n_weights_per_dim=60, gripper=-1.0,
+    search_scales=dict(goal_position=0.003, goal_rotation=0.02, weights=0.1, duration=0.01))
 """PandaBoxPush: push a closed box to a target pose (context: target x, y, yaw, then the box
 start offset dx, dy, dyaw)."""

@@ -77,16 +77,9 @@ class PandaDoorOpenAdapter(TaskAdapter):
         return ~np.isin(contexts[:, 2], (-1.0, 1.0)), "the context `side` must be -1 or +1"
 
 
-SPEC = TaskSpec(
-    name="PandaDoorOpen",
-    entry_point="mp_gym.envs.panda_door_open:PandaDoorOpen",
-    adapter=PandaDoorOpenAdapter,
-    primitives=("CartesianDMP", "ProMP"),
-    demo_file="panda_door_open.npz",
-    n_weights_per_dim=30,
-    gripper=1.0,  # open, except where the timed events (gripper_commands) close it
-    search_scales={"goal_position": 0.004, "goal_rotation": 0.02, "weights": 0.05,
-                   "duration": 0.01},
-)
+# the gripper is open, except where the timed events (gripper_commands) close it
+SPEC = TaskSpec.conventional(
+    "PandaDoorOpen", PandaDoorOpenAdapter, ("CartesianDMP", "ProMP"), n_weights_per_dim=30,
+    search_scales=dict(goal_position=0.004, goal_rotation=0.02, weights=0.05, duration=0.01))
 """PandaDoorOpen: unlatch a door by its lever and open it (context: door x, y, hinge side,
 width)."""

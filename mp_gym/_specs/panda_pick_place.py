@@ -83,16 +83,10 @@ class PandaPickPlaceAdapter(TaskAdapter):
         return near, f"a table goal must be at least {MIN_DISTANCE} m from the cube start"
 
 
-SPEC = TaskSpec(
-    name="PandaPickPlace",
-    entry_point="mp_gym.envs.panda_pick_place:PandaPickPlace",
-    adapter=PandaPickPlaceAdapter,
-    primitives=("CartesianDMP", "ProMP"),
-    demo_file="panda_pick_place.npz",
-    n_weights_per_dim=40,  # eight waypoint segments in 3.9 s need narrow basis functions (imitation error)
-    gripper=1.0,  # open, except where the timed events (gripper_commands) close it
-    search_scales={"goal_position": 0.004, "goal_rotation": 0.02, "weights": 0.05,
-                   "duration": 0.01},
-)
+# 40 basis functions: eight waypoint segments in 3.9 s need narrow ones (imitation error);
+# the gripper is open, except where the timed events (gripper_commands) close it
+SPEC = TaskSpec.conventional(
+    "PandaPickPlace", PandaPickPlaceAdapter, ("CartesianDMP", "ProMP"), n_weights_per_dim=40,
+    search_scales=dict(goal_position=0.004, goal_rotation=0.02, weights=0.05, duration=0.01))
 """PandaPickPlace: pick a 5 cm cube and place it on the table or hold it in the air (context:
 cube x, y, yaw, goal x, y, z)."""

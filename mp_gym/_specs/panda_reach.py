@@ -26,13 +26,7 @@ class PandaReachAdapter(TaskAdapter):
         return np.concatenate([pos, quat])
 
 
-SPEC = TaskSpec(
-    name="PandaReach",
-    entry_point="mp_gym.envs.panda_reach:PandaReach",
-    adapter=PandaReachAdapter,
-    primitives=("CartesianDMP", "ProMP"),
-    demo_file="panda_reach.npz",
-    search_scales={"goal_position": 0.001, "goal_rotation": 0.01, "weights": 0.05,
-                   "duration": 0.03},
-)
+SPEC = TaskSpec.conventional(
+    "PandaReach", PandaReachAdapter, ("CartesianDMP", "ProMP"),
+    search_scales=dict(goal_position=0.001, goal_rotation=0.01, weights=0.05, duration=0.03))
 """PandaReach: reach a goal pose (context: goal position and yaw) and hold it."""

@@ -26,9 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dataset", default=None, metavar="PATH_OR_ID",
                         help="imitate from a Minari dataset (folder or id under "
                         "MINARI_DATASETS_PATH) instead of the shipped set")
-    parser.add_argument("--n-weights", type=int, default=None,
+    parser.add_argument("--n-weights", type=int, default=None, metavar="N",
                         help="basis functions per dimension (default: 10, the box push 60)")
-    parser.add_argument("--output", type=Path, default=None,
+    parser.add_argument("--output", type=Path, default=None, metavar="FILE",
                         help="primitive file (default: mp_gym_runs/<task>_fit.json)")
 
 

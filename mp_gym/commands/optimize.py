@@ -22,8 +22,9 @@ from pathlib import Path
 NAME = "optimize"
 HELP = "Refine a task's imitated movement primitive with CMA-ES (results JSON, plot, checkpoints)."
 
-__all__ = ["HELP", "NAME", "add_arguments", "add_task_arguments", "check_evaluator_options",
-           "continue_command", "episode_env_kwargs", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "add_evaluator_arguments", "add_progress_arguments",
+           "add_task_arguments", "check_evaluator_options", "continue_command",
+           "episode_env_kwargs", "run"]
 
 
 MODE_HELP = ("contextual (default): one shared imitation whose start and goal follow the "
@@ -47,14 +48,28 @@ def add_task_arguments(parser: argparse.ArgumentParser, *, env_id_optional: bool
     parser.add_argument("--learn", nargs="+", default=None,
                         choices=("weights", "goal", "duration"),
                         help="parts of θ (default: weights goal duration)")
+    add_evaluator_arguments(parser)
+
+
+def add_progress_arguments(parser: argparse.ArgumentParser, tensorboard: str) -> None:
+    """``--no-progress`` and ``--tensorboard DIR`` (what is logged there: ``tensorboard``)."""
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
+                        help=f"{tensorboard} (needs the tensorboard extra)")
+
+
+def add_evaluator_arguments(parser: argparse.ArgumentParser, *,
+                            what: str = "run episodes") -> None:
+    """``--episode-duration`` and where the episodes run: ``--evaluator``, ``--workers``,
+    ``--ray-address`` (shared by optimize, evaluate and train-rl)."""
     parser.add_argument("--episode-duration", type=float, default=None,
                         help="episode length of the step-based task, s (default: the task's)")
     parser.add_argument("--evaluator", choices=("serial", "pool", "ray"), default="serial",
-                        help="run episodes in this process, a local process pool or on Ray "
+                        help=f"{what} in this process, a local process pool or on Ray "
                         '(pip install "mp_gym[ray]")')
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="pool size or Ray actors (default: CPUs of the machine/cluster)")
-    parser.add_argument("--ray-address", default=None,
+    parser.add_argument("--ray-address", default=None, metavar="ADDR",
                         help="--evaluator ray: address of a running cluster, e.g. auto or "
                         "HOST:6379 (default: start Ray on this machine)")
 
@@ -86,7 +101,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--objective", choices=("success", "return"), default=None,
                         help="what CMA-ES maximises (default success: the success-aligned "
                         "objective)")
-    parser.add_argument("--context-seed", type=int, default=None,
+    parser.add_argument("--context-seed", type=int, default=None, metavar="S",
                         help="refine on the context of reset(seed=S) only")
     parser.add_argument("--contexts-per-candidate", type=int, default=None,
                         help="contextual refinement: contexts sampled per candidate (default 4)")
@@ -101,10 +116,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "(default 1.0)")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace a run already in --output")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
-                        help="also write TensorBoard scalars per generation to DIR (needs "
-                        "the tensorboard extra)")
+    add_progress_arguments(parser, "also write TensorBoard scalars per generation to DIR")
 
 
 def run_spec(args: argparse.Namespace) -> object:

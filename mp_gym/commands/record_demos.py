@@ -42,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--first-seed", type=int, default=DEFAULT_FIRST_SEED,
                         help="reset seed of the first context (default %(default)s; seeds "
                         "must stay below the held-out seeds, 10000)")
-    parser.add_argument("--output", type=Path, required=True,
+    parser.add_argument("--output", type=Path, required=True, metavar="DIR",
                         help="Minari dataset root; the dataset goes to OUTPUT/<dataset id>")
     parser.add_argument("--dataset-id", default=None,
                         help="default mp_gym/<Task>/scripted-v0 (mp_gym/<Task>/shipped-v0 "

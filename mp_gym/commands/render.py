@@ -18,8 +18,7 @@ from typing import Any
 import numpy as np
 
 NAME = "render"
-HELP = ("Render an episode (scripted demonstrator, CMA-ES θ or RL model) to a GIF or MP4 "
-        "file.")
+HELP = "Render an episode (scripted demonstrator, CMA-ES θ or RL model) to a GIF or MP4 file."
 
 __all__ = ["HELP", "NAME", "add_arguments", "render_demonstrator", "render_model", "render_results",
            "run"]

@@ -15,15 +15,22 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 NAME = "train-rl"
 HELP = "Refine a task's imitated primitive with RL (episodic PPO or residual SAC)."
 
-__all__ = ["DEFAULT_ALGO", "HELP", "NAME", "add_arguments", "run"]
+__all__ = ["DEFAULT_ALGO", "HELP", "NAME", "RESIDUAL_OPTIONS", "add_arguments", "run"]
 
 #: Algorithm used when ``--algo`` is not given.
 DEFAULT_ALGO = {"episodic": "ppo", "residual": "sac"}
+
+#: The residual-mode options (all floats, default: RLConfig's): flag and help text.
+RESIDUAL_OPTIONS = (
+    ("--residual-position", "position residual per step and axis, m (default 0.01)"),
+    ("--residual-rotation", "rotation residual per step and axis, rad (default 0.05)"),
+    ("--residual-cost", "per-step penalty c·mean(r²) of the residual, so it stays at zero "
+     "unless that pays (default 0.5)"),
+)
 
 DESCRIPTION = """\
 Refine a task's imitated primitive with stable-baselines3, starting from the imitation:
@@ -57,7 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``mp-gym train-rl`` (run-spec options default to the --config file's, then
     to the defaults named in their help)."""
     from mp_gym.commands._runspec_args import add_run_arguments
-    from mp_gym.commands.optimize import _mode
+    from mp_gym.commands.optimize import _mode, add_evaluator_arguments, add_progress_arguments
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.description = DESCRIPTION
@@ -84,6 +91,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true",
                         help="start afresh in an --output that already holds a run (its "
                         "results and checkpoint are replaced)")
+    parser.add_argument("--trust-model", action="store_true",
+                        help="--resume: also load pickled entries of the checkpoint's model that "
+                        "mp_gym cannot rebuild (unpickling can run code: only your own files)")
     parser.add_argument("--eval-every", type=int, default=None,
                         help="steps between held-out evaluations (default: budget / 10)")
     parser.add_argument("--eval-contexts", type=int, default=20,
@@ -102,34 +112,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="success (default): the success-aligned objective CMA-ES "
                         "optimises (residual: added on the last step); return: the dense task "
                         "return")
-    parser.add_argument("--residual-position", type=float, default=None,
-                        help="residual mode: position residual per step and axis, m "
-                        "(default 0.01)")
-    parser.add_argument("--residual-rotation", type=float, default=None,
-                        help="residual mode: rotation residual per step and axis, rad "
-                        "(default 0.05)")
-    parser.add_argument("--residual-cost", type=float, default=None,
-                        help="residual mode: per-step penalty c·mean(r²) of the residual, "
-                        "so it stays at zero unless that pays (default 0.5)")
-    parser.add_argument("--episode-duration", type=float, default=None,
-                        help="episode length of the step-based task, s (default: the task's)")
-    parser.add_argument("--evaluator", choices=("serial", "pool", "ray"), default="serial",
-                        help="episodic mode: run the evaluation episodes in this process, in "
-                        "a process pool or on Ray")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="pool size or Ray actors (default: CPUs)")
-    parser.add_argument("--ray-address", default=None,
-                        help="--evaluator ray: address of a running cluster (default: a local "
-                        "Ray)")
+    for flag, text in RESIDUAL_OPTIONS:
+        parser.add_argument(flag, type=float, default=None, help="residual mode: " + text)
+    add_evaluator_arguments(parser, what="episodic mode: run the evaluation episodes")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (default 1: small networks run slower with more)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--tensorboard", type=Path, default=None, metavar="DIR",
-                        help="stable-baselines3's logger writes TensorBoard scalars per "
-                        "rollout to DIR (needs the tensorboard extra)")
-    parser.add_argument("--trust-model", action="store_true",
-                        help="--resume: also load pickled entries of the checkpoint's model that "
-                        "mp_gym cannot rebuild (unpickling can run code: only your own files)")
+    add_progress_arguments(parser, "stable-baselines3's logger writes TensorBoard scalars per "
+                           "rollout to DIR")
 
 
 def run_spec(args: argparse.Namespace) -> object:
@@ -185,15 +174,8 @@ def run(args: argparse.Namespace) -> int:
               f"finished rollout; continue with: {continue_command(args)}", file=sys.stderr)
         return 130
     spec.write(args.output / "config.yaml")  # the run is complete: its spec reproduces it
-    first, last = result.history[0], result.history[-1]
-    print(f"{spec.env_id} ({spec.rl_mode} {spec.algo.upper()}, seed {spec.seed}): held-out "
-          f"success {first['success_rate']:.2f} at step {first['timesteps']} -> "
-          f"{last['success_rate']:.2f} at step {last['timesteps']} "
-          f"({args.eval_contexts} contexts); {result.timesteps} steps, {result.episodes} "
-          f"episodes, {time.perf_counter() - start:.1f} s")
-    files = [args.output / name for name in ("results.json", "progress.csv",
-                                             "learning_curve.png", "config.yaml")]
-    if result.model_path is not None:
-        files += [result.model_path, result.model_path.with_suffix(".json")]
-    print(f"wrote {', '.join(str(f) for f in files)}")
+    print(f"{spec.env_id} ({spec.rl_mode} {spec.algo.upper()}, seed {spec.seed}, "
+          f"{args.eval_contexts} held-out contexts): {result.summary()} "
+          f"({time.perf_counter() - start:.1f} s in all)")
+    print("wrote " + ", ".join(str(path) for path in [*result.files, args.output / "config.yaml"]))
     return 0

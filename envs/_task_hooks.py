@@ -123,6 +123,8 @@ class TaskHooks(abc.ABC):
 
         Must equal the per-step hooks (``_after_observe``, ``_success``,
         ``_task_reward_terms``, ``_metrics``) row by row, bit for bit; ``None`` (the default)
-        makes ``run_targets`` call those hooks after every control step instead.
+        makes ``run_targets`` call those hooks after every control step instead. The
+        record's arrays may be the env's reusable buffers: valid during the call only (keep
+        copies, never the arrays).
         """
         return None

@@ -11,37 +11,90 @@ from mp_gym._specs._task import TaskAdapter, TaskSpec
 __all__ = ["SPEC", "PandaBoxPushAdapter"]
 
 
+REFERENCE_SEEDS = (3, 515, 506, 1189, 1621, 1728, 1968, 1995, 380, 1342, 1939, 1063, 123, 1471,
+                   93, 850, 428, 1922, 1430, 1605, 635, 683, 1556, 688, 557, 753, 1641, 1098,
+                   757, 1482)
+"""Training seeds of the 30 reference contexts of the contextual imitation, as
+:func:`select_reference_seeds` chooses them (a test checks that it does)."""
+
+
+def select_reference_seeds(n: int = 30, candidates: range = range(2000),
+                           scales: tuple[float, float] = (0.05, 0.1)) -> tuple[int, ...]:
+    """Training seeds of ``n`` reference contexts: farthest-point samples of the box-frame
+    targets of the contexts of the ``candidates`` seeds (up to the box's symmetries,
+    :func:`~mp_gym._specs._box_push_references.select_references`), accepting a context only
+    if the demonstrator pushes the box there cleanly (within half of both tolerances, so
+    that the moved push keeps a margin).
+    """
+    from mp_gym._specs._box_push_references import select_references
+    from mp_gym.envs.panda_box_push import BOX_START, PandaBoxPush, run_demonstrator
+    from mp_gym.envs.protocol import context_seed
+
+    env = PandaBoxPush()
+    contexts = np.array([_context_of(env, s) for s in candidates])
+    tolerances = env.success_tolerances()
+
+    def clean(row: int) -> bool:
+        info = run_demonstrator(env, context_seed(contexts[row]), context=contexts[row])
+        return bool(info["is_success"]) and all(
+            info[k] < 0.5 * t for k, t in tolerances.items())
+
+    rows = select_references(contexts, n, BOX_START, scales, accept=clean)
+    env.close()
+    return tuple(int(candidates[r]) for r in rows)
+
+
+def _context_of(env: Any, seed: int) -> np.ndarray:
+    env.reset(seed=seed)
+    return env.unwrapped.context.copy()
+
+
 class PandaBoxPushAdapter(TaskAdapter):
     """PandaBoxPush: imitate the TCP trajectory that the state-feedback demonstrator executed.
 
     The demonstrator (:class:`~mp_gym.envs.panda_box_push.BoxPushDemonstrator`) reacts to the
     measured box pose, so it is run once per context in the step-based env and the
     controller's TCP target after every control step (what the arm was made to follow) is
-    imitated over the whole episode (4 s, 60 basis functions per dimension). Contextual mode:
-    a goal shift does not move the box, so the contextual primitive imitates the nearest of 28
-    reference demonstrations (2 x × 2 sides × 7 yaws, box start without offset) moved to the
-    context's box start and target (:meth:`contextual_demonstration`).
+    imitated over the whole episode (4 s, 60 basis functions per dimension).
+
+    Contextual mode (object-centric): a goal shift does not move the box, so the contextual
+    primitive imitates one of 30 reference demonstrations, recorded on the training contexts
+    of :data:`REFERENCE_SEEDS`, moved onto the context's box start: the reference whose target
+    *in the box start's frame* is nearest to the context's, up to the square box's quarter
+    turns and mirror images (:mod:`mp_gym._specs._box_push_references`), so the box start
+    offset is a rigid motion of the push and one demonstration serves eight target
+    directions (:meth:`contextual_demonstration`).
     """
 
-    reference_yaws = 2.0 * np.pi * np.arange(7) / 7
-    """Yaws of the contextual references (51° apart: within 0.45 rad of every target yaw, so
-    that 2 x × 2 sides × 7 yaws = 28 demonstrations stay within the 30 of the held-out
-    protocol)."""
-    reference_x = (0.37, 0.53)
-    """x of the contextual references; y is ±0.36 (the side of the target)."""
+    reference_scales = (0.05, 0.1)
+    """Units (m, rad) of the box-frame distance between targets (nearest reference and the
+    farthest-point selection of the references)."""
+
+    def reference_contexts(self, env: Any) -> np.ndarray:
+        """Contexts (30, 6) of the reference demonstrations: those of the training seeds
+        :data:`REFERENCE_SEEDS` (once per adapter)."""
+        refs = self.__dict__.get("_reference_contexts")
+        if refs is None:
+            demo_env = self._private_env(env)
+            refs = self._reference_contexts = np.array(
+                [_context_of(demo_env, s) for s in REFERENCE_SEEDS])
+        return refs
+
+    def _private_env(self, env: Any) -> Any:
+        # a private env (built once): the episodic env's own instance must not change here
+        demo_env = self.__dict__.get("_demo_env")
+        if demo_env is None:
+            demo_env = self._demo_env = type(env.unwrapped)()
+        return demo_env
 
     def _run_demonstrator(self, env: Any, context: np.ndarray
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Times (n,), commanded TCP poses (n, 7) and box progress (n,) in [0, 1]."""
         from mp_gym.envs._demo_tools import canonical_quaternions
         from mp_gym.envs.panda_box_push import BoxPushDemonstrator
-
-        # a private env (built once): the episodic env's own instance must not change here
-        demo_env = self.__dict__.get("_demo_env")
-        if demo_env is None:
-            demo_env = self._demo_env = type(env)()
         from mp_gym.envs.protocol import context_seed
 
+        demo_env = self._private_env(env)
         context = np.asarray(context, dtype=float)  # the episode's physics (context_seed)
         demo_env.reset(seed=context_seed(context), options={"context": context})
         demo = BoxPushDemonstrator(demo_env)
@@ -63,34 +116,51 @@ class PandaBoxPushAdapter(TaskAdapter):
         return self._run_demonstrator(env, context)[:2]
 
     def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
-        """The reference nearest to ``context``: same side, nearer x, nearest yaw, box start
-        without offset."""
-        x = min(self.reference_x, key=lambda v: abs(v - context[0]))
-        gap = np.abs((self.reference_yaws - context[2] + np.pi) % (2.0 * np.pi) - np.pi)
-        return np.array([x, 0.36 if context[1] >= 0 else -0.36,
-                         self.reference_yaws[int(np.argmin(gap))], 0.0, 0.0, 0.0])
+        """The reference context whose box-frame target (up to the box's symmetries) is
+        nearest to that of ``context``."""
+        from mp_gym._specs._box_push_references import nearest_image
+        from mp_gym.envs.panda_box_push import BOX_START
+
+        refs = self.reference_contexts(env)
+        return refs[nearest_image(context, refs, BOX_START, self.reference_scales).index]
 
     def contextual_demonstration(self, env: Any, context: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray]:
-        """The reference demonstration moved to the context's box start and target.
+        """The nearest reference demonstration moved onto the context's box start.
 
-        With the box's progress ``p`` along its demonstrated path (0 while the rod picks up
-        the box, 1 at the end), the TCP path is
-        ``Y + (1 - p) (S(Y) - Y) + p (target - target_ref)``: ``S`` is the rigid motion of the
-        box start (rotation by ``dyaw`` about the nominal start, then the shift ``(dx, dy)``),
-        so the rod enters the moved box's corner, and the end is shifted to the new target;
-        the yaw comes from the nearest reference (51° grid).
+        The reference TCP path is moved rigidly with the box (:func:`move_path`: into the
+        reference box's frame, the symmetry of the match, out of the context box's frame),
+        blended from the context's start pose over the approach, and shifted by the
+        remaining target offset ``p (target - moved reference target)`` with the box's
+        progress ``p`` along its demonstrated path; the hand turns with the base direction
+        as the demonstrator's does.
         """
-        from mp_gym.envs.panda_box_push import BOX_START
+        from mp_gym._specs._box_push_references import move_path, moved_target, nearest_image
+        from mp_gym.envs._demo_tools import canonical_quaternions, mul_quat
+        from mp_gym.envs.panda_box_push import BOX_START, BoxPushDemonstrator
+        from mp_gym.policies._rotations import minimum_jerk
 
-        reference, T, Y, progress = self.reference_demonstration(env, context,
-                                                                 self._run_demonstrator)
-        dx, dy, dyaw = (float(v) for v in context[3:6])
-        c, s = np.cos(dyaw), np.sin(dyaw)
-        rel = Y[:, :2] - BOX_START
-        start_moved = BOX_START + np.array([dx, dy]) + rel @ np.array([[c, s], [-s, c]])
-        Y[:, :2] += (1.0 - progress[:, None]) * (start_moved - Y[:, :2]) \
-            + progress[:, None] * (np.asarray(context[:2]) - reference[:2])
+        context = np.asarray(context, dtype=float)
+        refs = self.reference_contexts(env)
+        match = nearest_image(context, refs, BOX_START, self.reference_scales)
+        reference = refs[match.index]
+        cache = self.__dict__.setdefault("_references", {})
+        key = reference.tobytes()
+        if key not in cache:
+            cache[key] = self._run_demonstrator(env, reference)
+        T, Y0, progress = cache[key]
+        Y = Y0.copy()
+        moved = move_path(Y0[:, :2], reference, context, match, BOX_START)
+        ramp = minimum_jerk(T / BoxPushDemonstrator.APPROACH)[0][:, None]
+        Y[:, :2] = moved + (1.0 - ramp) * (Y0[0, :2] - moved[0])
+        Y[:, :2] += progress[:, None] * (context[:2] - moved_target(reference, context, match,
+                                                                    BOX_START))
+        # the hand turns with the base direction (as the demonstrator's): by the change of
+        # the base direction of the moved path
+        turn = np.arctan2(Y[:, 1], Y[:, 0]) - np.arctan2(Y0[:, 1], Y0[:, 0])
+        Y[:, 3:] = canonical_quaternions(np.array([
+            mul_quat(np.array([np.cos(a / 2), 0.0, 0.0, np.sin(a / 2)]), q)
+            for a, q in zip(turn, Y0[:, 3:], strict=True)]))
         return T, Y
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
@@ -116,7 +186,7 @@ SPEC = TaskSpec(
     n_weights_per_dim=60,  # the feedback path of the 4 s push needs narrow basis functions
     gripper=-1.0,  # closed on the rod
     # the rod must meet the box's face where it steers it: far below the 5 cm tolerance
-    search_scales={"goal_position": 0.003, "goal_rotation": 0.02, "weights": 0.1,
+    search_scales={"goal_position": 0.005, "goal_rotation": 0.02, "weights": 0.1,
                    "duration": 0.01},
 )
 """PandaBoxPush: push a closed box to a target pose (context: target x, y, yaw, then the box

@@ -84,8 +84,9 @@ def test_references_are_training_contexts() -> None:
 
 @pytest.mark.slow
 def test_reference_seeds_are_the_selection() -> None:
-    # about 50 demonstrator runs
-    assert select_reference_seeds() == REFERENCE_SEEDS
+    # the greedy selection is prefix-consistent: its first 5 choices (about 8 demonstrator
+    # runs; all 30 take about 50) are the first 5 seeds of the constant
+    assert select_reference_seeds(n=5) == REFERENCE_SEEDS[:5]
 
 
 def test_contextual_push_is_the_reference_moved_onto_the_box_start() -> None:

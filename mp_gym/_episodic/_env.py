@@ -14,6 +14,7 @@ from gymnasium import spaces
 from mp_gym import _registration
 from mp_gym._checks import check_array, check_choice, check_int
 from mp_gym._episodic._primitives import ImitationTable, copy_primitive
+from mp_gym._episodic._replan import replan_settings, run_replanning
 from mp_gym._episodic._rollout import EpisodeOutcome, run_closed_loop, run_poses
 from mp_gym._episodic._search import OBJECTIVES, search_stdevs, success_objective
 from mp_gym._evaluators._base import Evaluation
@@ -23,7 +24,7 @@ from mp_gym.policies._rotations import quaternion_angle
 
 __all__ = ["MODES", "PRIMITIVES", "EpisodicMPEnv"]
 
-PRIMITIVES = ("CartesianDMP", "DualCartesianDMP", "ProMP")
+PRIMITIVES = ("CartesianDMP", "DualCartesianDMP", "ProMP", "ProDMP", "DualProMP", "DualProDMP")
 EXECUTIONS = ("fast", "closed_loop")
 _MAX_DELTA_POS = 10.0
 """Per-step target limit (m) of the inner env: never binds, so θ alone shapes the motion."""
@@ -121,7 +122,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0),
                  env_kwargs: dict[str, Any] | None = None, render_mode: str | None = None,
-                 n_threads: int = 1) -> None:
+                 n_threads: int = 1, replan_every: int | None = None) -> None:
         from mp_gym.specs import TASKS
 
         self._init_args = {k: v for k, v in locals().items()
@@ -133,7 +134,7 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         self.adapter: TaskAdapter = self.task_spec.adapter()
         self.task = task
         primitive = self.task_spec.default_primitive if primitive is None else primitive
-        self.primitive_name = check_choice(primitive, "primitive", self.task_spec.primitives)
+        primitive = check_choice(primitive, "primitive", self.task_spec.primitives)
         self.mode = check_mode(mode)
         self.objective = check_choice(objective, "objective", OBJECTIVES)
         self.execution = check_choice(execution, "execution", EXECUTIONS)
@@ -153,6 +154,8 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
             kwargs["render_mode"] = render_mode
         _registration.register_environments()
         self.env = gym.make(self.task_spec.env_id, **kwargs).unwrapped
+        self.primitive_name, self.replan_every = replan_settings(primitive, replan_every,
+                                                                 self.env)
         self.metadata = {**self.metadata, "render_fps": self.env.metadata.get("render_fps", 50)}
         self.reward_variant = self.env.reward_variant
         self.success_tolerances = self.task_spec.success_tolerances(self.env)
@@ -271,8 +274,16 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
 
         env.reset(seed=context_seed(context), options={"context": context})
         runner = run_poses if execution == "fast" else run_closed_loop
-        outcome: EpisodeOutcome = runner(env, poses, self._gripper(theta, context),
-                                         record=return_trajectory)
+        replans = None
+        if self.replan_every is None:
+            outcome: EpisodeOutcome = runner(env, poses, self._gripper(theta, context),
+                                             record=return_trajectory)
+        else:
+            outcome, replans = run_replanning(
+                env, self.imitations.applied(theta, context), poses, self._times,
+                self._gripper(theta, context), self.replan_every, runner,
+                record=return_trajectory)
+            poses = replans.pop("poses")
         info = {k: v for k, v in outcome.info.items() if k != "action_clipped"}
         info["theta_clipped"] = clipped
         info.setdefault("is_success", False)
@@ -284,6 +295,8 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
             n = outcome.tcp.shape[0]
             info["trajectory"] = {"T": self._times[:n].copy(), "Y": poses[:n].copy(),
                                   "tcp": outcome.tcp}
+            if replans is not None:
+                info["trajectory"]["replans"] = replans
         return episode_return, info
 
     def evaluate(self, thetas: npt.ArrayLike, contexts: npt.ArrayLike,

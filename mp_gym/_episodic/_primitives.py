@@ -43,8 +43,8 @@ class ImitationTable:
     env : MPGymEnv
         The step-based task (read only).
     primitive_name : str
-        ``"ProMP"`` (a :class:`~mp_gym._episodic._promp_pose.PoseProMP`) or a class name of
-        :mod:`mp_gym.policies`.
+        ``"ProMP"``, ``"ProDMP"``, ``"DualProMP"``, ``"DualProDMP"`` (the pose wrappers of
+        :mod:`mp_gym._episodic._kinds`) or a class name of :mod:`mp_gym.policies`.
     mode : {"contextual", "oracle"}
     learn : sequence of str
     n_weights_per_dim : int
@@ -68,10 +68,9 @@ class ImitationTable:
         from mp_gym import policies
 
         T, Y = self.adapter.demonstration(self.env, context) if demo is None else demo
-        if self.primitive_name == "ProMP":
-            from mp_gym._episodic._promp_pose import PoseProMP as cls
-        else:
-            cls = getattr(policies, self.primitive_name)
+        from mp_gym._episodic._kinds import pose_primitive_class
+
+        cls = pose_primitive_class(self.primitive_name) or getattr(policies, self.primitive_name)
         dmp = cls(execution_time=float(T[-1]), dt=self.env.dt,
                   n_weights_per_dim=self.n_weights_per_dim)
         return dmp.imitate(T, Y)
@@ -115,6 +114,11 @@ class ImitationTable:
         if Y.shape[0] < n:  # the time grid may end one sample early
             Y = np.vstack([Y, np.repeat(Y[-1:], n - Y.shape[0], axis=0)])
         return Y[:n].reshape(n, self.env.n_arms, 7)
+
+    def applied(self, theta: np.ndarray, context: np.ndarray) -> Any:
+        """A fresh copy of the imitation at ``context`` with θ applied (for replanning)."""
+        base, space, _ = self.entry(context)
+        return space.apply(copy_primitive(base), theta)
 
     def time_scale(self, theta: np.ndarray, context: np.ndarray) -> float:
         """θ's execution-time scale of the imitation at ``context`` (1 without a ``duration``

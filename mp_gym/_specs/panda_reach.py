@@ -30,7 +30,7 @@ SPEC = TaskSpec(
     name="PandaReach",
     entry_point="mp_gym.envs.panda_reach:PandaReach",
     adapter=PandaReachAdapter,
-    primitives=("CartesianDMP", "ProMP"),
+    primitives=("CartesianDMP", "ProMP", "ProDMP", "ProDMP-Replan"),
     demo_file="panda_reach.npz",
     search_scales={"goal_position": 0.001, "goal_rotation": 0.01, "weights": 0.05,
                    "duration": 0.03},

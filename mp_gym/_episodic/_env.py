@@ -82,7 +82,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
     ----------
     task : str
         Task name: ``"PandaReach"``, ``"DualPandaPanelRotate"`` or ``"PandaBoxPush"``.
-    primitive : {"CartesianDMP", "DualCartesianDMP", "ProMP"}, optional
+    primitive : {"CartesianDMP", "DualCartesianDMP", "ProMP", "ProDMP", "DualProMP", \
+"DualProDMP", "ProDMP-Replan", "DualProDMP-Replan"}, optional
+        (those of the task's spec; the ProDMP and dual wrappers: :mod:`mp_gym._episodic._kinds`)
         Default: the task's natural primitive (CartesianDMP for PandaReach, which also takes
         ``"ProMP"``: the mean of a ProMP over the pose with a goal offset and a duration scale,
         see :mod:`mp_gym._episodic._promp_pose`, whose weight layout is 7 × n per dimension
@@ -106,6 +108,10 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         More options of the step-based task (e.g. ``episode_duration``).
     render_mode : {None, "rgb_array"}
         Passed to the step-based task (``width``, ``height``, ``camera`` go in ``env_kwargs``).
+    replan_every : int, optional
+        Re-plan from the measured TCP state every this many control steps (a divisor of the
+        episode; ProDMP kinds only; the ``-Replan`` primitives default to 25), one θ shared
+        by all segments: :mod:`mp_gym._episodic._replan`.
     n_threads : int
         Threads of :meth:`evaluate`: each runs its own copy of the env (built on first use)
         on a contiguous share of the episodes; the physics and the controller release the

@@ -109,3 +109,23 @@ def test_replan_every_must_be_a_whole_number(k: object) -> None:
 def test_a_primitive_that_cannot_replan_says_so(primitive: str, reason: str) -> None:
     with pytest.raises(ValueError, match=reason):
         make_episodic("PandaReach", primitive, replan_every=25)
+
+
+def test_the_episodic_rl_view_takes_a_replanning_id(reach) -> None:
+    # PPO's episodic path: one step = one episode with its replans, action = the shared θ
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    from mp_gym._rl._episodic_rl import EpisodicRLEnv
+
+    env = EpisodicRLEnv(make_episodic("PandaReach", "ProDMP-Replan"))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
+        check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    assert terminated and info["is_success"]
+    context = env.unwrapped.context
+    assert info["theta"].shape == (reach.theta_size,)
+    assert reach.run_episode(info["theta"], context)[1]["is_success"]

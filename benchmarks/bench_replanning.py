@@ -50,7 +50,7 @@ def _throughput(env_id: str, variants: tuple[str, ...], contexts: np.ndarray,
                 repeats: int) -> dict:
     envs = {p: make_episodic(env_id, p) for p in variants}
 
-    def runner(env):  # noqa: ANN001, ANN202
+    def runner(env: object) -> object:
         zero = np.zeros(env.theta_size)
         return lambda: [env.run_episode(zero, c) for c in contexts]
 

@@ -2,14 +2,13 @@
 
 Each line: task, primitive, mode, successes / contexts over the training seeds given, and the
 first three contexts' terminal errors. The table in docs/episodic.md ("Every primitive on
-every task") comes from:
+every task") comes from ``python benchmarks/imitation_every_primitive.py TASK PRIMITIVES MODE
+FIRST STOP`` with (PRIMITIVES comma-separated; R = ProDMP-Replan):
 
-    python benchmarks/imitation_every_primitive.py PandaReach CartesianDMP,ProMP,ProDMP,ProDMP-Replan contextual 0 10
-    python benchmarks/imitation_every_primitive.py DualPandaPanelRotate DualCartesianDMP,DualProMP,DualProDMP,DualProDMP-Replan contextual 0 10
-    python benchmarks/imitation_every_primitive.py PandaPickPlace CartesianDMP,ProMP,ProDMP contextual 0 6
-    python benchmarks/imitation_every_primitive.py PandaDoorOpen CartesianDMP,ProMP,ProDMP contextual 0 6
-    python benchmarks/imitation_every_primitive.py PandaBoxPush CartesianDMP,ProMP,ProDMP,ProDMP-Replan contextual 0 10
-    python benchmarks/imitation_every_primitive.py PandaBoxPush CartesianDMP,ProMP,ProDMP,ProDMP-Replan oracle 0 6
+- PandaReach CartesianDMP,ProMP,ProDMP,R contextual 0 10
+- DualPandaPanelRotate DualCartesianDMP,DualProMP,DualProDMP,DualProDMP-Replan contextual 0 10
+- PandaPickPlace CartesianDMP,ProMP,ProDMP contextual 0 6 (PandaDoorOpen: the same)
+- PandaBoxPush CartesianDMP,ProMP,ProDMP,R contextual 0 10, and oracle 0 6
 """
 
 from __future__ import annotations
@@ -26,13 +25,14 @@ from mp_gym.episodic import make_episodic
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("task")
-    parser.add_argument("primitives", help="comma-separated primitive names")
+    parser.add_argument("primitives", help="comma-separated primitive names (R: ProDMP-Replan)")
     parser.add_argument("mode", choices=["contextual", "oracle"])
     parser.add_argument("first_seed", type=int)
     parser.add_argument("stop_seed", type=int)
     args = parser.parse_args()
     seeds = train_seeds(args.stop_seed - args.first_seed, args.first_seed)
-    for primitive in args.primitives.split(","):
+    names = ["ProDMP-Replan" if p == "R" else p for p in args.primitives.split(",")]
+    for primitive in names:
         start = time.perf_counter()
         env = make_episodic(args.task, primitive, mode=args.mode)
         successes, errors = [], []

@@ -184,8 +184,6 @@ class PoseProDMP:
         ``ValueError`` if an orientation strays 0.9 π or more from its goal orientation (the
         chart would not be one-to-one).
         """
-        from mp_gym.policies import ProDMP
-
         T = check_array(T, "T", (None,))
         Y = check_array(Y, "Y", (T.size, None))
         if Y.shape[1] % 7:
@@ -197,7 +195,8 @@ class PoseProDMP:
         angle = np.linalg.norm(X.reshape(T.size, self.n_poses, 6)[..., 3:], axis=-1).max()
         if angle >= _MAX_CHART_ANGLE:
             raise ValueError(f"the demonstration turns {angle:.3f} rad away from its goal "
-                             f"orientation; the rotation-vector chart needs < {_MAX_CHART_ANGLE:.3f}")
+                             f"orientation; the rotation-vector chart needs "
+                             f"< {_MAX_CHART_ANGLE:.3f}")
         self.execution_time_ = float(T[-1])
         X_d = np.gradient(X, T, axis=0, edge_order=2)
         self.start_x, self.start_xd = X[0].copy(), X_d[0].copy()

@@ -59,7 +59,7 @@ def test_small_angle_series_match() -> None:
 
 
 def test_imitation_reproduces_the_demonstration(prodmp: PoseProDMP) -> None:
-    T, Y = minimum_jerk_pose_trajectory(START, GOAL, 1.0, 0.02)
+    _, Y = minimum_jerk_pose_trajectory(START, GOAL, 1.0, 0.02)
     _, Z = prodmp.open_loop(run_t=1.0)
     assert np.abs(Z[:, :3] - Y[:, :3]).max() < 1e-3  # 10 basis functions per dimension
     np.testing.assert_allclose(prodmp.goal_y[:3], GOAL[:3], atol=1e-12)  # goal = last sample

@@ -123,7 +123,7 @@ def test_the_episodic_rl_view_takes_a_replanning_id(reach) -> None:
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(env, skip_render_check=True)
-    obs, _ = env.reset(seed=3)
+    env.reset(seed=3)
     _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
     assert terminated and info["is_success"]
     context = env.unwrapped.context

@@ -18,7 +18,8 @@ from mp_gym.specs import TASKS
 EPISODIC_IDS = sorted(env_id for env_id, spec in gym.registry.items()
                       if env_id.startswith("mp_gym/")
                       and spec.entry_point == "mp_gym.episodic:EpisodicMPEnv")
-SLOW = {"mp_gym/PandaBoxPush-CartesianDMP-v0"}  # 14 s simulated per episode
+SLOW = {f"mp_gym/PandaBoxPush-{p}-v0"  # 14 s simulated per episode
+        for p in ("CartesianDMP", "ProMP", "ProDMP", "ProDMP-Replan")}
 PARAMS = [pytest.param(i, marks=pytest.mark.slow) if i in SLOW else i for i in EPISODIC_IDS]
 
 

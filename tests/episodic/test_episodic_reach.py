@@ -192,7 +192,7 @@ def test_unknown_choices_raise() -> None:
     with pytest.raises(ValueError, match="task"):
         make_episodic("mp_gym/NoSuchTask-v0")
     with pytest.raises(ValueError, match="primitive"):
-        make_episodic("PandaReach", primitive="ProDMP")
+        make_episodic("PandaReach", primitive="DualProDMP")  # a two-arm primitive
     with pytest.raises(ValueError, match="mode"):
         make_episodic("PandaReach", mode="global")
 

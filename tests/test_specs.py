@@ -44,7 +44,7 @@ def test_run_spec_resolves_defaults_and_round_trips():
     ({"env_id": "mp_gym/PandaReach-v0", "env_kwargs": [1]}, "`env_kwargs` must be a mapping"),
     ({"env_id": 3}, "`env_id` must be a task id string; got int"),
     ({"env_id": "mp_gym/PandaReach-v0", "mode": "per_context"}, "renamed 'oracle'"),
-    ({"env_id": "mp_gym/PandaReach-v0", "primitive": "ProDMP"}, "`primitive` must be one of"),
+    ({"env_id": "mp_gym/PandaReach-v0", "primitive": "DualProDMP"}, "`primitive` must be one of"),
     ({"env_id": "mp_gym/PandaReach-v0", "method": "rl"}, "`budget` is required"),
     ({"env_id": "mp_gym/PandaReach-v0", "sigma0": 0.1, "method": "rl", "budget": 5},
      r"\['sigma0'\] do not apply to method 'rl'"),

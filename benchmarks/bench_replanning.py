@@ -18,6 +18,12 @@ measured TCP state every 25 control steps, the ``-Replan`` ids):
 
     python benchmarks/bench_replanning.py --n 30 --budget 176
     python benchmarks/bench_replanning.py --quick        # 4 contexts, one generation
+    python benchmarks/bench_replanning.py --sweep 10 25 50 100 200 --n 30   # θ = 0, PandaBoxPush
+
+``--sweep K…`` instead measures θ = 0 of the ProDMP on held-out PandaBoxPush contexts for each
+``replan_every`` (200 = the open loop): success, the median final box position error and the
+median jump of the reference at the replans (measured TCP against the previous segment's
+reference: the controller's tracking lag that replanning from the measured state adopts).
 """
 
 from __future__ import annotations
@@ -61,6 +67,27 @@ def _throughput(env_id: str, variants: tuple[str, ...], contexts: np.ndarray,
     return {"episodes_per_s": rate, "ratio_replan_to_open": rate[variants[1]] / rate[variants[0]]}
 
 
+def sweep(every: list[int], n: int) -> dict:
+    """θ = 0 of the ProDMP on ``n`` held-out PandaBoxPush contexts for each replan_every."""
+    env_id = "mp_gym/PandaBoxPush-v0"
+    contexts, seeds = held_out_contexts(env_id, n)
+    out = {"held_out_seeds": [int(seeds[0]), int(seeds[-1])], "replan_every": {}}
+    for k in every:
+        env = make_episodic(env_id, "ProDMP", replan_every=k)
+        zero = np.zeros(env.theta_size)
+        infos = [env.run_episode(zero, c, return_trajectory=True)[1] for c in contexts]
+        env.close()
+        jumps = [np.linalg.norm(i["trajectory"]["replans"]["start_pose"][..., :3]
+                                - i["trajectory"]["replans"]["previous_pose"][..., :3], axis=-1)
+                 for i in infos if i["trajectory"]["replans"]["step"].size]
+        out["replan_every"][str(k)] = {
+            "success": float(np.mean([i["is_success"] for i in infos])),
+            "median_position_error": float(np.median([i["position_error"] for i in infos])),
+            "median_jump_m": float(np.median(np.concatenate(jumps))) if jumps else 0.0}
+        print(k, out["replan_every"][str(k)], flush=True)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="4 contexts, one generation")
@@ -73,7 +100,13 @@ def main() -> None:
     parser.add_argument("--timing-contexts", type=int, default=3)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--name", default="bench_replanning", help="results file name")
+    parser.add_argument("--sweep", nargs="+", type=int, default=None, metavar="K",
+                        help="only the θ = 0 replan_every sweep on PandaBoxPush")
     args = parser.parse_args()
+    if args.sweep:
+        path = write_results(args.name + "_sweep", sweep(args.sweep, args.n))
+        print("wrote", path)
+        return
     n, budget = (4, 44) if args.quick else (args.n, args.budget)
     learn = tuple(args.learn)
     results, rows = {}, []

@@ -261,8 +261,10 @@ class PoseProDMP:
         (n, M + 1), the goal column last (shared cache: a pure function of τ and the grid)."""
         steps = np.rint(times / self.dt)
         if np.allclose(steps * self.dt, times, rtol=0.0, atol=1e-9) and steps.min() >= 0:
-            P, Pd = _grid_basis(self.execution_time_, self.dt, self.n_weights_per_dim,
-                                int(steps.max()) + 1)
+            # one grid per τ, its length rounded up to a power of two: the segments of one
+            # episode share it (a grid per segment length recomputed the integrals per replan)
+            n = 1 << int(steps.max()).bit_length()
+            P, Pd = _grid_basis(self.execution_time_, self.dt, self.n_weights_per_dim, n)
             index = steps.astype(int)
             return P[index], Pd[index]
         from mp_gym.policies import ProDMP

@@ -46,7 +46,7 @@ from mp_gym.policies._rotations import (
 )
 
 __all__ = ["DualPosePrimitive", "DualPoseProDMP", "DualPoseProMP", "DualPoseSpace",
-           "absolute_relative", "hand_poses"]
+           "absolute_relative", "absolute_twist", "hand_poses"]
 
 PARTS = ("weights", "goal", "duration")
 

@@ -22,16 +22,12 @@ DEFAULT_REPLAN_EVERY = 25
 """Control steps between replans of the ``-Replan`` ids (0.5 s at 50 Hz; divides the 200
 steps of PandaBoxPush and DualPandaPanelRotate and the 125 of PandaReach)."""
 
-_WHY_NOT = {
-    "ProMP": "the ProMP's mean trajectory is fixed by its weights: it has no boundary "
-             "conditions, so a segment cannot start from a measured velocity",
-    "DualProMP": "the ProMP's mean trajectory is fixed by its weights: it has no boundary "
-                 "conditions, so a segment cannot start from a measured velocity",
-    "CartesianDMP": "the episodic DMPs integrate from t = 0 without a closed form for a "
-                    "segment that starts mid-movement (not implemented)",
-    "DualCartesianDMP": "the episodic DMPs integrate from t = 0 without a closed form for a "
-                        "segment that starts mid-movement (not implemented)",
-}
+_NO_BOUNDARY = ("the ProMP's mean trajectory is fixed by its weights: it has no boundary "
+                "conditions, so a segment cannot start from a measured velocity")
+_NO_SEGMENTS = ("the episodic DMPs integrate from t = 0 without a closed form for a segment "
+                "that starts mid-movement (not implemented)")
+_WHY_NOT = {"ProMP": _NO_BOUNDARY, "DualProMP": _NO_BOUNDARY,
+            "CartesianDMP": _NO_SEGMENTS, "DualCartesianDMP": _NO_SEGMENTS}
 
 
 def pose_primitive_class(name: str) -> type | None:

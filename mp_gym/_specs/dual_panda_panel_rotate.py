@@ -64,7 +64,8 @@ class DualPandaPanelRotateAdapter(TaskAdapter):
 # 20 basis functions for the hold-close, lift, rotate sequence (10: 4.8 mm fit error); the
 # grippers stay closed: the friction grasp
 SPEC = TaskSpec.conventional(
-    "DualPandaPanelRotate", DualPandaPanelRotateAdapter, ("DualCartesianDMP",),
+    "DualPandaPanelRotate", DualPandaPanelRotateAdapter,
+    ("DualCartesianDMP", "DualProMP", "DualProDMP", "DualProDMP-Replan"),
     n_weights_per_dim=20, gripper=-1.0,
     search_scales=dict(goal_position=0.004, goal_rotation=0.01, weights=0.05, duration=0.03))
 """DualPandaPanelRotate: two arms turn a panel they hold (context: width, angle, direction)."""

@@ -181,7 +181,8 @@ class PandaBoxPushAdapter(TaskAdapter):
 # closed on the rod; the rod must meet the box's face where it steers it: goal scales far
 # below the 5 cm tolerance
 SPEC = TaskSpec.conventional(
-    "PandaBoxPush", PandaBoxPushAdapter, ("CartesianDMP",), n_weights_per_dim=60, gripper=-1.0,
+    "PandaBoxPush", PandaBoxPushAdapter,
+    ("CartesianDMP", "ProMP", "ProDMP", "ProDMP-Replan"), n_weights_per_dim=60, gripper=-1.0,
     search_scales=dict(goal_position=0.005, goal_rotation=0.02, weights=0.1, duration=0.01))
 """PandaBoxPush: push a closed box to a target pose (context: target x, y, yaw, then the box
 start offset dx, dy, dyaw)."""

@@ -79,7 +79,8 @@ class PandaDoorOpenAdapter(TaskAdapter):
 
 # the gripper is open, except where the timed events (gripper_commands) close it
 SPEC = TaskSpec.conventional(
-    "PandaDoorOpen", PandaDoorOpenAdapter, ("CartesianDMP", "ProMP"), n_weights_per_dim=30,
+    "PandaDoorOpen", PandaDoorOpenAdapter,
+    ("CartesianDMP", "ProMP", "ProDMP"), n_weights_per_dim=30,
     search_scales=dict(goal_position=0.004, goal_rotation=0.02, weights=0.05, duration=0.01))
 """PandaDoorOpen: unlatch a door by its lever and open it (context: door x, y, hinge side,
 width)."""

@@ -86,7 +86,8 @@ class PandaPickPlaceAdapter(TaskAdapter):
 # 40 basis functions: eight waypoint segments in 3.9 s need narrow ones (imitation error);
 # the gripper is open, except where the timed events (gripper_commands) close it
 SPEC = TaskSpec.conventional(
-    "PandaPickPlace", PandaPickPlaceAdapter, ("CartesianDMP", "ProMP"), n_weights_per_dim=40,
+    "PandaPickPlace", PandaPickPlaceAdapter,
+    ("CartesianDMP", "ProMP", "ProDMP"), n_weights_per_dim=40,
     search_scales=dict(goal_position=0.004, goal_rotation=0.02, weights=0.05, duration=0.01))
 """PandaPickPlace: pick a 5 cm cube and place it on the table or hold it in the air (context:
 cube x, y, yaw, goal x, y, z)."""

@@ -27,6 +27,6 @@ class PandaReachAdapter(TaskAdapter):
 
 
 SPEC = TaskSpec.conventional(
-    "PandaReach", PandaReachAdapter, ("CartesianDMP", "ProMP"),
+    "PandaReach", PandaReachAdapter, ("CartesianDMP", "ProMP", "ProDMP", "ProDMP-Replan"),
     search_scales=dict(goal_position=0.001, goal_rotation=0.01, weights=0.05, duration=0.03))
 """PandaReach: reach a goal pose (context: goal position and yaw) and hold it."""

@@ -1,8 +1,9 @@
-"""Measurements behind the four peer tests that mp_gym does not pass (docs/compatibility.md).
+"""Measurements behind the peer tests that mp_gym does not pass (docs/compatibility.md).
 
 Each block runs movement-primitives 0.9.1 and mp_gym on the same input and prints the
 quantity the peer's test checks next to a converged reference, so the claim "the peer's test
-encodes a peer bug" can be re-checked::
+encodes a peer bug" can be re-checked. The last block shows the minimum-jerk step-through,
+where mp_gym now reproduces the peer's planner (its test passes)::
 
     python benchmarks/peer_bug_measurements.py
 """
@@ -12,8 +13,14 @@ from __future__ import annotations
 import numpy as np
 from movement_primitives.dmp import DMP as PeerDMP
 from movement_primitives.dmp import DMPWithFinalVelocity as PeerDMPFV
+from movement_primitives.minimum_jerk_trajectory import MinimumJerkTrajectory as PeerMJT
 
-from mp_gym.policies import DMP, DMPWithFinalVelocity, MinimumJerkTrajectory
+from mp_gym.policies import (
+    DMP,
+    DMPWithFinalVelocity,
+    MinimumJerkTrajectory,
+    generate_minimum_jerk,
+)
 
 
 def new_goal_after_2d_imitation() -> None:
@@ -75,11 +82,15 @@ def final_velocity() -> None:
 
 def minimum_jerk_midpoint() -> None:
     """Velocity after 50 steps of a 1 s minimum-jerk movement from 0 to 1 (peer wants 1.9)."""
-    mjt = MinimumJerkTrajectory(3, 1.0, 0.01)
-    mjt.configure(start_y=np.zeros(3), goal_y=np.ones(3))
-    _, yd = mjt.n_steps_open_loop(np.zeros(3), np.zeros(3), 50)
-    print(f"minimum jerk after 50 steps: velocity {yd[0]:.4f}; the exact profile's maximum "
-          f"is 15/8 = {15 / 8:.4f} (peer's test: 1.9 +- 0.015)")
+    print("minimum jerk from 0 to 1 in 1 s, dt = 0.01: velocity at the 50th sample (t = 0.49)")
+    for name, cls in (("peer", PeerMJT), ("mp_gym", MinimumJerkTrajectory)):
+        mjt = cls(3, 1.0, 0.01)
+        mjt.configure(start_y=np.zeros(3), goal_y=np.ones(3))
+        _, yd = mjt.n_steps_open_loop(np.zeros(3), np.zeros(3), 50)
+        print(f"  {name:7s} MinimumJerkTrajectory (receding horizon) {yd[0]:.4f}")
+    _, Xd, _ = generate_minimum_jerk([0.0], [1.0], 1.0, 0.01)
+    print(f"  exact quintic (generate_minimum_jerk) {Xd[49, 0]:.4f}, maximum 15/8 = {15 / 8:.4f}"
+          " (peer's test: 1.9 +- 0.015)")
 
 
 if __name__ == "__main__":

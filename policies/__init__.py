@@ -38,7 +38,11 @@ from mp_gym.policies._dual_coupling import (
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._gmm import GaussianMixture
 from mp_gym.policies._imitation import ridge_regression
-from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
+from mp_gym.policies._minimum_jerk import (
+    MinimumJerkTrajectory,
+    generate_minimum_jerk,
+    replanned_minimum_jerk,
+)
 from mp_gym.policies._parameters import PARAMETER_PARTS, ParameterSpace, PrimitiveConfig
 from mp_gym.policies._persistence import (
     Persistent,
@@ -129,6 +133,7 @@ __all__ = [
     "read_yaml",
     "register_persistent",
     "relative_pose",
+    "replanned_minimum_jerk",
     "resample_poses",
     "ridge_regression",
     "smooth_poses",

@@ -44,13 +44,11 @@ from mp_gym.policies._minimum_jerk import (
     replanned_minimum_jerk,
 )
 from mp_gym.policies._parameters import PARAMETER_PARTS, ParameterSpace, PrimitiveConfig
-from mp_gym.policies._persistence import (
-    Persistent,
-    from_dict,
+from mp_gym.policies._persistence import Persistent, from_dict, register_persistent
+from mp_gym.policies._persistence_files import (
     read_json,
     read_pickle,
     read_yaml,
-    register_persistent,
     write_json,
     write_pickle,
     write_yaml,

@@ -172,13 +172,13 @@ def test_cli_refuses_an_old_pickle_checkpoint_in_one_line(tmp_path):
 @pytest.mark.parametrize(("reader", "size"), [("read_yaml", 20_000), ("read_yaml", 100_000),
                                               ("read_json", 100_000)])
 def test_nested_brackets_are_refused_at_once(tmp_path, reader, size):
-    from mp_gym.policies import _persistence
+    import mp_gym.policies as policies
 
     path = tmp_path / "primitive"
     path.write_text("[" * (size // 2) + "]" * (size // 2))
     start = time.perf_counter()
     with pytest.raises(PersistenceError, match="nested deeper than 64"):
-        getattr(_persistence, reader)(path)
+        getattr(policies, reader)(path)
     assert time.perf_counter() - start < 5.0  # was 30 s for 20 kB of YAML; now milliseconds
 
 

@@ -23,15 +23,16 @@ from mp_gym.policies import (
     write_yaml,
 )
 from mp_gym.policies import _persistence as persistence
+from mp_gym.policies import _persistence_files as files
 
 REGISTRY = persistence.registered_classes()
 FORMATS = {
     "dict": (lambda obj: obj.to_dict(), from_dict),
-    "json": (persistence.dumps_json, persistence.loads_json),
-    "yaml": (persistence.dumps_yaml, persistence.loads_yaml),
-    "pickle": (persistence.dumps_pickle, persistence.loads_pickle),
+    "json": (files.dumps_json, files.loads_json),
+    "yaml": (files.dumps_yaml, files.loads_yaml),
+    "pickle": (files.dumps_pickle, files.loads_pickle),
 }
-LOADERS = [persistence.loads_json, persistence.loads_yaml, persistence.loads_pickle]
+LOADERS = [files.loads_json, files.loads_yaml, files.loads_pickle]
 
 
 def _promp_dict():
@@ -131,7 +132,7 @@ def test_yaml_tags_and_aliases_are_refused(tmp_path):
     ]
     for text in hostile:
         with pytest.raises(PersistenceError):
-            persistence.loads_yaml(text)
+            files.loads_yaml(text)
     assert not (tmp_path / "pwned").exists()
 
 
@@ -142,28 +143,28 @@ def test_pickle_with_globals_is_refused(tmp_path):
 
     for payload in (pickle.dumps(Boom()), pickle.dumps(ProMP(1, 2))):
         with pytest.raises(PersistenceError, match="only plain data"):
-            persistence.loads_pickle(payload)
+            files.loads_pickle(payload)
     assert not (tmp_path / "pwned").exists()
 
 
 def test_json_non_finite_and_truncated():
-    text = persistence.dumps_json(ProMP._example(np.random.default_rng(2))).decode()
+    text = files.dumps_json(ProMP._example(np.random.default_rng(2))).decode()
     with pytest.raises(PersistenceError, match="non-finite"):
-        persistence.loads_json(text.replace("[", "[NaN, ", 1))
+        files.loads_json(text.replace("[", "[NaN, ", 1))
     with pytest.raises(PersistenceError, match="not a valid JSON"):
-        persistence.loads_json(text[: len(text) // 2])
+        files.loads_json(text[: len(text) // 2])
     with pytest.raises(PersistenceError, match="nested"):
         d = _promp_dict()
         d["args"] = json.loads('{"n_dims": ' + "[" * 100 + "]" * 100 + "}")
-        persistence.loads_json(json.dumps(d))
+        files.loads_json(json.dumps(d))
     with pytest.raises(PersistenceError, match="not a valid JSON"):
-        persistence.loads_json("[" * 100_000 + "]" * 100_000)  # RecursionError in the parser
+        files.loads_json("[" * 100_000 + "]" * 100_000)  # RecursionError in the parser
 
 
 def test_file_size_cap(tmp_path, monkeypatch):
     path = tmp_path / "big.json"
     write_json(path, ProMP._example(np.random.default_rng(3)))
-    monkeypatch.setattr(persistence, "MAX_FILE_BYTES", 100)
+    monkeypatch.setattr(files, "MAX_FILE_BYTES", 100)
     with pytest.raises(PersistenceError, match="bytes"):
         read_json(path)
 
@@ -176,7 +177,7 @@ def test_interrupted_save_keeps_the_old_file(tmp_path, monkeypatch):
     def crash(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(persistence.os, "replace", crash)
+    monkeypatch.setattr(files.os, "replace", crash)
     with pytest.raises(KeyboardInterrupt):
         write_json(path, ProMP._example(np.random.default_rng(4)))
     assert path.read_bytes() == before
@@ -227,7 +228,7 @@ def test_fuzz_random_structures(tree):
     with pytest.raises(PersistenceError):
         from_dict(tree)
     for text in (json.dumps(tree).encode(), pickle.dumps(tree)):
-        for load in (persistence.loads_json, persistence.loads_pickle):
+        for load in (files.loads_json, files.loads_pickle):
             try:
                 load(text)
             except PersistenceError:
@@ -256,8 +257,8 @@ def test_fuzz_mutated_valid_object(path, replacement):
     for key in path[:-1]:
         node = node[key]
     node[path[-1]] = replacement
-    for dump, load in (FORMATS["dict"], (None, persistence.loads_json),
-                       (None, persistence.loads_yaml)):
+    for dump, load in (FORMATS["dict"], (None, files.loads_json),
+                       (None, files.loads_yaml)):
         try:
             if dump is None:
                 text = json.dumps(d).encode()

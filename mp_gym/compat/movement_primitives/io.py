@@ -4,7 +4,7 @@
 executed); YAML and JSON go through mp_gym's registered-class protocol.
 """
 
-from mp_gym.policies._persistence import (
+from mp_gym.policies._persistence_files import (
     read_json,
     read_pickle,
     read_yaml,

@@ -1,6 +1,10 @@
 # Type stub of the compiled Cartesian kernels (policies/_cartesian_kernels.pyx).
+from typing import Unpack
+
 import numpy as np
 import numpy.typing as npt
+
+from mp_gym.policies._kernels import KernelArrays
 
 EULER: int
 RK4: int
@@ -39,17 +43,7 @@ class PoseDMPKernel:
     dt: float
     int_dt: float
     def __init__(self, n_arms: int, n_weights: int) -> None: ...
-    def bind(
-        self,
-        *,
-        alpha_y: np.ndarray,
-        beta_y: np.ndarray,
-        centers: np.ndarray,
-        widths: np.ndarray,
-        weights: np.ndarray,
-        start_y: np.ndarray,
-        goal_y: np.ndarray,
-    ) -> None: ...
+    def bind(self, **arrays: Unpack[KernelArrays]) -> None: ...
     def set_scalars(
         self, execution_time: float, alpha_z: float, p_gain: float, smooth_scaling: bool
     ) -> None: ...

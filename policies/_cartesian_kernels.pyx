@@ -22,6 +22,9 @@ from _quaternion cimport (
 )
 
 from _buffers cimport contiguous, data_ptr
+from _coupling_bridge cimport python_coupling, python_pose_coupling
+
+from mp_gym.policies._coupling_bridge import PythonCouplingBridge
 
 cnp.import_array()
 
@@ -41,46 +44,46 @@ cdef double UNIT_TOLERANCE = 1e-6
 
 # --- quaternion helpers exposed for the parity tests -------------------------------------------
 
-def quaternion_product(const double[::1] p, const double[::1] q):
-    out = np.empty(4)
+ctypedef void (*_unary_fn)(const double* a, double* out) noexcept nogil
+ctypedef void (*_binary_fn)(const double* a, const double* b, double* out) noexcept nogil
+
+
+cdef object _unary(_unary_fn fn, const double[::1] a, Py_ssize_t n_out):
+    out = np.empty(n_out)
     cdef double[::1] o = out
-    q_mul(&p[0], &q[0], &o[0])
+    fn(&a[0], &o[0])
     return out
+
+
+cdef object _binary(_binary_fn fn, const double[::1] a, const double[::1] b, Py_ssize_t n_out):
+    out = np.empty(n_out)
+    cdef double[::1] o = out
+    fn(&a[0], &b[0], &o[0])
+    return out
+
+
+def quaternion_product(const double[::1] p, const double[::1] q):
+    return _binary(q_mul, p, q, 4)
 
 
 def quaternion_conjugate(const double[::1] q):
-    out = np.empty(4)
-    cdef double[::1] o = out
-    q_conj(&q[0], &o[0])
-    return out
+    return _unary(q_conj, q, 4)
 
 
 def quaternion_log(const double[::1] q):
-    out = np.empty(3)
-    cdef double[::1] o = out
-    q_log(&q[0], &o[0])
-    return out
+    return _unary(q_log, q, 3)
 
 
 def quaternion_exp(const double[::1] r):
-    out = np.empty(4)
-    cdef double[::1] o = out
-    q_exp(&r[0], &o[0])
-    return out
+    return _unary(q_exp, r, 4)
 
 
 def quaternion_error(const double[::1] g, const double[::1] q):
-    out = np.empty(3)
-    cdef double[::1] o = out
-    q_error(&g[0], &q[0], &o[0])
-    return out
+    return _binary(q_error, g, q, 3)
 
 
 def quaternion_rotate(const double[::1] q, const double[::1] v):
-    out = np.empty(3)
-    cdef double[::1] o = out
-    q_rotate(&q[0], &v[0], &o[0])
-    return out
+    return _binary(q_rotate, q, v, 3)
 
 
 def quaternion_slerp(const double[::1] q0, const double[::1] q1, double u):
@@ -108,59 +111,6 @@ def evaluate_dual_coupling(int kind, const double[::1] params, const double[::1]
     cdef double[::1] b = cdd
     fn(<void*>&params[0], t, &y[0], &yd[0], &a[0], &b[0])
     return cd, cdd
-
-# --- Python coupling callbacks (the slow path) ---------------------------------------------
-
-cdef class _PythonCoupling:
-    """Adapter calling ``coupling(y, yd)`` of a user object from inside the integrator."""
-    cdef object coupling
-    cdef object y
-    cdef object yd
-    cdef double[::1] y_view
-    cdef double[::1] yd_view
-    cdef Py_ssize_t n_out
-    cdef object error
-
-    def __cinit__(self, object coupling, Py_ssize_t n_y, Py_ssize_t n_yd, Py_ssize_t n_out):
-        self.coupling = coupling
-        self.y = np.empty(n_y)
-        self.yd = np.empty(n_yd)
-        self.y_view = self.y
-        self.yd_view = self.yd
-        self.n_out = n_out
-        self.error = None
-
-
-cdef int _call_python(_PythonCoupling adapter, const double* y, const double* yd,
-                      double* cd, double* cdd) noexcept:
-    cdef Py_ssize_t i, n = adapter.n_out
-    cdef const double[::1] a
-    cdef const double[::1] b
-    try:
-        memcpy(&adapter.y_view[0], y, adapter.y_view.shape[0] * sizeof(double))
-        memcpy(&adapter.yd_view[0], yd, adapter.yd_view.shape[0] * sizeof(double))
-        result = adapter.coupling.coupling(adapter.y.copy(), adapter.yd.copy())
-        a = np.ascontiguousarray(np.broadcast_to(np.asarray(result[0], dtype=np.float64), (n,)))
-        b = np.ascontiguousarray(np.broadcast_to(np.asarray(result[1], dtype=np.float64), (n,)))
-        for i in range(n):
-            cd[i] = a[i]
-            cdd[i] = b[i]
-        return 0
-    except BaseException as exc:
-        adapter.error = exc
-        return 1
-
-
-cdef int python_position_coupling(void* ctx, Py_ssize_t n, const double* y, const double* yd,
-                                  double* cd, double* cdd) noexcept nogil:
-    with gil:
-        return _call_python(<_PythonCoupling>ctx, y, yd, cd, cdd)
-
-
-cdef int python_pose_coupling(void* ctx, double t, const double* y, const double* yd,
-                              double* cd, double* cdd) noexcept nogil:
-    with gil:
-        return _call_python(<_PythonCoupling>ctx, y, yd, cd, cdd)
 
 cdef class PoseDMPKernel:
     """State and integrators of CartesianDMP (n_arms=1) and DualCartesianDMP (n_arms=2)."""
@@ -245,8 +195,7 @@ cdef class PoseDMPKernel:
 
     cdef object _resolve(self, object coupling, coupling_fn* pos_fn, pose_coupling_fn* fn,
                          void** ctx):
-        # returns the Python adapter (kept alive by the caller) or None
-        cdef _PythonCoupling adapter
+        # returns the Python bridge (kept alive by the caller) or None
         pos_fn[0] = NULL
         fn[0] = NULL
         ctx[0] = NULL
@@ -258,10 +207,10 @@ cdef class PoseDMPKernel:
             ctx[0] = <void*>data_ptr(spec[1])
             return None
         if self.it.p.n_arms == 1:
-            adapter = _PythonCoupling(coupling, 3, 3, 3)
-            pos_fn[0] = python_position_coupling
+            adapter = PythonCouplingBridge(coupling, 3, 3, 3)
+            pos_fn[0] = python_coupling
         else:
-            adapter = _PythonCoupling(coupling, 14, 12, 12)
+            adapter = PythonCouplingBridge(coupling, 14, 12, 12)
             fn[0] = python_pose_coupling
         ctx[0] = <void*>adapter
         return adapter
@@ -300,7 +249,7 @@ cdef class PoseDMPKernel:
         status = pose_step(&self.it, integrator, t0, self.t, self.int_dt, &self._y[0],
                            &self._yd[0], pos_fn, fn, ctx, &self.w, &self.cw)
         if status == 1:
-            raise (<_PythonCoupling>adapter).error
+            raise adapter.error
         return status
 
     def open_loop(self, double[::1] T, double[:, ::1] Y, double[:, ::1] Yd, int integrator,
@@ -321,7 +270,7 @@ cdef class PoseDMPKernel:
             if status:
                 break
         if status == 1:
-            raise (<_PythonCoupling>adapter).error
+            raise adapter.error
         return status
 
     def open_loop_batch(self, double[::1] T, const double[:, ::1] weights,

@@ -10,6 +10,17 @@ cdef inline double phase_of(double t, double alpha_z, double execution_time) noe
     return exp(-alpha_z * t / execution_time)
 
 
+cdef inline int substeps(double span, double int_dt) noexcept nogil:
+    # number of integration sub-steps of int_dt covering span (at least 1; the last may be
+    # shorter, see substep_length)
+    cdef int n = <int>ceil(span / int_dt - 1e-9)
+    return n if n >= 1 else 1
+
+
+cdef inline double substep_length(int s, int n_sub, double span, double int_dt) noexcept nogil:
+    return int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
+
+
 cdef extern from "_simd.h" nogil:
     double mpg_exp_neg(double* e, Py_ssize_t n, double cutoff)
     double mpg_dot(const double* a, const double* b, Py_ssize_t n)
@@ -90,32 +101,27 @@ cdef inline Py_ssize_t workspace_size(Py_ssize_t n_dims, Py_ssize_t n_weights) n
     return n_weights + 12 * n_dims + 3 + 2 * n_dims + 4 * n_dims + 4 * n_dims
 
 
+cdef inline double* take(double** mem, Py_ssize_t size) noexcept nogil:
+    # hand out the next ``size`` doubles of a workspace block
+    cdef double* out = mem[0]
+    mem[0] += size
+    return out
+
+
 cdef inline void workspace_bind(Workspace* w, double* mem, Py_ssize_t n, Py_ssize_t m) noexcept nogil:
-    w.activations = mem
-    mem += m
-    w.f = mem
-    mem += 3 * n
-    w.g = mem
-    mem += 3 * n
-    w.gd = mem
-    mem += 3 * n
-    w.gdd = mem
-    mem += 3 * n
-    w.z = mem
-    mem += 3
-    w.cd = mem
-    mem += n
-    w.cdd = mem
-    mem += n
-    w.k = mem
-    mem += 4 * n
-    w.ys = mem
-    mem += n
-    w.yds = mem
-    mem += n
-    w.tdd = mem
-    mem += n
-    w.zeros = mem
+    w.activations = take(&mem, m)
+    w.f = take(&mem, 3 * n)
+    w.g = take(&mem, 3 * n)
+    w.gd = take(&mem, 3 * n)
+    w.gdd = take(&mem, 3 * n)
+    w.z = take(&mem, 3)
+    w.cd = take(&mem, n)
+    w.cdd = take(&mem, n)
+    w.k = take(&mem, 4 * n)
+    w.ys = take(&mem, n)
+    w.yds = take(&mem, n)
+    w.tdd = take(&mem, n)
+    w.zeros = take(&mem, n)
     memset(w.zeros, 0, n * sizeof(double))
     w.reuse_end = 0
     w.end_valid = 0
@@ -223,9 +229,9 @@ cdef inline int euler_step(const DMPParams* p, double t0, double t1, double int_
                            void* ctx, Workspace* w) noexcept nogil:
     # semi-implicit Euler in sub-steps of int_dt (the last one shorter); the phase and the
     # forcing term are evaluated at the end of each sub-step, the velocity is updated first
-    cdef Py_ssize_t d, s, n = p.n_dims
+    cdef Py_ssize_t d, n = p.n_dims
     cdef double span = t1 - t0
-    cdef Py_ssize_t n_sub = <Py_ssize_t>ceil(span / int_dt - 1e-9)
+    cdef int s, n_sub = substeps(span, int_dt)
     cdef double h, t
     cdef double inv_tau = 1.0 / p.tau
     cdef double* ydd = w.k
@@ -233,10 +239,8 @@ cdef inline int euler_step(const DMPParams* p, double t0, double t1, double int_
     cdef const double* cdd = w.zeros if fn == NULL else w.cdd
     cdef const double* tdd
     cdef int status
-    if n_sub < 1:
-        n_sub = 1
     for s in range(n_sub):
-        h = int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
+        h = substep_length(s, n_sub, span, int_dt)
         t = t0 + s * int_dt + h
         if fn != NULL:
             status = call_coupling(fn, ctx, n, y, yd, w)
@@ -271,14 +275,26 @@ cdef inline int rk4_stage(coupling_fn fn, void* ctx, const DMPParams* p, Py_ssiz
     return 0
 
 
+cdef inline void rk4_stage_state(Py_ssize_t n, const double* y, const double* yd, double c,
+                                 double e, const double* kpos, const double* kvel, double* ys,
+                                 double* yds) noexcept nogil:
+    # the state at which an RK4 stage is evaluated: y + c (yd + e kpos), yd + c kvel
+    # (e = 0 gives y + c yd exactly)
+    cdef Py_ssize_t d
+    for d in range(n):
+        ys[d] = y[d] + c * (yd[d] + e * kpos[d])
+        yds[d] = yd[d] + c * kvel[d]
+
+
 cdef inline int rk4_step(const DMPParams* p, double t0, double t1, double* y, double* yd,
                          const double* tracking_error, coupling_fn fn, void* ctx,
                          Workspace* w) noexcept nogil:
     # classical RK4 on the first-order system (y, yd), stage times t0, t0 + h/2, t0 + h/2, t1
-    cdef Py_ssize_t d, n = p.n_dims
+    cdef Py_ssize_t d, j, n = p.n_dims
     cdef double h = t1 - t0
     cdef double h2 = 0.5 * h
     cdef double h6 = h / 6.0
+    cdef double c
     cdef double* k0 = w.k
     cdef double* k1 = w.k + n
     cdef double* k2 = w.k + 2 * n
@@ -303,25 +319,16 @@ cdef inline int rk4_step(const DMPParams* p, double t0, double t1, double* y, do
     w.end_valid = 1
     tdd = tracking_term(p, tracking_error, h, w)
 
+    # stages 1-3 at (y + c (yd + e k_{j-2}), yd + c k_{j-1}), (c, e) = (h/2, 0), (h/2, h/2),
+    # (h, h/2); the stage times are slots 1, 1, 2 of eval_time
     status = rk4_stage(fn, ctx, p, 0, y, yd, tdd, k0, w)
-    if status:
-        return status
-    for d in range(n):
-        ys[d] = y[d] + h2 * yd[d]
-        yds[d] = yd[d] + h2 * k0[d]
-    status = rk4_stage(fn, ctx, p, 1, ys, yds, tdd, k1, w)
-    if status:
-        return status
-    for d in range(n):
-        ys[d] = y[d] + h2 * (yd[d] + h2 * k0[d])
-        yds[d] = yd[d] + h2 * k1[d]
-    status = rk4_stage(fn, ctx, p, 1, ys, yds, tdd, k2, w)
-    if status:
-        return status
-    for d in range(n):
-        ys[d] = y[d] + h * (yd[d] + h2 * k1[d])
-        yds[d] = yd[d] + h * k2[d]
-    status = rk4_stage(fn, ctx, p, 2, ys, yds, tdd, k3, w)
+    for j in range(1, 4):
+        if status:
+            return status
+        c = h if j == 3 else h2
+        rk4_stage_state(n, y, yd, c, 0.0 if j == 1 else h2, w.k + (j - 2 if j > 1 else 0) * n,
+                        w.k + (j - 1) * n, ys, yds)
+        status = rk4_stage(fn, ctx, p, 2 if j == 3 else 1, ys, yds, tdd, w.k + j * n, w)
     if status:
         return status
     for d in range(n):

@@ -72,6 +72,16 @@ class _DualCoupling(Persistent):
     def _compile(self) -> np.ndarray | None:
         """The kernel parameters of the current attributes."""
 
+    def _set_spring(self, lf: Any, couple_position: bool, couple_orientation: bool, k: float,
+                    c1: float, c2: float) -> None:
+        """Validate and set the leader/follower weights and gains of the pose spring."""
+        self.lf = _check_lf(lf)
+        self.couple_position = bool(couple_position)
+        self.couple_orientation = bool(couple_orientation)
+        self.k = check_real(k, "k")
+        self.c1 = check_real(c1, "c1")
+        self.c2 = check_positive(c2, "c2", allow_zero=True)
+
     def _gains(self) -> list[float]:
         # lf0, lf1, couple_position, couple_orientation, k, c1, c2 (the kernel's layout)
         lf = _check_lf(self.lf)
@@ -205,12 +215,7 @@ class CouplingTermDualCartesianPose(_DualCoupling):
                  c1: float = 1.0, c2: float = 30.0, verbose: int = 0) -> None:
         self.verbose = verbose
         self.desired_distance = self._check_transform(desired_distance)
-        self.lf = _check_lf(lf)
-        self.couple_position = bool(couple_position)
-        self.couple_orientation = bool(couple_orientation)
-        self.k = check_real(k, "k")
-        self.c1 = check_real(c1, "c1")
-        self.c2 = check_positive(c2, "c2", allow_zero=True)
+        self._set_spring(lf, couple_position, couple_orientation, k, c1, c2)
 
     @staticmethod
     def _check_transform(value: Any) -> np.ndarray:
@@ -299,12 +304,7 @@ class CouplingTermDualCartesianTrajectory(_DualCoupling):
         self.t = 0.0
         self._trajectory: tuple[np.ndarray, np.ndarray] | None = None
         self.offset = self._check_offset(offset)
-        self.lf = _check_lf(lf)
-        self.couple_position = bool(couple_position)
-        self.couple_orientation = bool(couple_orientation)
-        self.k = check_real(k, "k")
-        self.c1 = check_real(c1, "c1")
-        self.c2 = check_positive(c2, "c2", allow_zero=True)
+        self._set_spring(lf, couple_position, couple_orientation, k, c1, c2)
 
     @staticmethod
     def _check_offset(value: Any) -> np.ndarray:

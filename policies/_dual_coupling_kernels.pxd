@@ -120,10 +120,9 @@ cdef inline int coupling_dual_trajectory(void* ctx, double t, const double* y, c
 
 
 cdef inline pose_coupling_fn builtin_pose_coupling(int kind) noexcept nogil:
-    if kind == 10:
-        return coupling_dual_distance
-    if kind == 11:
-        return coupling_dual_pose
-    if kind == 12:
-        return coupling_dual_trajectory
-    return NULL
+    # kind codes 10 + index (COUPLING_DUAL_* of _cartesian_kernels.pyx); NULL for any other
+    cdef pose_coupling_fn table[3]
+    table[0] = coupling_dual_distance
+    table[1] = coupling_dual_pose
+    table[2] = coupling_dual_trajectory
+    return table[kind - 10] if 10 <= kind <= 12 else NULL

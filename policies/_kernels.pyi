@@ -1,6 +1,19 @@
 # Type stub of the compiled DMP-family kernels (policies/_kernels.pyx).
 # The Python classes in policies/ validate all inputs; these only compute.
+from typing import TypedDict, Unpack
+
 import numpy as np
+
+class KernelArrays(TypedDict):
+    """The owner's arrays that a kernel's ``bind`` keeps by pointer (C-contiguous float64)."""
+
+    alpha_y: np.ndarray
+    beta_y: np.ndarray
+    centers: np.ndarray
+    widths: np.ndarray
+    weights: np.ndarray
+    start_y: np.ndarray
+    goal_y: np.ndarray
 
 EULER: int
 RK4: int
@@ -33,16 +46,7 @@ class DMPKernel:
     int_dt: float
     def __init__(self, n_dims: int, n_weights: int) -> None: ...
     def bind(
-        self,
-        *,
-        alpha_y: np.ndarray,
-        beta_y: np.ndarray,
-        centers: np.ndarray,
-        widths: np.ndarray,
-        weights: np.ndarray,
-        start_y: np.ndarray,
-        goal_y: np.ndarray,
-        goal_poly: np.ndarray | None = ...,
+        self, *, goal_poly: np.ndarray | None = ..., **arrays: Unpack[KernelArrays]
     ) -> None: ...
     def set_scalars(
         self, execution_time: float, alpha_z: float, p_gain: float, smooth_scaling: bool,

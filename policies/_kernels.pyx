@@ -6,17 +6,20 @@
 # scaling), Muelling et al. 2013 (moving quintic goal of the final-velocity DMP).
 import numpy as np
 cimport numpy as cnp
-from libc.math cimport NAN, ceil, isfinite
+from libc.math cimport NAN, isfinite
 from libc.stdlib cimport malloc, free
 from libc.string cimport memcpy, memset
 
 from _dmp_core cimport (
-    DMPParams, Workspace, coupling_fn, forcing_term, integrate, phase_of, workspace_bind,
-    workspace_size,
+    DMPParams, Workspace, coupling_fn, forcing_term, integrate, phase_of, substep_length,
+    substeps, workspace_bind, workspace_size,
 )
 from _dmp_couplings cimport builtin_coupling
 from _quaternion cimport q_error, q_integrate
 from _buffers cimport contiguous, data_ptr
+from _coupling_bridge cimport python_coupling
+
+from mp_gym.policies._coupling_bridge import PythonCouplingBridge
 
 cnp.import_array()
 
@@ -70,54 +73,6 @@ def evaluate_builtin_coupling_batch(int kind, const double[::1] params,
         for i in range(n_rows):
             fn(<void*>&params[0], n, &Y[i, 0], &Yd[i, 0], &cd_v[i, 0], &cdd_v[i, 0])
     return cd, cdd
-
-
-# --- Python coupling callback (the slow path) -----------------------------------------------
-
-cdef class _PythonCoupling:
-    """Adapter that calls ``coupling(y, yd)`` of a user object from inside the integrator."""
-    cdef object coupling
-    cdef object y
-    cdef object yd
-    cdef double[::1] y_view
-    cdef double[::1] yd_view
-    cdef object error
-
-    def __cinit__(self, object coupling, Py_ssize_t n):
-        self.coupling = coupling
-        self.y = np.empty(n)
-        self.yd = np.empty(n)
-        self.y_view = self.y
-        self.yd_view = self.yd
-        self.error = None
-
-
-cdef int python_coupling(void* ctx, Py_ssize_t n, const double* y, const double* yd,
-                         double* cd, double* cdd) noexcept nogil:
-    with gil:
-        return _call_python_coupling(<_PythonCoupling>ctx, n, y, yd, cd, cdd)
-
-
-cdef int _call_python_coupling(_PythonCoupling adapter, Py_ssize_t n, const double* y,
-                               const double* yd, double* cd, double* cdd) noexcept:
-    cdef Py_ssize_t i
-    cdef const double[::1] a
-    cdef const double[::1] b
-    try:
-        memcpy(&adapter.y_view[0], y, n * sizeof(double))
-        memcpy(&adapter.yd_view[0], yd, n * sizeof(double))
-        result = adapter.coupling.coupling(adapter.y.copy(), adapter.yd.copy())
-        a = np.ascontiguousarray(
-            np.broadcast_to(np.asarray(result[0], dtype=np.float64), (n,)))
-        b = np.ascontiguousarray(
-            np.broadcast_to(np.asarray(result[1], dtype=np.float64), (n,)))
-        for i in range(n):
-            cd[i] = a[i]
-            cdd[i] = b[i]
-        return 0
-    except BaseException as exc:
-        adapter.error = exc
-        return 1
 
 
 # --- the kernel object ----------------------------------------------------------------------
@@ -213,8 +168,7 @@ cdef class DMPKernel:
         self.w.end_valid = 0
 
     cdef object _resolve(self, object coupling, coupling_fn* fn, void** ctx):
-        # returns the Python adapter (kept alive by the caller) or None
-        cdef _PythonCoupling adapter
+        # returns the Python bridge (kept alive by the caller) or None
         fn[0] = NULL
         ctx[0] = NULL
         if coupling is None:
@@ -224,7 +178,7 @@ cdef class DMPKernel:
             fn[0] = builtin_coupling(spec[0])
             ctx[0] = <void*>data_ptr(spec[1])
             return None
-        adapter = _PythonCoupling(coupling, self.p.n_dims)
+        adapter = PythonCouplingBridge(coupling, self.p.n_dims, self.p.n_dims, self.p.n_dims)
         fn[0] = python_coupling
         ctx[0] = <void*>adapter
         return adapter
@@ -246,7 +200,7 @@ cdef class DMPKernel:
         status = integrate(integrator, &self.p, t0, self.t, self.int_dt, &self._y[0],
                            &self._yd[0], &self._tracking_view[0], fn, ctx, &self.w)
         if status == 1:
-            raise (<_PythonCoupling>adapter).error
+            raise adapter.error
         return (status, cnp.PyArray_NewCopy(<cnp.ndarray>self.current_y, cnp.NPY_CORDER),
                 cnp.PyArray_NewCopy(<cnp.ndarray>self.current_yd, cnp.NPY_CORDER))
 
@@ -271,7 +225,7 @@ cdef class DMPKernel:
                 break
         self.w.end_valid = 0  # the stepwise execution must not see the open-loop cache
         if status == 1:
-            raise (<_PythonCoupling>adapter).error
+            raise adapter.error
         return status
 
     def open_loop_batch(self, double[::1] T, const double[:, ::1] weights,
@@ -340,9 +294,9 @@ cdef int state_following_euler(const DMPParams* p, double t0, double t1, double 
     # tau' = tau / 2; attractor g(t) = sum_i psi~_i(z) v_i (normalised RBFs over the phase,
     # the via-points v stored like forcing weights, (n_dims, n_viapoints)):
     # ydd = (alpha (beta (g - y) - tau' yd) + C) / tau'^2; yd += h ydd + cd / tau'; y += h yd
-    cdef Py_ssize_t d, s, n = p.n_dims
+    cdef Py_ssize_t d, n = p.n_dims
     cdef double span = t1 - t0
-    cdef Py_ssize_t n_sub = <Py_ssize_t>ceil(span / int_dt - 1e-9)
+    cdef int s, n_sub = substeps(span, int_dt)
     cdef double h, t, z
     cdef double tau2 = 0.5 * p.tau
     cdef double inv = 1.0 / (tau2 * tau2)
@@ -350,10 +304,8 @@ cdef int state_following_euler(const DMPParams* p, double t0, double t1, double 
     cdef const double* cd = w.zeros
     cdef const double* cdd = w.zeros
     cdef int status
-    if n_sub < 1:
-        n_sub = 1
     for s in range(n_sub):
-        h = int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
+        h = substep_length(s, n_sub, span, int_dt)
         t = t0 + s * int_dt + h
         if fn != NULL:
             memset(w.cd, 0, n * sizeof(double))
@@ -392,7 +344,7 @@ def state_following_rollout(DMPKernel kernel, double[::1] T, double[:, ::1] Y,
         if status:
             break
     if status == 1:
-        raise (<_PythonCoupling>adapter).error
+        raise adapter.error
     return status
 
 
@@ -405,7 +357,8 @@ def orientation_spring_damper_rollout(double[::1] T, double[:, ::1] Q, double[:,
 
     omega_dot = k Log(g (x) conj(q)) - c omega; omega += h omega_dot; q <- Exp(h omega) (x) q
     """
-    cdef Py_ssize_t i, s, n_sub, d
+    cdef Py_ssize_t i, d
+    cdef int s, n_sub
     cdef double h, span
     cdef double err[3]
     with nogil:
@@ -413,11 +366,9 @@ def orientation_spring_damper_rollout(double[::1] T, double[:, ::1] Q, double[:,
             memcpy(&Q[i, 0], &Q[i - 1, 0], 4 * sizeof(double))
             memcpy(&W[i, 0], &W[i - 1, 0], 3 * sizeof(double))
             span = T[i] - T[i - 1]
-            n_sub = <Py_ssize_t>ceil(span / int_dt - 1e-9)
-            if n_sub < 1:
-                n_sub = 1
+            n_sub = substeps(span, int_dt)
             for s in range(n_sub):
-                h = int_dt if s < n_sub - 1 else span - (n_sub - 1) * int_dt
+                h = substep_length(s, n_sub, span, int_dt)
                 q_error(&goal[0], &Q[i, 0], err)
                 for d in range(3):
                     W[i, d] += h * (k * err[d] - c * W[i, d])

@@ -11,14 +11,8 @@ from mp_gym.policies import _cartesian_kernels
 from mp_gym.policies._canonical_system import phase
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
 from mp_gym.policies._kernel_primitive import KernelPrimitive
-from mp_gym.policies._pose import (
-    angular_velocities,
-    check_quaternions,
-    quaternion_conjugate,
-    quaternion_exp,
-    quaternion_log,
-    quaternion_product,
-)
+from mp_gym.policies import _rotations as rot
+from mp_gym.policies._pose import angular_velocities, check_quaternions
 
 __all__ = ["CARTESIAN_STEP_FUNCTIONS", "PoseDMPBase", "quaternion_forces"]
 
@@ -99,8 +93,8 @@ class PoseDMPBase(KernelPrimitive):
         for arm in range(goal.shape[0] // 7):
             p, v = 7 * arm, 6 * arm
             goal[p:p + 3] += offset[v:v + 3]
-            goal[p + 3:p + 7] = quaternion_product(quaternion_exp(offset[v + 3:v + 6]),
-                                                   goal[p + 3:p + 7])
+            goal[p + 3:p + 7] = rot.quaternion_product(
+                rot.quaternion_exp(offset[v + 3:v + 6]), goal[p + 3:p + 7])
         return goal
 
     @staticmethod
@@ -109,8 +103,8 @@ class PoseDMPBase(KernelPrimitive):
         for arm in range(goal.shape[0] // 7):
             p, v = 7 * arm, 6 * arm
             offset[v:v + 3] = goal[p:p + 3] - base_goal[p:p + 3]
-            offset[v + 3:v + 6] = quaternion_log(quaternion_product(
-                goal[p + 3:p + 7], quaternion_conjugate(base_goal[p + 3:p + 7])))
+            offset[v + 3:v + 6] = rot.quaternion_log(rot.quaternion_product(
+                goal[p + 3:p + 7], rot.quaternion_conjugate(base_goal[p + 3:p + 7])))
         return offset
 
     # -- execution -------------------------------------------------------------------------
@@ -206,7 +200,7 @@ def quaternion_forces(T: np.ndarray, Q: np.ndarray, alpha: np.ndarray, beta: np.
         Qd[-1] = 0.0
     Qdd = np.gradient(Qd, T, axis=0)
     Qdd[-1] = 0.0
-    error = quaternion_log(quaternion_product(Q[-1], quaternion_conjugate(Q)))
+    error = rot.quaternion_log(rot.quaternion_product(Q[-1], rot.quaternion_conjugate(Q)))
     inner_q = beta * error - tau * Qd
     if smooth_scaling:
         inner_q = inner_q - beta * error[0] * z

@@ -2,11 +2,12 @@
 # policies/_cartesian_kernels.pyx. Equations are documented on the Python side
 # (policies/_pose_dmp.py, policies/_cartesian_dmp.py, policies/_dual_cartesian_dmp.py).
 # Status codes: 0 ok, 1 coupling callback error, 2 non-finite state (as in the DMP core).
-from libc.math cimport ceil, isfinite
+from libc.math cimport isfinite
 from libc.string cimport memset
 
 from _dmp_core cimport (
-    DMPParams, Workspace, coupling_fn, forcing_term, integrate, phase_of,
+    DMPParams, Workspace, coupling_fn, forcing_term, integrate, phase_of, substep_length,
+    substeps, take,
 )
 from _quaternion cimport q_error, q_integrate, q_log, q_mul_conj
 
@@ -53,25 +54,16 @@ cdef inline Py_ssize_t pose_work_size(Py_ssize_t n_arms, Py_ssize_t m) noexcept 
 cdef inline void pose_work_bind(PoseWork* w, double* mem, Py_ssize_t n_arms,
                                 Py_ssize_t m) noexcept nogil:
     cdef Py_ssize_t n = 6 * n_arms
-    w.activations = mem
-    mem += m
-    w.f = mem
-    mem += 3 * n
-    w.cd = mem
-    mem += n
-    w.cdd = mem
-    mem += n
-    w.tdd = mem
-    mem += n
-    w.terr = mem
-    mem += n
-    w.smoothing = mem
-    mem += n
-    w.k = mem
-    mem += 4 * n
-    w.ys = mem
-    mem += n
-    w.yds = mem
+    w.activations = take(&mem, m)
+    w.f = take(&mem, 3 * n)
+    w.cd = take(&mem, n)
+    w.cdd = take(&mem, n)
+    w.tdd = take(&mem, n)
+    w.terr = take(&mem, n)
+    w.smoothing = take(&mem, n)
+    w.k = take(&mem, 4 * n)
+    w.ys = take(&mem, n)
+    w.yds = take(&mem, n)
 
 
 cdef inline void prepare_step(const PoseParams* p, const double* y, const double* last_y,
@@ -134,11 +126,6 @@ cdef inline void orientation_substep(const PoseParams* p, Py_ssize_t arm, double
     q_integrate(y + 7 * arm + 3, yd + v, h)
 
 
-cdef inline int substeps(double span, double int_dt) noexcept nogil:
-    cdef int n = <int>ceil(span / int_dt - 1e-9)
-    return n if n >= 1 else 1
-
-
 cdef inline int pose_euler_step(const PoseParams* p, double t0, double t1, double int_dt,
                                 double* y, double* yd, pose_coupling_fn fn, void* ctx,
                                 PoseWork* w) noexcept nogil:
@@ -149,7 +136,7 @@ cdef inline int pose_euler_step(const PoseParams* p, double t0, double t1, doubl
     cdef Py_ssize_t n = 6 * p.n_arms
     cdef double h, t, z
     for s in range(n_sub):
-        h = int_dt if s < n_sub - 1 else (t1 - t0) - (n_sub - 1) * int_dt
+        h = substep_length(s, n_sub, t1 - t0, int_dt)
         t = t0 + s * int_dt
         memset(w.cd, 0, n * sizeof(double))
         memset(w.cdd, 0, n * sizeof(double))
@@ -185,8 +172,10 @@ cdef inline int pose_rk4_step(const PoseParams* p, double t0, double t1, double 
                               PoseWork* w) noexcept nogil:
     # positions: one classical RK4 step over [t0, t1]; orientations: Euler sub-steps of
     # int_dt; the coupling is evaluated once at t0 and held over the step
-    cdef Py_ssize_t a, i, v, n = 6 * p.n_arms
-    cdef double h = t1 - t0, h2 = 0.5 * (t1 - t0), hs, t, z
+    cdef Py_ssize_t a, i, j, v, n = 6 * p.n_arms
+    cdef double h = t1 - t0, h2 = 0.5 * (t1 - t0), hs, t, z, c, e
+    cdef const double* kpos
+    cdef const double* kvel
     cdef double z0 = phase_of(t0, p.alpha_z, p.tau)
     cdef double zm = phase_of(t0 + h2, p.alpha_z, p.tau)
     cdef double z1 = phase_of(t1, p.alpha_z, p.tau)
@@ -208,24 +197,19 @@ cdef inline int pose_rk4_step(const PoseParams* p, double t0, double t1, double 
             w.ys[6 * a + i] = y[7 * a + i]
             w.yds[6 * a + i] = yd[6 * a + i]
     position_accelerations(p, 0, z0, w.ys, w.yds, k0, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            w.ys[v] = y[7 * a + i] + h2 * yd[v]
-            w.yds[v] = yd[v] + h2 * k0[v]
-    position_accelerations(p, 1, zm, w.ys, w.yds, k1, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            w.ys[v] = y[7 * a + i] + h2 * (yd[v] + h2 * k0[v])
-            w.yds[v] = yd[v] + h2 * k1[v]
-    position_accelerations(p, 1, zm, w.ys, w.yds, k2, w)
-    for a in range(p.n_arms):
-        for i in range(3):
-            v = 6 * a + i
-            w.ys[v] = y[7 * a + i] + h * (yd[v] + h2 * k1[v])
-            w.yds[v] = yd[v] + h * k2[v]
-    position_accelerations(p, 2, z1, w.ys, w.yds, k3, w)
+    # stages 1-3 as in the DMP core's rk4_step (positions only, velocity layout 6 a + i)
+    for j in range(1, 4):
+        c = h if j == 3 else h2
+        e = 0.0 if j == 1 else h2
+        kpos = w.k + (j - 2 if j > 1 else 0) * n
+        kvel = w.k + (j - 1) * n
+        for a in range(p.n_arms):
+            for i in range(3):
+                v = 6 * a + i
+                w.ys[v] = y[7 * a + i] + c * (yd[v] + e * kpos[v])
+                w.yds[v] = yd[v] + c * kvel[v]
+        position_accelerations(p, 2 if j == 3 else 1, z1 if j == 3 else zm, w.ys, w.yds,
+                               w.k + j * n, w)
     for a in range(p.n_arms):
         for i in range(3):
             v = 6 * a + i
@@ -233,7 +217,7 @@ cdef inline int pose_rk4_step(const PoseParams* p, double t0, double t1, double 
             yd[v] += h / 6.0 * (k0[v] + 2.0 * k1[v] + 2.0 * k2[v] + k3[v]) + w.cd[v] / p.tau
     n_sub = substeps(h, int_dt)
     for s in range(n_sub):
-        hs = int_dt if s < n_sub - 1 else h - (n_sub - 1) * int_dt
+        hs = substep_length(s, n_sub, h, int_dt)
         t = t0 + s * int_dt + hs
         tracking(p, hs, w)
         z = phase_of(t, p.alpha_z, p.tau)
@@ -252,7 +236,7 @@ cdef inline int orientation_euler(const PoseParams* p, double t0, double t1, dou
     memset(w.cdd, 0, 6 * sizeof(double))
     memset(w.tdd, 0, 6 * sizeof(double))
     for s in range(n_sub):
-        h = int_dt if s < n_sub - 1 else (t1 - t0) - (n_sub - 1) * int_dt
+        h = substep_length(s, n_sub, t1 - t0, int_dt)
         t = t0 + s * int_dt + h
         z = phase_of(t, p.alpha_z, p.tau)
         # forcing term of the three orientation rows only (the position core has its own)

@@ -99,7 +99,7 @@ def test_open_loop_and_weights_interface():
     assert T_ol.shape == (101,) and Y.shape == (101, 2)
     w = prodmp.get_weights()
     w[0] += 1.0
-    prodmp.set_weights(w)
+    assert prodmp.set_weights(w) is prodmp  # fluent, like the DMP family's set_weights
     assert np.array_equal(prodmp.get_weights(), w)
 
 

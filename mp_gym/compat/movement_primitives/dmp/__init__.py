@@ -7,17 +7,8 @@ code that imports from them.
 from mp_gym.compat.movement_primitives.dmp._base import DMPBase, WeightParametersMixin
 from mp_gym.compat.movement_primitives.dmp._canonical_system import canonical_system_alpha, phase
 from mp_gym.compat.movement_primitives.dmp._cartesian_dmp import CartesianDMP
-from mp_gym.compat.movement_primitives.dmp._coupling_terms import (
-    CouplingTermDualCartesianDistance,
-    CouplingTermDualCartesianPose,
-    CouplingTermDualCartesianTrajectory,
-    CouplingTermObstacleAvoidance2D,
-    CouplingTermObstacleAvoidance3D,
-    CouplingTermPos1DToPos1D,
-    CouplingTermPos3DToPos3D,
-    obstacle_avoidance_acceleration_2d,
-    obstacle_avoidance_acceleration_3d,
-)
+from mp_gym.compat.movement_primitives.dmp import _coupling_terms
+from mp_gym.compat.movement_primitives.dmp._coupling_terms import *  # noqa: F403 - see __all__
 from mp_gym.compat.movement_primitives.dmp._dmp import DMP, dmp_transformation_system
 from mp_gym.compat.movement_primitives.dmp._dmp_with_final_velocity import DMPWithFinalVelocity
 from mp_gym.compat.movement_primitives.dmp._dual_cartesian_dmp import DualCartesianDMP
@@ -26,13 +17,6 @@ from mp_gym.compat.movement_primitives.dmp._state_following_dmp import StateFoll
 __all__ = [
     "DMP",
     "CartesianDMP",
-    "CouplingTermDualCartesianDistance",
-    "CouplingTermDualCartesianPose",
-    "CouplingTermDualCartesianTrajectory",
-    "CouplingTermObstacleAvoidance2D",
-    "CouplingTermObstacleAvoidance3D",
-    "CouplingTermPos1DToPos1D",
-    "CouplingTermPos3DToPos3D",
     "DMPBase",
     "DMPWithFinalVelocity",
     "DualCartesianDMP",
@@ -40,7 +24,7 @@ __all__ = [
     "WeightParametersMixin",
     "canonical_system_alpha",
     "dmp_transformation_system",
-    "obstacle_avoidance_acceleration_2d",
-    "obstacle_avoidance_acceleration_3d",
     "phase",
+    # every coupling term (the peer's package exports them all, without EPSILON)
+    *(name for name in _coupling_terms.__all__ if name != "EPSILON"),
 ]

@@ -92,7 +92,7 @@ def replanned_minimum_jerk(
         Positions, velocities and accelerations, ``n_steps = 1 + floor(tau / dt)``.
     """
     x0, g, tau, dt, n_steps = _check_endpoints(start, goal, execution_time, dt)
-    out = np.zeros((3, n_steps) + x0.shape)
+    out = np.zeros((3, n_steps, *x0.shape))
     x, v, a = x0.copy(), np.zeros_like(x0), np.zeros_like(x0)
     out[0, 0] = x
     for i in range(1, n_steps):

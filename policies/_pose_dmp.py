@@ -8,10 +8,10 @@ import numpy as np
 
 from mp_gym._checks import check_array
 from mp_gym.policies import _cartesian_kernels
+from mp_gym.policies import _rotations as rot
 from mp_gym.policies._canonical_system import phase
 from mp_gym.policies._imitation import check_demonstration, demo_derivatives, ridge_regression
 from mp_gym.policies._kernel_primitive import KernelPrimitive
-from mp_gym.policies import _rotations as rot
 from mp_gym.policies._pose import angular_velocities, check_quaternions
 
 __all__ = ["CARTESIAN_STEP_FUNCTIONS", "PoseDMPBase", "quaternion_forces"]

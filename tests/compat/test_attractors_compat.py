@@ -90,7 +90,7 @@ def test_replanned_minimum_jerk_reproduces_the_old_planner(start, goal, tau, dt)
     old_out = old_data.generate_minimum_jerk(np.array(start), np.array(goal), tau, dt)
     # the same recursion in a different arrangement: positions and velocities agree to
     # round-off; accelerations divide by the last horizon h = dt, so 1e-9 relative to 1/dt^2
-    for a, b, atol in zip(new_out, old_out, (1e-12, 1e-10, 1e-9 / dt**2)):
+    for a, b, atol in zip(new_out, old_out, (1e-12, 1e-10, 1e-9 / dt**2), strict=True):
         assert a.shape == b.shape
         np.testing.assert_allclose(a, b, atol=atol)
 
@@ -131,6 +131,6 @@ def test_minimum_jerk_trajectory_peak_velocity_is_the_old_planners():
     _, yd = a.n_steps_open_loop(np.zeros(1), np.zeros(1), 50)
     # the sample at t = 0.49: the exact quintic has 1.8735 there, the one-step-short horizon
     # of the old planner runs ahead of it
-    X, Xd, _ = new.generate_minimum_jerk([0.0], [1.0], 1.0, 0.01)
+    _, Xd, _ = new.generate_minimum_jerk([0.0], [1.0], 1.0, 0.01)
     assert abs(Xd[49, 0] - 1.8735) < 1e-4
     assert 1.89 < yd[0] < 1.91

@@ -4,10 +4,10 @@ The private sub-modules of the peer (``_dmp``, ``_cartesian_dmp``, ...) exist to
 code that imports from them.
 """
 
+from mp_gym.compat.movement_primitives.dmp import _coupling_terms
 from mp_gym.compat.movement_primitives.dmp._base import DMPBase, WeightParametersMixin
 from mp_gym.compat.movement_primitives.dmp._canonical_system import canonical_system_alpha, phase
 from mp_gym.compat.movement_primitives.dmp._cartesian_dmp import CartesianDMP
-from mp_gym.compat.movement_primitives.dmp import _coupling_terms
 from mp_gym.compat.movement_primitives.dmp._coupling_terms import *  # noqa: F403 - see __all__
 from mp_gym.compat.movement_primitives.dmp._dmp import DMP, dmp_transformation_system
 from mp_gym.compat.movement_primitives.dmp._dmp_with_final_velocity import DMPWithFinalVelocity

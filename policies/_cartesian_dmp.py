@@ -192,9 +192,7 @@ class CartesianDMP(PoseDMPBase):
         y : ndarray, shape (7,)
         yd : ndarray, shape (6,)
         """
-        if quaternion_step_function is not None:
-            resolve_step_function(quaternion_step_function, _QUATERNION_STEP_FUNCTIONS,
-                                  "quaternion_step_function")
+        _check_quaternion_step_function(quaternion_step_function)
         return self._step(last_y, last_yd, coupling_term, step_function)
 
     def open_loop(
@@ -225,9 +223,7 @@ class CartesianDMP(PoseDMPBase):
         Yd : ndarray, shape (n_steps, 6)
             Only with ``return_velocities``.
         """
-        if quaternion_step_function is not None:
-            resolve_step_function(quaternion_step_function, _QUATERNION_STEP_FUNCTIONS,
-                                  "quaternion_step_function")
+        _check_quaternion_step_function(quaternion_step_function)
         return self._open_loop(run_t, coupling_term, step_function, return_velocities)
 
     def imitate(
@@ -293,3 +289,9 @@ class CartesianDMP(PoseDMPBase):
         goal = np.hstack((rng.normal(size=3) * 0.2, quaternion_exp(rng.normal(size=3))))
         T, Y = minimum_jerk_pose_trajectory([0, 0, 0, 1, 0, 0, 0], goal, 1.0, 0.02)
         return cls(execution_time=1.0, dt=0.02, n_weights_per_dim=8).imitate(T, Y)
+
+
+def _check_quaternion_step_function(name: str | None) -> None:
+    # accepted for compatibility: every name runs the compiled Euler orientation integrator
+    if name is not None:
+        resolve_step_function(name, _QUATERNION_STEP_FUNCTIONS, "quaternion_step_function")

@@ -103,15 +103,21 @@ class CouplingTermObstacleAvoidance2D(_BuiltinCoupling):
     """
 
     required_n_dims = 2
+    _kind = _kernels.COUPLING_OBSTACLE_2D
 
     def __init__(self, obstacle_position: npt.ArrayLike, gamma: float = 1000.0,
                  beta: float = 20.0 / math.pi, fast: bool = False) -> None:
-        self.obstacle_position = check_vector(obstacle_position, "obstacle_position", 2)
+        self._set_obstacle(obstacle_position, gamma, beta)
+
+    def _set_obstacle(self, obstacle_position: npt.ArrayLike, gamma: float, beta: float) -> None:
+        """Validate the obstacle (``required_n_dims`` coordinates) and compile the term."""
+        self.obstacle_position = check_vector(obstacle_position, "obstacle_position",
+                                              self.required_n_dims)
         self.gamma = check_positive(gamma, "gamma", allow_zero=True)
         self.beta = check_positive(beta, "beta", allow_zero=True)
         self._args = {"obstacle_position": self.obstacle_position.tolist(),
                       "gamma": self.gamma, "beta": self.beta}
-        self._kernel_spec = (_kernels.COUPLING_OBSTACLE_2D,
+        self._kernel_spec = (self._kind,
                              np.array([*self.obstacle_position, self.gamma, self.beta]))
 
     @classmethod
@@ -132,16 +138,11 @@ class CouplingTermObstacleAvoidance3D(CouplingTermObstacleAvoidance2D):
     """
 
     required_n_dims = 3
+    _kind = _kernels.COUPLING_OBSTACLE_3D
 
     def __init__(self, obstacle_position: npt.ArrayLike, gamma: float = 1000.0,
                  beta: float = 20.0 / math.pi) -> None:
-        self.obstacle_position = check_vector(obstacle_position, "obstacle_position", 3)
-        self.gamma = check_positive(gamma, "gamma", allow_zero=True)
-        self.beta = check_positive(beta, "beta", allow_zero=True)
-        self._args = {"obstacle_position": self.obstacle_position.tolist(),
-                      "gamma": self.gamma, "beta": self.beta}
-        self._kernel_spec = (_kernels.COUPLING_OBSTACLE_3D,
-                             np.array([*self.obstacle_position, self.gamma, self.beta]))
+        self._set_obstacle(obstacle_position, gamma, beta)
 
 
 @register_persistent

@@ -4,16 +4,10 @@
 executed); YAML and JSON go through mp_gym's registered-class protocol.
 """
 
-from mp_gym.policies._persistence_files import (
-    read_json,
-    read_pickle,
-    read_yaml,
-    write_json,
-    write_pickle,
-    write_yaml,
-)
+from mp_gym.policies import _persistence_files
+from mp_gym.policies._persistence_files import *  # noqa: F403 - the readers and writers
 
-__all__ = ["read_json", "read_pickle", "read_yaml", "write_json", "write_pickle", "write_yaml"]
+__all__ = [name for name in _persistence_files.__all__ if name.startswith(("read_", "write_"))]
 
 
 def _dict_to_object(export: dict) -> object:

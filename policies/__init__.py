@@ -38,15 +38,17 @@ from mp_gym.policies._dual_coupling import (
 from mp_gym.policies._forcing_term import ForcingTerm
 from mp_gym.policies._gmm import GaussianMixture
 from mp_gym.policies._imitation import ridge_regression
-from mp_gym.policies._minimum_jerk import MinimumJerkTrajectory, generate_minimum_jerk
+from mp_gym.policies._minimum_jerk import (
+    MinimumJerkTrajectory,
+    generate_minimum_jerk,
+    replanned_minimum_jerk,
+)
 from mp_gym.policies._parameters import PARAMETER_PARTS, ParameterSpace, PrimitiveConfig
-from mp_gym.policies._persistence import (
-    Persistent,
-    from_dict,
+from mp_gym.policies._persistence import Persistent, from_dict, register_persistent
+from mp_gym.policies._persistence_files import (
     read_json,
     read_pickle,
     read_yaml,
-    register_persistent,
     write_json,
     write_pickle,
     write_yaml,
@@ -129,6 +131,7 @@ __all__ = [
     "read_yaml",
     "register_persistent",
     "relative_pose",
+    "replanned_minimum_jerk",
     "resample_poses",
     "ridge_regression",
     "smooth_poses",

@@ -384,18 +384,9 @@ class EpisodicMPEnv(gym.Env[np.ndarray, np.ndarray]):
         """Frames of one episode of θ (at ``context``, default the current one), run closed
         loop, every ``every``-th control step: ``(frames, fps, info)`` for
         ``mp_gym._video.write_video(path, frames, fps)`` (a GIF or MP4)."""
-        from mp_gym._video import FrameRecorder
+        from mp_gym._episodic._render import render_episode
 
-        if self.env.render_mode != "rgb_array":
-            raise ValueError(f"render_episode needs render_mode='rgb_array'; got "
-                             f"{self.env.render_mode!r}")
-        every = check_int(every, "every", minimum=1)
-        context = self.context if context is None else context
-        with FrameRecorder(self.env, every=every) as recorder:
-            episode_return, info = self.run_episode(theta, context, execution="closed_loop")
-        self._episode_ran = True
-        info.setdefault("episode_return", episode_return)
-        return recorder.frames, self.env.metadata["render_fps"] / every, info
+        return render_episode(self, theta, self.context if context is None else context, every)
 
     def close(self) -> None:
         """Close the inner step-based env (and those of the evaluation threads)."""

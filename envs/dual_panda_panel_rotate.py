@@ -55,6 +55,7 @@ from mp_gym.envs._grasp import (
 from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._panel import (
     PANEL_DEPTH,
+    MID_SENSORS,
     PANEL_THICKNESS,
     add_panel,
     panel_grasp_frames,
@@ -80,8 +81,8 @@ TEST_WIDTHS = (0.35, 0.45)
 PANEL_CENTRE = np.array([0.42, 0.0, 0.2])
 GRASP_YAW = -np.pi / 4  # hand yaw in the panel frame: joint 7 starts near the middle of its range
 LIFT = 0.03
-FORCE_LIMIT = 50.0
-TORQUE_LIMIT = 3.0
+FORCE_LIMIT = 40.0
+TORQUE_LIMIT = 2.5
 SLIP_POSITION_TOL = 0.01
 SLIP_ANGLE_TOL = 0.1
 ANGLE_TOL = np.deg2rad(3.0)
@@ -91,6 +92,8 @@ LIFT_TIME = 0.5
 ROTATION_TIME = 2.5
 MOVE_TIME = CLOSE_TIME + LIFT_TIME + ROTATION_TIME
 GRASP_DEADLINE = 0.5
+GRASP_SETTLE = 0.1
+"""The wrench limits apply from this long (s) after both grasps first closed."""
 DEMO_SUCCESS_RATE = 1.0
 """Demonstrator success rate on the 100 held-out contexts of ``benchmarks/bench_success.py``
 (unseen widths 0.35 / 0.45 m, randomised physics)."""
@@ -154,6 +157,7 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         self._peak = [0.0, 0.0]
         self._slip = (0.0, 0.0)
         self._closed = False
+        self._held: float | None = None  # time both grasps first closed
         self._failed = False
 
     # ------------------------------------------------------------------ scene
@@ -162,7 +166,7 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         builder.add_arm(panda(), prefix="left_", pos=(0.0, DUAL_ARM_Y, 0.0))
         builder.add_arm(panda(), prefix="right_", pos=(0.0, -DUAL_ARM_Y, 0.0))
         add_panel(builder.worldbody, max(TRAIN_WIDTHS), pos=PANEL_CENTRE,
-                  quat=mat_to_quat(_PANEL_ROT0), grasp_yaw=GRASP_YAW)
+                  quat=mat_to_quat(_PANEL_ROT0), grasp_yaw=GRASP_YAW, spec=builder.spec)
         for prefix in ("left_", "right_"):
             configure_pads(builder.spec, prefix)
         configure_friction_solver(builder.spec)
@@ -176,13 +180,17 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         self._goal_edges = outline_geoms(model, "panel_goal")
         self._goal_mocap = int(model.body("panel_goal").mocapid[0])
         self._panel_body = model.body("panel").id
+        self._halves = (self._panel_body, model.body("panel_right").id)
+        self._mid = [int(model.sensor_adr[model.sensor(f"panel_mid_{k}").id])
+                     for k in MID_SENSORS]
         self._panel_qadr = int(model.jnt_qposadr[model.joint("panel_free").id])
         self._geom = {
-            n: model.geom(f"panel_{n}").id for n in ("plate", "handle_left", "handle_right")
+            n: model.geom(f"panel_{n}").id
+            for n in ("plate", "plate_right", "handle_left", "handle_right")
         }
         self._sites = [model.site(f"panel_grasp_{s}").id for s in ("left", "right")]
         self.monitors = (GraspMonitor(model, "left_", "panel"),
-                         GraspMonitor(model, "right_", "panel"))
+                         GraspMonitor(model, "right_", "panel_right"))
         self._pads = np.array([pad_geom_ids(model, p) for p in ("left_", "right_")]).ravel()
         self._state_buf = np.zeros(
             mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
@@ -192,23 +200,24 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         """Write the panel of ``width`` (geometry, mass, inertia) into the compiled model."""
         m = self.model
         set_outline(m, self._goal_edges, width / 2, PANEL_DEPTH / 2)
-        plate = self._geom["plate"]
-        m.geom_size[plate, 0] = width / 2
-        m.geom_aabb[plate, 3] = width / 2
-        m.geom_rbound[plate] = np.linalg.norm(m.geom_size[plate])
         frames = panel_grasp_frames(width, GRASP_YAW)
-        for k, side in enumerate(("handle_left", "handle_right")):
-            m.geom_pos[self._geom[side], :2] = frames[k, :2, 3]
+        for k, (half, sign) in enumerate((("left", 1.0), ("right", -1.0))):
+            plate = self._geom["plate" if half == "left" else "plate_right"]
+            m.geom_size[plate, 0] = width / 4
+            m.geom_pos[plate, 0] = sign * width / 4
+            m.geom_aabb[plate, 3] = width / 4
+            m.geom_rbound[plate] = np.linalg.norm(m.geom_size[plate])
+            m.geom_pos[self._geom[f"handle_{half}"], :2] = frames[k, :2, 3]
             m.site_pos[self._sites[k]] = frames[k, :3, 3]
-        mass, com, inertia = panel_inertial(width, GRASP_YAW, mass_scale)
-        values, vectors = np.linalg.eigh(inertia)
-        if np.linalg.det(vectors) < 0:
-            vectors[:, 0] *= -1.0
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, vectors.ravel())
-        b = self._panel_body
-        m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = (
-            mass, com, values, quat)
+            mass, com, inertia = panel_inertial(width, GRASP_YAW, mass_scale, side=half)
+            values, vectors = np.linalg.eigh(inertia)
+            if np.linalg.det(vectors) < 0:
+                vectors[:, 0] *= -1.0
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, vectors.ravel())
+            b = self._halves[k]
+            m.body_mass[b], m.body_ipos[b], m.body_inertia[b], m.body_iquat[b] = (
+                mass, com, values, quat)
 
     def _apply_physics(self, params: dict[str, float]) -> None:
         self._set_width(float(self.context[0]), params["panel_mass_scale"])
@@ -265,12 +274,20 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         return centre.copy(), float(np.arctan2(rel[1, 0], rel[0, 0]))
 
     def _after_observe(self) -> None:
-        # once per control step (# sensor_peaks: per physics step once the base env records
-        # the peaks): the grasp wrench, closure and slip of both hands
+        # the grasp wrench (contacts, this control step), closure and slip of both hands
         (f_l, t_l, closed_l, slip_l), (f_r, t_r, closed_r, slip_r) = (
             m.update(self.model, self.data) for m in self.monitors)
         self._wrench = internal_wrench(f_l, t_l, f_r, t_r)
-        self._peak = [max(self._peak[0], self._wrench[0]), max(self._peak[1], self._wrench[1])]
+        # the limits: the mid-section sensors' peaks over this control step's physics steps
+        # (the norm of the per-component peaks, never below the true peak norm), from the
+        # time GRASP_SETTLE after both grasps first closed (the fingers' closing impact and
+        # the panel resting on its support come before)
+        if self._held is not None and self.data.time > self._held + GRASP_SETTLE - 1e-9:
+            peaks = self.sensor_peaks
+            force, torque = (float(np.sqrt(np.sum(peaks[a : a + 3] ** 2))) for a in self._mid)
+            self._peak = [max(self._peak[0], force), max(self._peak[1], torque)]
+        if self._held is None and all(m.reference is not None for m in self.monitors):
+            self._held = float(self.data.time)
         self._closed = closed_l and closed_r
         self._slip = (max(slip_l[0], slip_r[0]), max(slip_l[1], slip_r[1]))
         lost = any(m.lost for m in self.monitors)
@@ -350,13 +367,14 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
         state["grasp"] = (self._wrench, list(self._peak), self._slip, self._closed,
-                          self._failed, self._err, [m.state() for m in self.monitors])
+                          self._held, self._failed, self._err,
+                          [m.state() for m in self.monitors])
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
-        (self._wrench, self._peak, self._slip, self._closed, self._failed, self._err,
-         monitors) = state["grasp"]
+        (self._wrench, self._peak, self._slip, self._closed, self._held, self._failed,
+         self._err, monitors) = state["grasp"]
         self._peak = list(self._peak)
         for m, s in zip(self.monitors, monitors, strict=True):
             m.set_state(s)

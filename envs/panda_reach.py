@@ -7,25 +7,36 @@ down).
 
 Success (at the end, held for the last 0.5 s): position error < 5 mm, rotation error
 < 0.05 rad, TCP speed < 2 cm/s (tightened from 1 cm / 0.1 rad / 5 cm/s, which left 10–25×
-slack). Episodes last 2.5 s (125 steps at 50 Hz): the 1.5 s move (±10 % in the
-recorded demonstrations) and the 0.5 s hold leave 0.35 s.
+slack), and the measured TCP speed never above the speed limit of 1.0 m/s during the whole
+episode (a collaborative-robot speed limit, checked at every control step). Episodes last
+2.0 s (100 steps at 50 Hz): the goal must be held from 1.5 s on (the cycle time).
+
+Why the speed limit and the cycle time: a reach to a goal drawn from a box is solved by the
+imitation alone (its final error was 0.09 of the tolerance on every held-out context), so the
+benchmark could not fail. With a speed limit *and* a cycle time the move duration must fit
+the distance: the demonstrator plans it per context (:func:`move_duration`, peak speed 80 % of
+the limit, Fitts-like), while the contextual imitation keeps the duration of its one reference
+demonstration (the box centre, 0.22 m from home), so it is too fast for the far goals and
+breaks the limit there (measured: see ``docs/envs.md``); one duration scale (θ) must trade the
+limit on the farthest goal against the cycle time.
 
 Randomised physics (:mod:`mp_gym.envs._randomise`, on by default; ``randomise=False`` or
 ``reset(options={"physics": ...})`` to fix): ``joint_noise`` ∈ [0, 0.02] rad, the standard
 deviation of a normal perturbation (bounded to ±2σ) of every joint of the start configuration
 around home (a TCP offset of up to a few cm). There is no object, so nothing else varies.
 
-Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 1 cm), margin 0.2 m) and ``orientation``
-= 0.5 · tolerance(angle, (0, 0.1 rad), margin 1 rad); temporal_sparse: ``final_reach`` and
-``final_orientation`` (10× the dense shapes) on the last step, and ``final_speed``
-= −10 · max(0, speed − 5 cm/s); plus the common safety terms (see :mod:`mp_gym.envs._base`).
+Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 5 mm), margin 0.2 m), ``orientation``
+= 0.5 · tolerance(angle, (0, 0.05 rad), margin 1 rad) and ``overspeed`` = −10 · max(0,
+speed − limit) at every step; temporal_sparse: ``final_reach`` and ``final_orientation`` (10×
+the dense shapes) on the last step, and ``final_speed`` = −10 · max(0, speed − 2 cm/s); plus the common safety terms (see :mod:`mp_gym.envs._base`).
 
 Task observation (7,): goal position and goal quaternion (wxyz).
 
 Scripted demonstrator (:func:`demonstrate`): minimum-jerk position (Flash & Hogan 1985) and
 slerp orientation with the same minimum-jerk phase from the start TCP pose (home, or the
-perturbed start of the episode) to the goal in 1.5 s, then holding. Measured success rate:
-100/100 on the held-out contexts of ``benchmarks/bench_success.py`` (randomised start noise).
+perturbed start of the episode) to the goal in :func:`move_duration` (peak speed 80 % of the
+limit, at least 0.8 s), then holding. Its success rate is measured by
+``benchmarks/bench_success.py`` on the held-out contexts (randomised start noise).
 
 Any arm plugs in with ``robot=robot_from_mjcf(...)`` (bring-your-own-robot); it must reach the
 context box.
@@ -54,11 +65,20 @@ __all__ = [
     "execute",
     "make_demo_set",
     "minimum_jerk",
+    "move_duration",
     "poses_to_actions",
     "run_demonstrator",
 ]
 
 MOVE_DURATION = 1.5
+"""The demonstrator's move duration before the speed limit (s); kept for callers that pass
+``duration=`` explicitly."""
+MIN_MOVE_DURATION = 0.8
+"""Shortest planned move (s)."""
+PLAN_SPEED_FRACTION = 0.8
+"""The demonstrator plans its peak TCP speed at this fraction of the speed limit."""
+MIN_JERK_PEAK_SPEED = 1.875
+"""Peak of ds/dτ of the minimum-jerk phase (at τ = 1/2): peak speed = 1.875 · distance / T."""
 
 
 class PandaReach(RandomisedPhysics, MPGymEnv):
@@ -67,7 +87,9 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
     Parameters
     ----------
     position_tolerance, angle_tolerance, speed_tolerance : float
-        Success thresholds (m, rad, m/s).
+        Success thresholds (m, rad, m/s) at the end.
+    speed_limit : float
+        Highest TCP speed (m/s) allowed at any control step of the episode.
     robot : RobotConfig or None
         The arm; default the shipped Panda.
     randomise : bool
@@ -80,7 +102,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
     context_low = np.array([0.40, -0.20, 0.15, -math.pi / 4])
     context_high = np.array([0.70, 0.20, 0.45, math.pi / 4])
     context_names = ("goal_x", "goal_y", "goal_z", "goal_yaw")
-    default_episode_duration = 2.5
+    default_episode_duration = 2.0
     physics_ranges = PhysicsRanges({"joint_noise": (0.0, 0.02, 0.0)})
     static_task_obs = True
     workspace_low = (0.15, -0.5, 0.05)
@@ -92,6 +114,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         position_tolerance: float = 0.005,
         angle_tolerance: float = 0.05,
         speed_tolerance: float = 0.02,
+        speed_limit: float = 1.0,
         robot: RobotConfig | None = None,
         randomise: bool = True,
         **kwargs: Any,
@@ -100,6 +123,8 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         self.position_tolerance = check_positive(position_tolerance, "position_tolerance")
         self.angle_tolerance = check_positive(angle_tolerance, "angle_tolerance")
         self.speed_tolerance = check_positive(speed_tolerance, "speed_tolerance")
+        self.speed_limit = check_positive(speed_limit, "speed_limit")
+        self._peak_speed = 0.0
         self.robot = panda() if robot is None else robot
         self._goal = [0.0] * 7
         self._errors = (0.0, 0.0, 0.0)
@@ -142,6 +167,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         self.data.mocap_pos[0] = pos
         self.data.mocap_quat[0] = quat
         self._goal = [*pos.tolist(), *quat.tolist()]
+        self._peak_speed = 0.0
 
     def _task_obs(self) -> np.ndarray:
         return np.array(self._goal)
@@ -153,6 +179,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         angle = rewards.quat_angle(tcp[3:7], g[3:7])
         speed = math.sqrt(tcp[7] * tcp[7] + tcp[8] * tcp[8] + tcp[9] * tcp[9])
+        self._peak_speed = max(self._peak_speed, speed)
         self._errors = (distance, angle, speed)
 
     def _batch_terms(self, record: EpisodeRecord) -> BatchTerms:
@@ -162,20 +189,25 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         angle = rewards.quat_angle(tcp[:, 3:7], np.array(g[3:7]))
         speed = np.sqrt(tcp[:, 7] * tcp[:, 7] + tcp[:, 8] * tcp[:, 8] + tcp[:, 9] * tcp[:, 9])
+        peak = np.maximum(np.maximum.accumulate(speed), self._peak_speed)
+        self._peak_speed = float(peak[-1])
         success = ((distance < self.position_tolerance) & (angle < self.angle_tolerance)
-                   & (speed < self.speed_tolerance))
+                   & (speed < self.speed_tolerance) & (peak <= self.speed_limit))
         reach = rewards.tolerance(distance, (0.0, self.position_tolerance), 0.2)
         orient = 0.5 * rewards.tolerance(angle, (0.0, self.angle_tolerance), 1.0)
+        over = -10.0 * np.maximum(0.0, speed - self.speed_limit)
         terminal = {"final_reach": 10.0 * reach, "final_orientation": 10.0 * orient,
                     "final_speed": -10.0 * np.maximum(0.0, speed - self.speed_tolerance)}
-        metrics = {"position_error": distance, "angle_error": angle, "tcp_speed": speed}
-        return BatchTerms(success, {"reach": reach, "orientation": orient}, terminal, metrics)
+        metrics = {"position_error": distance, "angle_error": angle, "tcp_speed": speed,
+                   "peak_tcp_speed": peak}
+        return BatchTerms(success, {"reach": reach, "orientation": orient, "overspeed": over},
+                          terminal, metrics)
 
     # ------------------------------------------------------------------ success and reward
     def success_tolerances(self) -> dict[str, float]:
         """Terminal metric -> tolerance of this env's success criterion."""
         return {"position_error": self.position_tolerance, "angle_error": self.angle_tolerance,
-                "tcp_speed": self.speed_tolerance}
+                "tcp_speed": self.speed_tolerance, "peak_tcp_speed": self.speed_limit}
 
     def _success(self) -> bool:
         distance, angle, speed = self._errors
@@ -183,13 +215,15 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
             distance < self.position_tolerance
             and angle < self.angle_tolerance
             and speed < self.speed_tolerance
+            and self._peak_speed <= self.speed_limit
         )
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
         distance, angle, speed = self._errors
         reach = rewards.tolerance(distance, (0.0, self.position_tolerance), 0.2)
         orient = 0.5 * rewards.tolerance(angle, (0.0, self.angle_tolerance), 1.0)
-        dense = {"reach": reach, "orientation": orient}
+        dense = {"reach": reach, "orientation": orient,
+                 "overspeed": -10.0 * max(0.0, speed - self.speed_limit)}
         terminal = {
             "final_reach": 10.0 * reach,
             "final_orientation": 10.0 * orient,
@@ -199,7 +233,8 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
 
     def _metrics(self) -> dict[str, float]:
         distance, angle, speed = self._errors
-        return {"position_error": distance, "angle_error": angle, "tcp_speed": speed}
+        return {"position_error": distance, "angle_error": angle, "tcp_speed": speed,
+                "peak_tcp_speed": self._peak_speed}
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
@@ -221,11 +256,23 @@ def minimum_jerk(tau: np.ndarray) -> np.ndarray:
     return polynomial(tau)[0]
 
 
+def move_duration(env: PandaReach, start: np.ndarray, goal: np.ndarray) -> float:
+    """The demonstrator's move duration (s) from ``start`` to ``goal`` (3,) positions.
+
+    A minimum-jerk move of distance d in T peaks at 1.875 d / T (Flash & Hogan 1985); T is
+    chosen so that the peak is :data:`PLAN_SPEED_FRACTION` of ``env.speed_limit``, and at
+    least :data:`MIN_MOVE_DURATION` (a Fitts-like law: farther goals take longer).
+    """
+    distance = float(np.linalg.norm(np.asarray(goal, dtype=float) - np.asarray(start)))
+    peak = PLAN_SPEED_FRACTION * env.unwrapped.speed_limit
+    return max(MIN_MOVE_DURATION, MIN_JERK_PEAK_SPEED * distance / peak)
+
+
 def demonstrate(
     env: PandaReach,
     context: np.ndarray | None = None,
     *,
-    duration: float = MOVE_DURATION,
+    duration: float | None = None,
     rng: np.random.Generator | None = None,
     noise: float = 0.0,
     start: tuple[np.ndarray, np.ndarray] | None = None,
@@ -234,7 +281,8 @@ def demonstrate(
 
     Returns times ``T`` (n,) from 0 to the episode end and poses ``Y`` (n, 7) (position, quat
     wxyz); ``Y[0]`` is ``start`` (position, quaternion), default the home TCP pose (pass
-    ``env.target_pose(0)`` after a reset with start noise). With ``noise > 0`` and ``rng`` the
+    ``env.target_pose(0)`` after a reset with start noise). The move lasts ``duration``
+    (default :func:`move_duration` of the start and goal). With ``noise > 0`` and ``rng`` the
     move duration is
     scaled by 1 ± noise and a smooth lateral bump of about ``noise`` × 5 cm is added (several
     distinct demonstrations per context).
@@ -244,12 +292,14 @@ def demonstrate(
     n = env.episode_steps + 1
     times = np.arange(n) * env.dt
     bump = np.zeros(3)
+    p0, q0 = (env.home_tcp_pos, env.home_tcp_quat) if start is None else start
+    if duration is None:
+        duration = move_duration(env, p0, goal_pos)
     if noise > 0:
         rng = rng if rng is not None else np.random.default_rng(0)
         duration = duration * (1.0 + noise * rng.uniform(-1.0, 1.0))
         bump = noise * 0.05 * rng.standard_normal(3)
     s = minimum_jerk(times / duration)
-    p0, q0 = (env.home_tcp_pos, env.home_tcp_quat) if start is None else start
     pos = p0 + s[:, None] * (goal_pos - p0)
     pos += np.sin(np.pi * s)[:, None] ** 2 * bump
     quat = quaternion_slerp(q0, goal_quat, s)  # along the shorter arc

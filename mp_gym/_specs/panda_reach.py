@@ -15,10 +15,11 @@ class PandaReachAdapter(TaskAdapter):
     """PandaReach: the minimum-jerk demonstrator; the goal is the context's goal pose."""
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from mp_gym.envs.panda_reach import MOVE_DURATION, demonstrate
+        from mp_gym.envs.panda_reach import demonstrate, move_duration
 
         T, Y = demonstrate(env, context)
-        n = round(MOVE_DURATION / env.dt) + 1
+        pos, _ = env.goal_pose(context)
+        n = round(move_duration(env, env.home_tcp_pos, pos) / env.dt) + 1
         return T[:n], Y[:n]
 
     def goal(self, env: Any, context: np.ndarray) -> np.ndarray:
@@ -33,6 +34,6 @@ SPEC = TaskSpec(
     primitives=("CartesianDMP", "ProMP"),
     demo_file="panda_reach.npz",
     search_scales={"goal_position": 0.001, "goal_rotation": 0.01, "weights": 0.05,
-                   "duration": 0.03},
+                   "duration": 0.15},
 )
 """PandaReach: reach a goal pose (context: goal position and yaw) and hold it."""

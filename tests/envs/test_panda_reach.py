@@ -7,9 +7,11 @@ import pytest
 import mp_gym  # noqa: F401
 from mp_gym.envs._scene import ur5e_like
 from mp_gym.envs.panda_reach import (
+    MIN_MOVE_DURATION,
     PandaReach,
     demonstrate,
     execute,
+    move_duration,
     poses_to_actions,
     run_demonstrator,
 )
@@ -66,11 +68,31 @@ def test_temporal_sparse_pays_terminal_terms_only_at_the_end() -> None:
 
 
 def test_success_needs_the_hold_time() -> None:
-    env = PandaReach(episode_duration=1.6)  # the move takes 1.5 s: no 0.5 s hold left
+    env = PandaReach(episode_duration=1.6)
     env.reset(seed=1)
-    _, poses = demonstrate(env, start=env.target_pose(0))
+    # a 1.5 s move in a 1.6 s episode leaves no 0.5 s hold
+    _, poses = demonstrate(env, duration=1.5, start=env.target_pose(0))
     info, _ = execute(env, poses)
-    assert not info["is_success"]
+    assert info["peak_tcp_speed"] < env.speed_limit and not info["is_success"]
+
+
+def test_the_demonstrator_plans_its_duration_within_the_speed_limit(env: PandaReach) -> None:
+    start, goal = env.home_tcp_pos, env.home_tcp_pos + np.array([0.0, 0.4, 0.0])
+    # minimum jerk peaks at 1.875 d / T (Flash & Hogan 1985): 80 % of the limit
+    assert move_duration(env, start, goal) == pytest.approx(1.875 * 0.4 / (0.8 * env.speed_limit))
+    assert move_duration(env, start, start) == MIN_MOVE_DURATION  # near goals: the floor
+
+
+def test_a_move_faster_than_the_speed_limit_fails_at_the_goal(env: PandaReach) -> None:
+    env.reset(seed=2, options={"context": [0.70, 0.20, 0.15, 0.0]})  # a far goal (0.44 m)
+    _, poses = demonstrate(env, duration=0.8, start=env.target_pose(0))  # peak ~1.0 m/s
+    info, _ = execute(env, poses)
+    assert info["position_error"] < env.position_tolerance  # it does reach the goal ...
+    assert info["peak_tcp_speed"] > env.speed_limit  # ... too fast on the way
+    assert not info["is_success"] and info["reward_overspeed"] == 0.0  # at rest at the end
+    env.reset(seed=2, options={"context": [0.70, 0.20, 0.15, 0.0]})
+    info, _ = execute(env, demonstrate(env, start=env.target_pose(0))[1])
+    assert info["is_success"] and info["peak_tcp_speed"] <= env.speed_limit
 
 
 def test_absolute_actions_reach_the_goal() -> None:
@@ -95,6 +117,8 @@ def test_invalid_constructor_arguments() -> None:
         PandaReach(position_tolerance=-0.01)
     with pytest.raises(ValueError, match="episode_duration"):
         PandaReach(episode_duration=0.0)
+    with pytest.raises(ValueError, match="speed_limit"):
+        PandaReach(speed_limit=0.0)
     with pytest.raises(ValueError, match="camera"):
         PandaReach(camera="nowhere")
 

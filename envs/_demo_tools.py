@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from mp_gym.envs._controller import CartesianController
 
 __all__ = [
+    "append_demo",
     "canonical_quaternions",
     "demo_actions",
     "demo_times",
@@ -165,6 +166,12 @@ def run_open_loop(env: MPGymEnv, seed: int, options: dict | None,
         if truncated:
             break
     return info
+
+
+def append_demo(arrays: dict[str, list], **values: Any) -> None:
+    """Append one demonstration's ``values`` to the lists of a demo set being recorded."""
+    for key, value in values.items():
+        arrays[key].append(value)
 
 
 def record_demo_set(

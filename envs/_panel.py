@@ -33,9 +33,9 @@ from mp_gym.policies._rotations import minimum_jerk
 
 __all__ = [
     "GRASP_SITES",
-    "MID_SENSORS",
     "HANDLE_MASS",
     "HANDLE_SIZE",
+    "MID_SENSORS",
     "PANEL_AREAL_DENSITY",
     "add_panel",
     "grasp_offset",

@@ -21,13 +21,22 @@ Randomised physics (:mod:`mp_gym.envs._randomise`, on by default, ``randomise=Fa
 
 Success (held for 0.5 s at the end): angle error < 3°, panel centre < 2 cm from the lifted goal
 ``PANEL_CENTRE + (0, 0, LIFT)``, both grasps closed and never lost since they closed, slip of
-the panel relative to each TCP < 1 cm and < 0.1 rad, internal force ≤ 50 N and internal torque
-≤ 3 N·m (Uchiyama–Dauchez decomposition, :func:`~mp_gym.envs._grasp.internal_wrench`). The
-wrench and slip are measured at every control step (``# sensor_peaks``). ``info`` reports
-``grasp_failed`` when a hand has not closed on its handle ``GRASP_DEADLINE`` s after the start or
-lost it later (a drop): the episode then fails; it never raises.
+the panel relative to each TCP < 1 cm and < 0.1 rad, internal force ≤ 40 N and internal torque
+≤ 2.5 N·m at **every physics step** from ``GRASP_SETTLE`` (0.1 s) after both grasps closed.
+The internal wrench is read from a force and a torque sensor at the panel's mid-section
+(:func:`~mp_gym.envs._panel.add_panel`: the load the panel carries between the hands, the
+internal force of the Uchiyama–Dauchez decomposition); the base env records each sensor's
+per-physics-step peak (``sensor_peaks``), and the norm of the component peaks is checked (an
+upper bound of the true peak norm). ``info`` also reports the contact-based Uchiyama–Dauchez
+wrench of the control step (``internal_force`` / ``internal_torque``,
+:func:`~mp_gym.envs._grasp.internal_wrench`). The limits were tightened from 50 N / 3 N·m,
+which the contextual imitation met on 97 % of the held-out contexts; the demonstrator stays
+below 15 N / 1.5 N·m (``docs/envs.md``). ``info`` reports ``grasp_failed`` when a hand has not
+closed on its handle ``GRASP_DEADLINE`` s after the start or lost it later (a drop): the episode
+then fails; it never raises.
 
-Demonstrator (:func:`demonstration`, replayed with :func:`demo_actions`): hold still for
+Demonstrator (:mod:`mp_gym.envs._panel_demo`, re-exported here: :func:`demonstration`,
+replayed with :func:`demo_actions`): hold still for
 ``CLOSE_TIME`` while the grippers close, lift with a minimum-jerk profile over ``LIFT_TIME``,
 then rotate the panel frame about its normal with a minimum-jerk angle over
 ``ROTATION_TIME``; both grasp poses are constant in the panel frame. Measured success rate:
@@ -44,7 +53,7 @@ import numpy as np
 from mp_gym._checks import check_choice, check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
-from mp_gym.envs._demo_tools import canonical_quaternions, mat_to_quat, solve_ik, world_rotvec
+from mp_gym.envs._demo_tools import mat_to_quat, solve_ik
 from mp_gym.envs._grasp import (
     GraspMonitor,
     configure_friction_solver,
@@ -54,20 +63,43 @@ from mp_gym.envs._grasp import (
 )
 from mp_gym.envs._markers import add_outline_marker, outline_geoms, set_outline
 from mp_gym.envs._panel import (
-    PANEL_DEPTH,
     MID_SENSORS,
+    PANEL_DEPTH,
     PANEL_THICKNESS,
     add_panel,
     panel_grasp_frames,
     panel_inertial,
 )
+from mp_gym.envs._panel_demo import (
+    CLOSE_TIME,
+    GRASP_YAW,
+    LIFT,
+    LIFT_TIME,
+    MOVE_TIME,
+    PANEL_CENTRE,
+    PANEL_ROT0,
+    ROTATION_TIME,
+    TEST_WIDTHS,
+    TRAIN_WIDTHS,
+    demo_actions,
+    demonstration,
+    grasp_pose_trajectory,
+    make_demo_set,
+    panel_pose0,
+    run_demonstrator,
+)
 from mp_gym.envs._randomise import PhysicsRanges
 from mp_gym.envs._randomised_task import RandomisedTask
 from mp_gym.envs._scene import DUAL_ARM_Y, Scene, SceneBuilder, panda
-from mp_gym.policies._rotations import minimum_jerk
 
 __all__ = [
+    "CLOSE_TIME",
     "DEMO_SUCCESS_RATE",
+    "LIFT",
+    "LIFT_TIME",
+    "MOVE_TIME",
+    "PANEL_CENTRE",
+    "ROTATION_TIME",
     "DualPandaPanelRotate",
     "demo_actions",
     "demonstration",
@@ -76,37 +108,18 @@ __all__ = [
     "run_demonstrator",
 ]
 
-TRAIN_WIDTHS = (0.30, 0.40, 0.50)
-TEST_WIDTHS = (0.35, 0.45)
-PANEL_CENTRE = np.array([0.42, 0.0, 0.2])
-GRASP_YAW = -np.pi / 4  # hand yaw in the panel frame: joint 7 starts near the middle of its range
-LIFT = 0.03
 FORCE_LIMIT = 40.0
 TORQUE_LIMIT = 2.5
 SLIP_POSITION_TOL = 0.01
 SLIP_ANGLE_TOL = 0.1
 ANGLE_TOL = np.deg2rad(3.0)
 CENTRE_TOL = 0.02
-CLOSE_TIME = 0.3
-LIFT_TIME = 0.5
-ROTATION_TIME = 2.5
-MOVE_TIME = CLOSE_TIME + LIFT_TIME + ROTATION_TIME
 GRASP_DEADLINE = 0.5
 GRASP_SETTLE = 0.1
 """The wrench limits apply from this long (s) after both grasps first closed."""
 DEMO_SUCCESS_RATE = 1.0
 """Demonstrator success rate on the 100 held-out contexts of ``benchmarks/bench_success.py``
 (unseen widths 0.35 / 0.45 m, randomised physics)."""
-
-# Panel frame at rest: x along world +y (left arm side), normal up.
-_PANEL_ROT0 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _panel_pose0() -> np.ndarray:
-    pose = np.eye(4)
-    pose[:3, :3] = _PANEL_ROT0
-    pose[:3, 3] = PANEL_CENTRE
-    return pose
 
 
 class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
@@ -166,7 +179,7 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         builder.add_arm(panda(), prefix="left_", pos=(0.0, DUAL_ARM_Y, 0.0))
         builder.add_arm(panda(), prefix="right_", pos=(0.0, -DUAL_ARM_Y, 0.0))
         add_panel(builder.worldbody, max(TRAIN_WIDTHS), pos=PANEL_CENTRE,
-                  quat=mat_to_quat(_PANEL_ROT0), grasp_yaw=GRASP_YAW, spec=builder.spec)
+                  quat=mat_to_quat(PANEL_ROT0), grasp_yaw=GRASP_YAW, spec=builder.spec)
         for prefix in ("left_", "right_"):
             configure_pads(builder.spec, prefix)
         configure_friction_solver(builder.spec)
@@ -244,9 +257,9 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         n_joints = sum(arm.n_joints for arm in self.arms)
         physics = self._draw_physics(n_joints)
         turn = direction * self.context[1]
-        self.data.mocap_quat[self._goal_mocap] = mat_to_quat(_PANEL_ROT0 @ np.array(
+        self.data.mocap_quat[self._goal_mocap] = mat_to_quat(PANEL_ROT0 @ np.array(
             [[np.cos(turn), -np.sin(turn), 0.0], [np.sin(turn), np.cos(turn), 0.0], [0, 0, 1]]))
-        poses = _panel_pose0() @ panel_grasp_frames(width, GRASP_YAW)
+        poses = panel_pose0() @ panel_grasp_frames(width, GRASP_YAW)
         start = 0
         for k in range(2):
             arm = self.arms[k]
@@ -258,7 +271,7 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
             self.data.ctrl[arm.actuator_ids] = q
         adr = self._panel_qadr
         self.data.qpos[adr : adr + 3] = PANEL_CENTRE
-        self.data.qpos[adr + 3 : adr + 7] = mat_to_quat(_PANEL_ROT0)
+        self.data.qpos[adr + 3 : adr + 7] = mat_to_quat(PANEL_ROT0)
         for monitor in self.monitors:
             monitor.reset()
         self._clear_grasp_metrics()
@@ -269,7 +282,7 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
     def _panel_state(self) -> tuple[np.ndarray, float]:
         """Panel centre (3,) and rotation angle about the initial normal (rad)."""
         rot = self.data.xmat[self._panel_body].reshape(3, 3)
-        rel = _PANEL_ROT0.T @ rot
+        rel = PANEL_ROT0.T @ rot
         centre = self.data.xpos[self._panel_body]  # body frame origin: the plate centre
         return centre.copy(), float(np.arctan2(rel[1, 0], rel[0, 0]))
 
@@ -378,132 +391,3 @@ class DualPandaPanelRotate(RandomisedTask, MPGymEnv):
         self._peak = list(self._peak)
         for m, s in zip(self.monitors, monitors, strict=True):
             m.set_state(s)
-
-
-def grasp_pose_trajectory(context: np.ndarray, times: np.ndarray,
-                          close_time: float = CLOSE_TIME, lift_time: float = LIFT_TIME,
-                          rotation_time: float = ROTATION_TIME) -> np.ndarray:
-    r"""Both TCP poses (n, 2, 7) (position, quaternion wxyz, canonical signs) at ``times``.
-
-    The panel frame holds still until ``close_time``, rises by ``LIFT`` with a minimum-jerk
-    profile over ``lift_time``, then turns about its normal by ``direction * angle`` with a
-    minimum-jerk angle over ``rotation_time``:
-    :math:`T_{W,G_i}(t) = T_{W,P_0}\,\mathrm{Trans}_z(h(t))\,R_z(\theta(t))\,T_{P,G_i}`.
-    """
-    width, angle, direction = (float(v) for v in np.asarray(context, dtype=float))
-    times = np.asarray(times, dtype=float)
-    h = LIFT * minimum_jerk((times - close_time) / lift_time)[0]
-    theta = direction * angle * minimum_jerk(
-        (times - close_time - lift_time) / rotation_time)[0]
-    grasps = panel_grasp_frames(width, GRASP_YAW)
-    out = np.zeros((len(times), 2, 7))
-    pose0 = _panel_pose0()
-    for i in range(len(times)):
-        c, s = np.cos(theta[i]), np.sin(theta[i])
-        panel = np.eye(4)
-        panel[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-        panel[2, 3] = h[i]
-        frames = pose0 @ panel @ grasps
-        for k in range(2):
-            out[i, k, :3] = frames[k, :3, 3]
-            out[i, k, 3:] = mat_to_quat(frames[k, :3, :3])
-    for k in range(2):
-        out[:, k, 3:] = canonical_quaternions(out[:, k, 3:])
-    return out
-
-
-def demonstration(
-    context: np.ndarray, dt: float = 0.02, duration: float = 4.0,
-    rotation_time: float = ROTATION_TIME,
-) -> np.ndarray:
-    """Scripted demonstration for ``context = (width, angle, direction)``.
-
-    Returns the TCP poses of both arms, shape (n, 2, 7) (position, quaternion wxyz), one per
-    control step after reset (``n = round(duration / dt)``); the grippers close from the first
-    step (:func:`demo_actions`) and the poses hold still for ``CLOSE_TIME``.
-    """
-    times = dt * np.arange(1, round(duration / dt) + 1)
-    return grasp_pose_trajectory(context, times, rotation_time=rotation_time)
-
-
-def demo_actions(env: MPGymEnv, poses: np.ndarray, gripper: float = -1.0) -> np.ndarray:
-    """Delta actions (n, action_dim) that make ``env``'s targets follow ``poses`` (n, narm, 7).
-
-    ``gripper`` is the constant gripper action (−1: closed from the first step).
-    """
-    n_arms = poses.shape[1]
-    actions = np.zeros((len(poses), env.action_space.shape[0]))
-    previous = [env.target_pose(k) for k in range(n_arms)]
-    for i in range(len(poses)):
-        col = 0
-        for k in range(n_arms):
-            actions[i, col : col + 3] = poses[i, k, :3] - previous[k][0]
-            actions[i, col + 3 : col + 6] = world_rotvec(previous[k][1], poses[i, k, 3:])
-            col += 6
-            if env.arms[k].gripper_actuator_id >= 0:
-                actions[i, col] = gripper
-                col += 1
-            previous[k] = (poses[i, k, :3], poses[i, k, 3:])
-    return actions
-
-
-def run_demonstrator(env: DualPandaPanelRotate, seed: int,
-                     context: np.ndarray | None = None) -> dict[str, Any]:
-    """Reset with ``seed`` (and ``context`` if given), execute the demonstration and return
-    the last step's info."""
-    env = env.unwrapped
-    env.reset(seed=seed, options=None if context is None else {"context": context})
-    info: dict[str, Any] = {}
-    for action in demo_actions(env, demonstration(env.context, env.dt)):
-        _, _, _, truncated, info = env.step(action)
-        if truncated:
-            break
-    return info
-
-
-def make_demo_set(demos_per_context: int = 3, seed: int = 0) -> dict[str, np.ndarray]:
-    """The recorded demonstration set ``assets/demos/dual_panda_panel_rotate.npz``.
-
-    Training contexts only (:mod:`mp_gym.envs.protocol`): every training width, both
-    directions, 75°; each demo resets with its own training seed (randomised physics and start
-    noise) and rotates by the context angle plus N(0, 0.5°) over 2.5 s × (1 + N(0, 0.03))
-    (seeded, deterministic). Arrays: ``T`` (n,), ``Y`` (N, n, 2, 7) commanded TCP poses of both
-    arms (left, right; position and quaternion wxyz), ``Y_measured`` (N, n, 2, 7) executed TCP
-    poses, ``contexts`` (N, 3), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,).
-    """
-    from mp_gym.envs.protocol import train_seeds
-
-    rng = np.random.default_rng(seed)
-    env = DualPandaPanelRotate()
-    keys = ("Y", "Y_measured", "contexts", "context_index", "seeds", "success")
-    arrays: dict[str, list] = {k: [] for k in keys}
-    index = 0
-    seeds = iter(train_seeds(len(TRAIN_WIDTHS) * 2 * demos_per_context))
-    for width in TRAIN_WIDTHS:
-        for direction in (-1.0, 1.0):
-            context = np.array([width, np.deg2rad(75.0), direction])
-            for _ in range(demos_per_context):
-                episode_seed = next(seeds)
-                env.reset(seed=episode_seed, options={"context": context})
-                noisy = context.copy()
-                noisy[1] += np.deg2rad(0.5) * rng.standard_normal()
-                scale = 1.0 + 0.03 * rng.standard_normal()
-                poses = demonstration(noisy, env.dt, env.episode_steps * env.dt,
-                                      rotation_time=ROTATION_TIME * scale)
-                measured = np.zeros_like(poses)
-                for i, action in enumerate(demo_actions(env, poses)):
-                    _, _, _, _, info = env.step(action)
-                    measured[i] = [env.tcp_state(k)[:7] for k in range(2)]
-                for k in range(2):
-                    poses[:, k, 3:] = canonical_quaternions(poses[:, k, 3:])
-                    measured[:, k, 3:] = canonical_quaternions(measured[:, k, 3:], poses[:, k, 3:])
-                arrays["Y"].append(poses)
-                arrays["Y_measured"].append(measured)
-                arrays["contexts"].append(context)
-                arrays["context_index"].append(index)
-                arrays["seeds"].append(episode_seed)
-                arrays["success"].append(bool(info["is_success"]))
-            index += 1
-    env.close()
-    times = env.dt * np.arange(1, env.episode_steps + 1)
-    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

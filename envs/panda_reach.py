@@ -28,14 +28,16 @@ around home (a TCP offset of up to a few cm). There is no object, so nothing els
 Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 5 mm), margin 0.2 m), ``orientation``
 = 0.5 · tolerance(angle, (0, 0.05 rad), margin 1 rad) and ``overspeed`` = −10 · max(0,
 speed − limit) at every step; temporal_sparse: ``final_reach`` and ``final_orientation`` (10×
-the dense shapes) on the last step, and ``final_speed`` = −10 · max(0, speed − 2 cm/s); plus the common safety terms (see :mod:`mp_gym.envs._base`).
+the dense shapes) on the last step, and ``final_speed`` = −10 · max(0, speed − 2 cm/s); plus
+the common safety terms (see :mod:`mp_gym.envs._base`).
 
 Task observation (7,): goal position and goal quaternion (wxyz).
 
-Scripted demonstrator (:func:`demonstrate`): minimum-jerk position (Flash & Hogan 1985) and
-slerp orientation with the same minimum-jerk phase from the start TCP pose (home, or the
-perturbed start of the episode) to the goal in :func:`move_duration` (peak speed 80 % of the
-limit, at least 0.8 s), then holding. Its success rate is measured by
+Scripted demonstrator (:func:`demonstrate`, in :mod:`mp_gym.envs._reach_demo`): minimum-jerk
+position (Flash & Hogan 1985) and slerp orientation with the same minimum-jerk phase from the
+start TCP pose (home, or the perturbed start of the episode) to the goal in
+:func:`move_duration` (peak speed 80 % of the limit, at least 0.8 s), then holding. Its success
+rate is measured by
 ``benchmarks/bench_success.py`` on the held-out contexts (randomised start noise).
 
 Any arm plugs in with ``robot=robot_from_mjcf(...)`` (bring-your-own-robot); it must reach the
@@ -56,10 +58,22 @@ from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._markers import add_goal_marker
 from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
+from mp_gym.envs._reach_demo import (
+    MIN_MOVE_DURATION,
+    MOVE_DURATION,
+    demonstrate,
+    execute,
+    make_demo_set,
+    minimum_jerk,
+    move_duration,
+    poses_to_actions,
+    run_demonstrator,
+)
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
-from mp_gym.policies._rotations import quaternion_slerp
 
 __all__ = [
+    "MIN_MOVE_DURATION",
+    "MOVE_DURATION",
     "PandaReach",
     "demonstrate",
     "execute",
@@ -69,17 +83,6 @@ __all__ = [
     "poses_to_actions",
     "run_demonstrator",
 ]
-
-MOVE_DURATION = 1.5
-"""The demonstrator's move duration before the speed limit (s); kept for callers that pass
-``duration=`` explicitly."""
-MIN_MOVE_DURATION = 0.8
-"""Shortest planned move (s)."""
-PLAN_SPEED_FRACTION = 0.8
-"""The demonstrator plans its peak TCP speed at this fraction of the speed limit."""
-MIN_JERK_PEAK_SPEED = 1.875
-"""Peak of ds/dτ of the minimum-jerk phase (at τ = 1/2): peak speed = 1.875 · distance / T."""
-
 
 class PandaReach(RandomisedPhysics, MPGymEnv):
     """Reach a goal pose with one arm (see the module docstring for context, success, rewards).
@@ -245,161 +248,3 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         physics = state["physics"]
         super().__setstate__(state)
         self.physics, self.start_noise = dict(physics[0]), np.array(physics[1])
-
-
-# ---------------------------------------------------------------------- demonstrator
-def minimum_jerk(tau: np.ndarray) -> np.ndarray:
-    """Minimum-jerk phase s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ for τ clipped to [0, 1] (Flash & Hogan
-    1985; :func:`mp_gym.policies._rotations.minimum_jerk`)."""
-    from mp_gym.policies._rotations import minimum_jerk as polynomial
-
-    return polynomial(tau)[0]
-
-
-def move_duration(env: PandaReach, start: np.ndarray, goal: np.ndarray) -> float:
-    """The demonstrator's move duration (s) from ``start`` to ``goal`` (3,) positions.
-
-    A minimum-jerk move of distance d in T peaks at 1.875 d / T (Flash & Hogan 1985); T is
-    chosen so that the peak is :data:`PLAN_SPEED_FRACTION` of ``env.speed_limit``, and at
-    least :data:`MIN_MOVE_DURATION` (a Fitts-like law: farther goals take longer).
-    """
-    distance = float(np.linalg.norm(np.asarray(goal, dtype=float) - np.asarray(start)))
-    peak = PLAN_SPEED_FRACTION * env.unwrapped.speed_limit
-    return max(MIN_MOVE_DURATION, MIN_JERK_PEAK_SPEED * distance / peak)
-
-
-def demonstrate(
-    env: PandaReach,
-    context: np.ndarray | None = None,
-    *,
-    duration: float | None = None,
-    rng: np.random.Generator | None = None,
-    noise: float = 0.0,
-    start: tuple[np.ndarray, np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Scripted demonstration for a context, sampled at the env's control rate.
-
-    Returns times ``T`` (n,) from 0 to the episode end and poses ``Y`` (n, 7) (position, quat
-    wxyz); ``Y[0]`` is ``start`` (position, quaternion), default the home TCP pose (pass
-    ``env.target_pose(0)`` after a reset with start noise). The move lasts ``duration``
-    (default :func:`move_duration` of the start and goal). With ``noise > 0`` and ``rng`` the
-    move duration is
-    scaled by 1 ± noise and a smooth lateral bump of about ``noise`` × 5 cm is added (several
-    distinct demonstrations per context).
-    """
-    env = env.unwrapped
-    goal_pos, goal_quat = env.goal_pose(context)
-    n = env.episode_steps + 1
-    times = np.arange(n) * env.dt
-    bump = np.zeros(3)
-    p0, q0 = (env.home_tcp_pos, env.home_tcp_quat) if start is None else start
-    if duration is None:
-        duration = move_duration(env, p0, goal_pos)
-    if noise > 0:
-        rng = rng if rng is not None else np.random.default_rng(0)
-        duration = duration * (1.0 + noise * rng.uniform(-1.0, 1.0))
-        bump = noise * 0.05 * rng.standard_normal(3)
-    s = minimum_jerk(times / duration)
-    pos = p0 + s[:, None] * (goal_pos - p0)
-    pos += np.sin(np.pi * s)[:, None] ** 2 * bump
-    quat = quaternion_slerp(q0, goal_quat, s)  # along the shorter arc
-    return times, np.hstack([pos, quat])
-
-
-def poses_to_actions(env: PandaReach, poses: np.ndarray) -> np.ndarray:
-    """Env actions that make the controller target follow ``poses`` (n, 7) from ``poses[0]``.
-
-    Delta mode: position differences and world-frame rotation vectors between consecutive poses;
-    absolute mode: the poses themselves as (position, rotation vector). Gripper stays open.
-    """
-    env = env.unwrapped
-    n = len(poses) - 1
-    actions = np.zeros((n, env.action_space.shape[0]))
-    if env.arms[0].gripper_actuator_id >= 0:
-        actions[:, 6] = 1.0
-    for i in range(n):
-        q_prev, q_next = poses[i, 3:], poses[i + 1, 3:]
-        if env.action_mode == "delta":
-            actions[i, :3] = poses[i + 1, :3] - poses[i, :3]
-            actions[i, 3:6] = _rotvec_between(q_next, q_prev)
-        else:
-            actions[i, :3] = poses[i + 1, :3]
-            actions[i, 3:6] = _rotvec_between(q_next, np.array([1.0, 0.0, 0.0, 0.0]))
-    return actions
-
-
-def _rotvec_between(q1: np.ndarray, q0: np.ndarray) -> np.ndarray:
-    """Rotation vector r with exp(r) q0 = q1 (world frame)."""
-    inv = np.array([q0[0], -q0[1], -q0[2], -q0[3]])
-    d = np.zeros(4)
-    mujoco.mju_mulQuat(d, q1, inv)
-    if d[0] < 0:
-        d = -d
-    r = np.zeros(3)
-    mujoco.mju_quat2Vel(r, d, 1.0)
-    return r
-
-
-def execute(env: PandaReach, poses: np.ndarray) -> tuple[dict[str, Any], np.ndarray]:
-    """Step the (already reset) env through ``poses``; return the last info and measured poses."""
-    env = env.unwrapped
-    measured = [env.tcp_state(0)[:7]]
-    info: dict[str, Any] = {}
-    for action in poses_to_actions(env, poses):
-        _, _, terminated, truncated, info = env.step(action)
-        measured.append(env.tcp_state(0)[:7])
-        if terminated or truncated:
-            break
-    return info, np.array(measured)
-
-
-def run_demonstrator(env: PandaReach, seed: int, *, noise: float = 0.0,
-                     context: np.ndarray | None = None) -> dict[str, Any]:
-    """Reset with ``seed`` (and ``context`` if given), execute the demonstration, return the
-    last step's info."""
-    env = env.unwrapped
-    env.reset(seed=seed, options=None if context is None else {"context": context})
-    rng = np.random.default_rng(seed) if noise > 0 else None
-    _, poses = demonstrate(env, rng=rng, noise=noise, start=env.target_pose(0))
-    info, _ = execute(env, poses)
-    return info
-
-
-def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3) -> dict[str, np.ndarray]:
-    """The recorded demonstration set ``assets/demos/panda_reach.npz`` (deterministic).
-
-    Arrays: ``T`` (n,), ``Y`` (N, n, 7) commanded poses, ``Y_measured`` (N, n, 7) executed TCP
-    poses, ``contexts`` (N, 4), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,), with
-    N = n_contexts × demos_per_context; training seeds only (:mod:`mp_gym.envs.protocol`): the
-    contexts are those of ``reset(seed=c)`` for c < n_contexts, and every demo resets with its
-    own training seed (randomised start noise) at its context; demo 0 of each context is
-    noise-free, the others have noise 0.1 (duration ±10 %, bump ~5 mm).
-    """
-    from mp_gym.envs._demo_tools import canonical_quaternions
-    from mp_gym.envs.protocol import train_seeds
-
-    env = PandaReach()
-    keys = ("Y", "Y_measured", "contexts", "context_index", "seeds", "success")
-    arrays: dict[str, list] = {k: [] for k in keys}
-    times = None
-    seeds = iter(train_seeds(n_contexts * (demos_per_context + 1)))
-    for c in range(n_contexts):
-        env.reset(seed=next(seeds))
-        context = env.context.copy()
-        for k in range(demos_per_context):
-            episode_seed = next(seeds)
-            env.reset(seed=episode_seed, options={"context": context})
-            rng = np.random.default_rng(10_000 * c + k)
-            times, poses = demonstrate(env, rng=rng, noise=0.0 if k == 0 else 0.1,
-                                       start=env.target_pose(0))
-            info, measured = execute(env, poses)
-            poses = poses.copy()  # the sign convention of every shipped set
-            poses[:, 3:] = canonical_quaternions(poses[:, 3:])
-            arrays["Y"].append(poses)
-            arrays["Y_measured"].append(measured)
-            arrays["contexts"].append(context)
-            arrays["context_index"].append(c)
-            arrays["seeds"].append(episode_seed)
-            arrays["success"].append(bool(info["is_success"]))
-    env.close()
-    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

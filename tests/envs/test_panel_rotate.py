@@ -70,6 +70,18 @@ def test_panel_mass_and_inertia_follow_the_width_like_mujoco_computes_them():
         np.testing.assert_allclose(com, model.body_ipos[1], atol=1e-12)
         np.testing.assert_allclose(np.sort(np.linalg.eigvalsh(inertia)),
                                    np.sort(model.body_inertia[1]), rtol=1e-9)
+    # the two halves of add_panel (rigid bodies either side of the mid-section sensor) compose
+    # to the whole panel
+    for width in (0.3, 0.5):
+        parts = [panel_inertial(width, -np.pi / 4, 1.1, side=s) for s in ("left", "right")]
+        mass, com, inertia = panel_inertial(width, -np.pi / 4, 1.1)
+        assert sum(p[0] for p in parts) == pytest.approx(mass, rel=1e-12)
+        np.testing.assert_allclose(sum(p[0] * p[1] for p in parts) / mass, com, atol=1e-12)
+        total = sum(i + m * ((c - com) @ (c - com) * np.eye(3) - np.outer(c - com, c - com))
+                    for m, c, i in parts)
+        np.testing.assert_allclose(total, inertia, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="side"):
+        panel_inertial(0.4, side="middle")
     # heavier with the width: the plate's mass follows its area
     assert panel_inertial(0.5)[0] - 0.2 == pytest.approx(5 / 3 * (panel_inertial(0.3)[0] - 0.2))
 
@@ -79,8 +91,16 @@ def test_compiled_model_carries_the_width_and_randomised_mass(env):
         env.reset(seed=0, options={"context": [width, 1.2, 1.0],
                                    "physics": {"panel_mass_scale": scale}})
         mass = panel_inertial(width, -np.pi / 4, scale)[0]
-        assert env.model.body_mass[env._panel_body] == pytest.approx(mass)
-        assert env.model.geom_size[env._geom["plate"], 0] == pytest.approx(width / 2)
+        assert sum(env.model.body_mass[b] for b in env._halves) == pytest.approx(mass)
+        for plate in ("plate", "plate_right"):  # the two halves
+            assert env.model.geom_size[env._geom[plate], 0] == pytest.approx(width / 4)
+        # MuJoCo's own composition of the two rigid halves equals the whole panel
+        mujoco.mj_forward(env.model, env.data)
+        assert env.model.body_subtreemass[env._panel_body] == pytest.approx(mass, rel=1e-12)
+        com = env.data.subtree_com[env._panel_body] - env.data.xpos[env._panel_body]
+        rot = env.data.xmat[env._panel_body].reshape(3, 3)
+        np.testing.assert_allclose(rot.T @ com, panel_inertial(width, -np.pi / 4, scale)[1],
+                                   atol=1e-12)
 
 
 def test_no_equality_constraint_holds_the_panel(env):
@@ -99,7 +119,7 @@ def test_grasp_holds_under_the_task_accelerations_and_weight_is_shared(env):
     assert last["is_success"] and not last["grasp_failed"], last
     assert last["slip_position"] < 0.005 and last["slip_angle"] < 0.05  # tolerance 1 cm / 0.1
     # static hold, measured per physics step: the two hands' vertical forces carry the weight
-    weight = env.model.body_mass[env._panel_body] * 9.81
+    weight = sum(env.model.body_mass[b] for b in env._halves) * 9.81
     for _ in range(50):
         mujoco.mj_step(env.model, env.data)
         total = sum(m.measure(env.model, env.data)[0] for m in env.monitors)
@@ -144,13 +164,67 @@ def test_squeeze_is_measured_per_physics_step_and_fails_the_task(env):
         squeeze = 0.5 * (f_l - f_r)
         peak = max(peak, float(np.linalg.norm(squeeze)))
     # the arm servos are stiff, the gripper (800 N/m) and the pads' friction give: a 2 cm
-    # squeeze exceeds the 50 N limit; its direction is along the grasp line
+    # squeeze exceeds the 40 N limit; its direction is along the grasp line
     assert peak > 50.0
     line = env.data.site_xpos[env.monitors[0].tcp] - env.data.site_xpos[env.monitors[1].tcp]
     cos = abs(squeeze @ line) / (np.linalg.norm(squeeze) * np.linalg.norm(line))
     assert cos > 0.8
-    env._after_observe()  # the env's own check
-    assert env._peak[0] > env.force_limit and not env._success()
+    # the env's own check, from the mid-section sensor: a 3 mm squeeze in one control step
+    # (measured 54 N) fails the task
+    _lifted(env)
+    action = np.zeros(env.action_space.shape)
+    action[[6, 13]] = -1.0
+    action[1] = -0.003  # the left hand towards the right one (world -y)
+    _, _, _, _, info = env.step(action)
+    assert info["peak_internal_force"] > env.force_limit and not env._success()
+
+
+def _pulse(env, kind, magnitude):
+    """One held control step during which an 8 ms squeeze (equal and opposite forces along the
+    grasp line on the two panel halves) or twist (torques about the normal) acts from the
+    fourth physics step on: the 50 Hz samples at the control ticks do not see it."""
+    left, right = env._halves
+    t0 = env.data.time
+
+    def pulse(model, data):
+        data.xfrc_applied[:] = 0.0
+        if t0 + 0.006 - 1e-9 < data.time < t0 + 0.014 - 1e-9:
+            axes = data.xmat[left].reshape(3, 3)
+            if kind == "squeeze":  # the left half sits at +x: push the halves together
+                data.xfrc_applied[left, :3] = -magnitude * axes[:, 0]
+                data.xfrc_applied[right, :3] = magnitude * axes[:, 0]
+            else:
+                data.xfrc_applied[left, 3:] = magnitude * axes[:, 2]
+                data.xfrc_applied[right, 3:] = -magnitude * axes[:, 2]
+
+    hold = np.zeros(env.action_space.shape)
+    hold[[6, 13]] = -1.0
+    mujoco.set_mjcb_control(pulse)
+    try:
+        info = env.step(hold)[4]
+    finally:
+        mujoco.set_mjcb_control(None)
+    force, torque = (float(np.linalg.norm(env.data.sensordata[a : a + 3])) for a in env._mid)
+    return info, force, torque
+
+
+@pytest.mark.parametrize(("kind", "magnitude"), [("squeeze", 45.0), ("twist", 3.0)])
+def test_a_squeeze_or_twist_between_the_control_ticks_is_caught(env, kind, magnitude):
+    _lifted(env)
+    before = (env._peak[0], env._peak[1])
+    assert before[0] < env.force_limit and before[1] < env.torque_limit
+    info, force, torque = _pulse(env, kind, magnitude)
+    index, limit = (0, env.force_limit) if kind == "squeeze" else (1, env.torque_limit)
+    sample = (force, torque)[index]
+    # the sensor at the control tick (the 50 Hz sample) reads the calm hold (measured 1.4 N,
+    # 0.4 N·m), and so does the contact-based wrench of the control step ...
+    assert sample < 0.5 * limit
+    assert (info["internal_force"], info["internal_torque"])[index] < 0.5 * limit
+    # ... the per-physics-step peak sees the pulse (the mid-section carries it whole: the
+    # forces are internal, the hands take none of it) and the task fails
+    peak = (info["peak_internal_force"], info["peak_internal_torque"])[index]
+    assert peak == pytest.approx(magnitude, rel=0.05) and peak > limit
+    assert not env._success()
 
 
 def test_twist_is_measured_and_fails_the_task(env):

@@ -57,14 +57,20 @@ def test_fast_path_equals_closed_loop(env: EpisodicMPEnv) -> None:
 def test_contextual_mode_generalises_to_test_widths() -> None:
     # one imitation per direction at (0.40 m, 75°, ±1); start, goal and coupling follow the
     # context. A single ccw imitation failed every cw context (its forcing term turns ccw:
-    # angle error ~30°); with the cw reference both directions succeed at the test widths.
+    # angle error ~30°); with the cw reference both directions reach the goal at the test
+    # widths. The internal wrench limits (40 N, 2.5 N·m) fail some of them: the refinement's job.
     env = make_episodic("DualPandaPanelRotate", mode="contextual", learn=("goal",))
     zero = np.zeros(env.theta_size)
+    task = env.env
     for width, angle, direction in ((0.35, 65.0, 1.0), (0.45, 85.0, 1.0), (0.35, 70.0, -1.0),
                                     (0.45, 62.0, -1.0)):
         context = np.array([width, np.deg2rad(angle), direction])
         _, info = env.run_episode(zero, context)
-        assert info["is_success"], info
+        assert info["angle_error"] < np.deg2rad(3.0) and info["position_error"] < 0.02, info
+        assert info["grasp_closed"] and not info["grasp_failed"]
+        gentle = (info["peak_internal_force"] <= task.force_limit
+                  and info["peak_internal_torque"] <= task.torque_limit)
+        assert info["is_success"] == gentle, info
         goal = env.imitated_primitive(context).goal_y
         np.testing.assert_allclose(goal, env.adapter.goal(env.env, context), atol=1e-12)
     env.close()

@@ -53,7 +53,7 @@ ctypedef struct Chain:
     double qdd[MAXARM][MAXJ]     # reference acceleration over the last physics step
     double acc_peak[MAXARM][MAXJ]   # since reset: max |reference acceleration| ...
     double jerk_peak[MAXARM][MAXJ]  # ... max |reference jerk| ...
-    double meas_peak[MAXARM][MAXJ]  # ... and max |measured acceleration| (d.qacc)
+    double meas_peak[MAXARM][MAXJ]  # ... and max |measured acceleration| (delta qvel / dt)
     double kvkp[MAXARM][MAXJ]
     int qpos_adr[MAXARM][MAXJ]
     int dof_adr[MAXARM][MAXJ]
@@ -259,6 +259,10 @@ cdef inline int chain_physics_step(Chain* c, double* peaks) noexcept nogil:
     (nsensordata,) or NULL: elementwise maximum of |sensordata| is accumulated into it."""
     cdef int i, a, j, total
     cdef double v
+    cdef double v0[MAXARM][MAXJ]
+    for a in range(c.narm):
+        for j in range(c.nj[a]):
+            v0[a][j] = c.d.qvel[c.dof_adr[a][j]]
     c.step_fn(c.m, c.d)
     total = chain_warn_total(c)
     if total != c.warn_sum:
@@ -267,9 +271,12 @@ cdef inline int chain_physics_step(Chain* c, double* peaks) noexcept nogil:
     for i in range(c.m.nq):
         if not isfinite(c.d.qpos[i]):
             return FLAG_DIVERGED
+    # measured joint acceleration: the velocity change over the step. Not d.qacc: with the
+    # implicit(fast) integrator qacc is the explicit acceleration before the implicit damping
+    # correction (the servos' kv), up to 7x the acceleration the joints actually have
     for a in range(c.narm):
         for j in range(c.nj[a]):
-            v = fabs(c.d.qacc[c.dof_adr[a][j]])
+            v = fabs(c.d.qvel[c.dof_adr[a][j]] - v0[a][j]) / c.dt
             if v > c.meas_peak[a][j]:
                 c.meas_peak[a][j] = v
     if peaks != NULL:

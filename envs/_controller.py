@@ -236,7 +236,9 @@ class CartesianController:
 
     def peaks(self, arm_index: int) -> dict[str, np.ndarray]:
         """Per-joint peaks of one arm since the last ``reset``: ``acceleration`` and ``jerk``
-        of the reference (rad/s², rad/s³) and ``measured_acceleration`` (``data.qacc``)."""
+        of the reference (rad/s², rad/s³) and ``measured_acceleration`` (the change of
+        ``data.qvel`` over each physics step / dt; not ``data.qacc``, which the implicit
+        integrator reports before its damping correction)."""
         acc, jerk, measured = self._kernel.peaks(check_int(arm_index, "arm_index", minimum=0))
         return {"acceleration": acc, "jerk": jerk, "measured_acceleration": measured}
 

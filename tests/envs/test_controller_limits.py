@@ -77,3 +77,29 @@ def test_reference_stays_within_the_acceleration_and_jerk_limits() -> None:
     assert np.all(limited["acceleration"] <= np.array(PANDA_ACCELERATION_LIMITS) * (1 + 1e-9))
     assert np.all(limited["jerk"] <= np.array(PANDA_JERK_LIMITS) * (1 + 1e-9))
     assert np.any(unlimited["acceleration"] > PANDA_ACCELERATION_LIMITS)
+
+
+def test_measured_acceleration_is_the_velocity_change_per_physics_step() -> None:
+    """``peaks()["measured_acceleration"]`` is max |Δq̇| / dt over the physics steps (reference:
+    the same episode stepped one physics step per control step, differenced in NumPy), not
+    ``data.qacc``: with the implicitfast integrator qacc is the explicit acceleration before the
+    servos' implicit damping, several times the acceleration the joints really have."""
+    from mp_gym.envs.panda_reach import PandaReach, demonstrate
+
+    env = PandaReach(frame_skip=1, action_mode="absolute")
+    env.reset(seed=10003)
+    _, poses = demonstrate(env, start=env.target_pose(0))
+    dt = env.model.opt.timestep
+    dofs = env.arms[0].dof_adr
+    finite, explicit = np.zeros(7), np.zeros(7)
+    velocity = env.data.qvel[dofs].copy()
+    for pose in poses[1:101]:  # the first 0.2 s, 100 physics steps
+        env.run_targets(pose.reshape(1, 1, 7), 1.0)
+        finite = np.maximum(finite, np.abs(env.data.qvel[dofs] - velocity) / dt)
+        explicit = np.maximum(explicit, np.abs(env.data.qacc[dofs]))
+        velocity = env.data.qvel[dofs].copy()
+    measured = env.controller.peaks(0)["measured_acceleration"]
+    np.testing.assert_allclose(measured, finite, rtol=1e-12, atol=1e-12)
+    # joints 1 and 3 start a counter-rotation (the nullspace pull) at the first physics step:
+    # qacc reads 21 rad/s² there, the joints accelerate at a few rad/s²
+    assert explicit[[0, 2]].min() > 3.0 * finite[[0, 2]].max()

@@ -5,8 +5,9 @@
   desired pose sampled at every physics step (``CartesianController.track``).
 - Every shipped demonstration (``assets/demos/*.npz``) replayed as absolute pose targets through
   ``MPGymEnv.run_targets``: the peak |acceleration| and |jerk| of the joint reference (what
-  the controller limits) and the peak |measured joint acceleration| (``data.qacc`` at every
-  physics step), as fractions of the Franka limits, and the replay's success.
+  the controller limits) and the peak |measured joint acceleration| (the change of ``qvel``
+  over every physics step / dt), as fractions of the Franka limits, and the replay's success;
+  each demonstration resets with its recorded seed (its start noise and physics).
 
 Run ``python benchmarks/controller_limits.py``; results go to
 ``benchmarks/results/controller_limits.json`` with the reference limited to the acceleration and
@@ -45,7 +46,7 @@ from mp_gym.policies._rotations import (
 DEMOS = {  # demo file, task, gripper command, whether Y[0] is the start pose
     "PandaReach": ("panda_reach.npz", PandaReach, 1.0, True),
     "PandaBoxPush": ("panda_box_push.npz", PandaBoxPush, -1.0, False),
-    "DualPandaPanelRotate": ("dual_panda_panel_rotate.npz", DualPandaPanelRotate, 1.0, False),
+    "DualPandaPanelRotate": ("dual_panda_panel_rotate.npz", DualPandaPanelRotate, -1.0, False),
 }
 
 
@@ -95,9 +96,11 @@ def demo_peaks(task: str) -> dict[str, Any]:
     peaks_abs = {k: np.zeros(7) for k in worst}
     wins = 0
     with np.load(asset_path("demos", file)) as demos:
-        poses_all, contexts = demos["Y"], demos["contexts"]
-    for poses, context in zip(poses_all, contexts, strict=True):
-        env.reset(options={"context": context})
+        poses_all, contexts, seeds = demos["Y"], demos["contexts"], demos["seeds"]
+    for poses, context, seed in zip(poses_all, contexts, seeds, strict=True):
+        # the demo's own seed: its start noise and physics (another start makes the first
+        # target jump, which is not the demonstration's acceleration)
+        env.reset(seed=int(seed), options={"context": context})
         poses = poses.reshape(poses.shape[0], env.n_arms, 7)
         outcome = env.run_targets(poses[1:] if has_start else poses, gripper)
         wins += bool(outcome.success)

@@ -53,14 +53,16 @@ import mujoco
 import numpy as np
 
 from mp_gym._checks import check_positive
-from mp_gym.envs import rewards
+from mp_gym.envs import _reach_demo, rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._markers import add_goal_marker
 from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
-from mp_gym.envs._reach_demo import (
+from mp_gym.envs._reach_demo import (  # noqa: F401  (re-exported: __all__)
+    MIN_JERK_PEAK_SPEED,
     MIN_MOVE_DURATION,
     MOVE_DURATION,
+    PLAN_SPEED_FRACTION,
     demonstrate,
     execute,
     make_demo_set,
@@ -71,18 +73,7 @@ from mp_gym.envs._reach_demo import (
 )
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
 
-__all__ = [
-    "MIN_MOVE_DURATION",
-    "MOVE_DURATION",
-    "PandaReach",
-    "demonstrate",
-    "execute",
-    "make_demo_set",
-    "minimum_jerk",
-    "move_duration",
-    "poses_to_actions",
-    "run_demonstrator",
-]
+__all__ = ["PandaReach", *_reach_demo.__all__]  # the demonstrator is re-exported
 
 class PandaReach(RandomisedPhysics, MPGymEnv):
     """Reach a goal pose with one arm (see the module docstring for context, success, rewards).

@@ -40,7 +40,7 @@ replayed with :func:`demo_actions`): hold still for
 ``CLOSE_TIME`` while the grippers close, lift with a minimum-jerk profile over ``LIFT_TIME``,
 then rotate the panel frame about its normal with a minimum-jerk angle over
 ``ROTATION_TIME``; both grasp poses are constant in the panel frame. Measured success rate:
-100 % on 100 held-out contexts with randomised physics (``DEMO_SUCCESS_RATE``).
+99 % on 100 held-out contexts with randomised physics (``DEMO_SUCCESS_RATE``).
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ CENTRE_TOL = 0.02
 GRASP_DEADLINE = 0.5
 GRASP_SETTLE = 0.1
 """The wrench limits apply from this long (s) after both grasps first closed."""
-DEMO_SUCCESS_RATE = 1.0
+DEMO_SUCCESS_RATE = 0.99
 """Demonstrator success rate on the 100 held-out contexts of ``benchmarks/bench_success.py``
 (unseen widths 0.35 / 0.45 m, randomised physics)."""
 

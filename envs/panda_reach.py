@@ -7,25 +7,38 @@ down).
 
 Success (at the end, held for the last 0.5 s): position error < 5 mm, rotation error
 < 0.05 rad, TCP speed < 2 cm/s (tightened from 1 cm / 0.1 rad / 5 cm/s, which left 10–25×
-slack). Episodes last 2.5 s (125 steps at 50 Hz): the 1.5 s move (±10 % in the
-recorded demonstrations) and the 0.5 s hold leave 0.35 s.
+slack), and the measured TCP speed never above the speed limit of 1.0 m/s during the whole
+episode (a collaborative-robot speed limit, checked at every control step). Episodes last
+2.0 s (100 steps at 50 Hz): the goal must be held from 1.5 s on (the cycle time).
+
+Why the speed limit and the cycle time: a reach to a goal drawn from a box is solved by the
+imitation alone (its final error was 0.09 of the tolerance on every held-out context), so the
+benchmark could not fail. With a speed limit *and* a cycle time the move duration must fit
+the distance: the demonstrator plans it per context (:func:`move_duration`, peak speed 80 % of
+the limit, Fitts-like), while the contextual imitation keeps the duration of its one reference
+demonstration (the box centre, 0.22 m from home), so it is too fast for the far goals and
+breaks the limit there (measured: see ``docs/envs.md``); one duration scale (θ) must trade the
+limit on the farthest goal against the cycle time.
 
 Randomised physics (:mod:`mp_gym.envs._randomise`, on by default; ``randomise=False`` or
 ``reset(options={"physics": ...})`` to fix): ``joint_noise`` ∈ [0, 0.02] rad, the standard
 deviation of a normal perturbation (bounded to ±2σ) of every joint of the start configuration
 around home (a TCP offset of up to a few cm). There is no object, so nothing else varies.
 
-Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 1 cm), margin 0.2 m) and ``orientation``
-= 0.5 · tolerance(angle, (0, 0.1 rad), margin 1 rad); temporal_sparse: ``final_reach`` and
-``final_orientation`` (10× the dense shapes) on the last step, and ``final_speed``
-= −10 · max(0, speed − 5 cm/s); plus the common safety terms (see :mod:`mp_gym.envs._base`).
+Reward terms: dense ``reach`` = tolerance(‖Δp‖, (0, 5 mm), margin 0.2 m), ``orientation``
+= 0.5 · tolerance(angle, (0, 0.05 rad), margin 1 rad) and ``overspeed`` = −10 · max(0,
+speed − limit) at every step; temporal_sparse: ``final_reach`` and ``final_orientation`` (10×
+the dense shapes) on the last step, and ``final_speed`` = −10 · max(0, speed − 2 cm/s); plus
+the common safety terms (see :mod:`mp_gym.envs._base`).
 
 Task observation (7,): goal position and goal quaternion (wxyz).
 
-Scripted demonstrator (:func:`demonstrate`): minimum-jerk position (Flash & Hogan 1985) and
-slerp orientation with the same minimum-jerk phase from the start TCP pose (home, or the
-perturbed start of the episode) to the goal in 1.5 s, then holding. Measured success rate:
-100/100 on the held-out contexts of ``benchmarks/bench_success.py`` (randomised start noise).
+Scripted demonstrator (:func:`demonstrate`, in :mod:`mp_gym.envs._reach_demo`): minimum-jerk
+position (Flash & Hogan 1985) and slerp orientation with the same minimum-jerk phase from the
+start TCP pose (home, or the perturbed start of the episode) to the goal in
+:func:`move_duration` (peak speed 80 % of the limit, at least 0.8 s), then holding. Its success
+rate is measured by
+``benchmarks/bench_success.py`` on the held-out contexts (randomised start noise).
 
 Any arm plugs in with ``robot=robot_from_mjcf(...)`` (bring-your-own-robot); it must reach the
 context box.
@@ -40,27 +53,27 @@ import mujoco
 import numpy as np
 
 from mp_gym._checks import check_positive
-from mp_gym.envs import rewards
-from mp_gym.envs._actions import poses_to_actions
+from mp_gym.envs import _reach_demo, rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._episode import BatchTerms, EpisodeRecord
 from mp_gym.envs._markers import add_goal_marker
 from mp_gym.envs._randomise import PhysicsRanges, RandomisedPhysics
+from mp_gym.envs._reach_demo import (  # noqa: F401  (re-exported: __all__)
+    MIN_JERK_PEAK_SPEED,
+    MIN_MOVE_DURATION,
+    MOVE_DURATION,
+    PLAN_SPEED_FRACTION,
+    demonstrate,
+    execute,
+    make_demo_set,
+    minimum_jerk,
+    move_duration,
+    poses_to_actions,
+    run_demonstrator,
+)
 from mp_gym.envs._scene import RobotConfig, Scene, SceneBuilder, panda
-from mp_gym.policies._rotations import quaternion_slerp
 
-__all__ = [
-    "PandaReach",
-    "demonstrate",
-    "execute",
-    "make_demo_set",
-    "minimum_jerk",
-    "poses_to_actions",
-    "run_demonstrator",
-]
-
-MOVE_DURATION = 1.5
-
+__all__ = ["PandaReach", *_reach_demo.__all__]  # the demonstrator is re-exported
 
 class PandaReach(RandomisedPhysics, MPGymEnv):
     """Reach a goal pose with one arm (see the module docstring for context, success, rewards).
@@ -68,7 +81,9 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
     Parameters
     ----------
     position_tolerance, angle_tolerance, speed_tolerance : float
-        Success thresholds (m, rad, m/s).
+        Success thresholds (m, rad, m/s) at the end.
+    speed_limit : float
+        Highest TCP speed (m/s) allowed at any control step of the episode.
     robot : RobotConfig or None
         The arm; default the shipped Panda.
     randomise : bool
@@ -81,7 +96,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
     context_low = np.array([0.40, -0.20, 0.15, -math.pi / 4])
     context_high = np.array([0.70, 0.20, 0.45, math.pi / 4])
     context_names = ("goal_x", "goal_y", "goal_z", "goal_yaw")
-    default_episode_duration = 2.5
+    default_episode_duration = 2.0
     physics_ranges = PhysicsRanges({"joint_noise": (0.0, 0.02, 0.0)})
     static_task_obs = True
     workspace_low = (0.15, -0.5, 0.05)
@@ -93,6 +108,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         position_tolerance: float = 0.005,
         angle_tolerance: float = 0.05,
         speed_tolerance: float = 0.02,
+        speed_limit: float = 1.0,
         robot: RobotConfig | None = None,
         randomise: bool = True,
         **kwargs: Any,
@@ -101,6 +117,8 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         self.position_tolerance = check_positive(position_tolerance, "position_tolerance")
         self.angle_tolerance = check_positive(angle_tolerance, "angle_tolerance")
         self.speed_tolerance = check_positive(speed_tolerance, "speed_tolerance")
+        self.speed_limit = check_positive(speed_limit, "speed_limit")
+        self._peak_speed = 0.0
         self.robot = panda() if robot is None else robot
         self._goal = [0.0] * 7
         self._errors = (0.0, 0.0, 0.0)
@@ -143,6 +161,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         self.data.mocap_pos[0] = pos
         self.data.mocap_quat[0] = quat
         self._goal = [*pos.tolist(), *quat.tolist()]
+        self._peak_speed = 0.0
 
     def _task_obs(self) -> np.ndarray:
         return np.array(self._goal)
@@ -154,6 +173,7 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         distance = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         angle = rewards.quat_angle(tcp[3:7], g[3:7])
         speed = math.sqrt(tcp[7] * tcp[7] + tcp[8] * tcp[8] + tcp[9] * tcp[9])
+        self._peak_speed = max(self._peak_speed, speed)
         self._errors = (distance, angle, speed)
 
     def _batch_terms(self, record: EpisodeRecord) -> BatchTerms:
@@ -163,20 +183,25 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         distance = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         angle = rewards.quat_angle(tcp[:, 3:7], np.array(g[3:7]))
         speed = np.sqrt(tcp[:, 7] * tcp[:, 7] + tcp[:, 8] * tcp[:, 8] + tcp[:, 9] * tcp[:, 9])
+        peak = np.maximum(np.maximum.accumulate(speed), self._peak_speed)
+        self._peak_speed = float(peak[-1])
         success = ((distance < self.position_tolerance) & (angle < self.angle_tolerance)
-                   & (speed < self.speed_tolerance))
+                   & (speed < self.speed_tolerance) & (peak <= self.speed_limit))
         reach = rewards.tolerance(distance, (0.0, self.position_tolerance), 0.2)
         orient = 0.5 * rewards.tolerance(angle, (0.0, self.angle_tolerance), 1.0)
+        over = -10.0 * np.maximum(0.0, speed - self.speed_limit)
         terminal = {"final_reach": 10.0 * reach, "final_orientation": 10.0 * orient,
                     "final_speed": -10.0 * np.maximum(0.0, speed - self.speed_tolerance)}
-        metrics = {"position_error": distance, "angle_error": angle, "tcp_speed": speed}
-        return BatchTerms(success, {"reach": reach, "orientation": orient}, terminal, metrics)
+        metrics = {"position_error": distance, "angle_error": angle, "tcp_speed": speed,
+                   "peak_tcp_speed": peak}
+        return BatchTerms(success, {"reach": reach, "orientation": orient, "overspeed": over},
+                          terminal, metrics)
 
     # ------------------------------------------------------------------ success and reward
     def success_tolerances(self) -> dict[str, float]:
         """Terminal metric -> tolerance of this env's success criterion."""
         return {"position_error": self.position_tolerance, "angle_error": self.angle_tolerance,
-                "tcp_speed": self.speed_tolerance}
+                "tcp_speed": self.speed_tolerance, "peak_tcp_speed": self.speed_limit}
 
     def _success(self) -> bool:
         distance, angle, speed = self._errors
@@ -184,13 +209,15 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
             distance < self.position_tolerance
             and angle < self.angle_tolerance
             and speed < self.speed_tolerance
+            and self._peak_speed <= self.speed_limit
         )
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
         distance, angle, speed = self._errors
         reach = rewards.tolerance(distance, (0.0, self.position_tolerance), 0.2)
         orient = 0.5 * rewards.tolerance(angle, (0.0, self.angle_tolerance), 1.0)
-        dense = {"reach": reach, "orientation": orient}
+        dense = {"reach": reach, "orientation": orient,
+                 "overspeed": -10.0 * max(0.0, speed - self.speed_limit)}
         terminal = {
             "final_reach": 10.0 * reach,
             "final_orientation": 10.0 * orient,
@@ -200,7 +227,8 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
 
     def _metrics(self) -> dict[str, float]:
         distance, angle, speed = self._errors
-        return {"position_error": distance, "angle_error": angle, "tcp_speed": speed}
+        return {"position_error": distance, "angle_error": angle, "tcp_speed": speed,
+                "peak_tcp_speed": self._peak_speed}
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
@@ -211,112 +239,3 @@ class PandaReach(RandomisedPhysics, MPGymEnv):
         physics = state["physics"]
         super().__setstate__(state)
         self.physics, self.start_noise = dict(physics[0]), np.array(physics[1])
-
-
-# ---------------------------------------------------------------------- demonstrator
-def minimum_jerk(tau: np.ndarray) -> np.ndarray:
-    """Minimum-jerk phase s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ for τ clipped to [0, 1] (Flash & Hogan
-    1985; :func:`mp_gym.policies._rotations.minimum_jerk`)."""
-    from mp_gym.policies._rotations import minimum_jerk as polynomial
-
-    return polynomial(tau)[0]
-
-
-def demonstrate(
-    env: PandaReach,
-    context: np.ndarray | None = None,
-    *,
-    duration: float = MOVE_DURATION,
-    rng: np.random.Generator | None = None,
-    noise: float = 0.0,
-    start: tuple[np.ndarray, np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Scripted demonstration for a context, sampled at the env's control rate.
-
-    Returns times ``T`` (n,) from 0 to the episode end and poses ``Y`` (n, 7) (position, quat
-    wxyz); ``Y[0]`` is ``start`` (position, quaternion), default the home TCP pose (pass
-    ``env.target_pose(0)`` after a reset with start noise). With ``noise > 0`` and ``rng`` the
-    move duration is
-    scaled by 1 ± noise and a smooth lateral bump of about ``noise`` × 5 cm is added (several
-    distinct demonstrations per context).
-    """
-    env = env.unwrapped
-    goal_pos, goal_quat = env.goal_pose(context)
-    n = env.episode_steps + 1
-    times = np.arange(n) * env.dt
-    bump = np.zeros(3)
-    if noise > 0:
-        rng = rng if rng is not None else np.random.default_rng(0)
-        duration = duration * (1.0 + noise * rng.uniform(-1.0, 1.0))
-        bump = noise * 0.05 * rng.standard_normal(3)
-    s = minimum_jerk(times / duration)
-    p0, q0 = (env.home_tcp_pos, env.home_tcp_quat) if start is None else start
-    pos = p0 + s[:, None] * (goal_pos - p0)
-    pos += np.sin(np.pi * s)[:, None] ** 2 * bump
-    quat = quaternion_slerp(q0, goal_quat, s)  # along the shorter arc
-    return times, np.hstack([pos, quat])
-
-
-def execute(env: PandaReach, poses: np.ndarray) -> tuple[dict[str, Any], np.ndarray]:
-    """Step the (already reset) env through ``poses``; return the last info and measured poses."""
-    env = env.unwrapped
-    measured = [env.tcp_state(0)[:7]]
-    info: dict[str, Any] = {}
-    for action in poses_to_actions(env, poses):
-        _, _, terminated, truncated, info = env.step(action)
-        measured.append(env.tcp_state(0)[:7])
-        if terminated or truncated:
-            break
-    return info, np.array(measured)
-
-
-def run_demonstrator(env: PandaReach, seed: int, *, noise: float = 0.0,
-                     context: np.ndarray | None = None) -> dict[str, Any]:
-    """Reset with ``seed`` (and ``context`` if given), execute the demonstration, return the
-    last step's info."""
-    env = env.unwrapped
-    env.reset(seed=seed, options=None if context is None else {"context": context})
-    rng = np.random.default_rng(seed) if noise > 0 else None
-    _, poses = demonstrate(env, rng=rng, noise=noise, start=env.target_pose(0))
-    info, _ = execute(env, poses)
-    return info
-
-
-def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3) -> dict[str, np.ndarray]:
-    """The recorded demonstration set ``assets/demos/panda_reach.npz`` (deterministic).
-
-    Arrays: ``T`` (n,), ``Y`` (N, n, 7) commanded poses, ``Y_measured`` (N, n, 7) executed TCP
-    poses, ``contexts`` (N, 4), ``context_index`` (N,), ``seeds`` (N,), ``success`` (N,), with
-    N = n_contexts × demos_per_context; training seeds only (:mod:`mp_gym.envs.protocol`): the
-    contexts are those of ``reset(seed=c)`` for c < n_contexts, and every demo resets with its
-    own training seed (randomised start noise) at its context; demo 0 of each context is
-    noise-free, the others have noise 0.1 (duration ±10 %, bump ~5 mm).
-    """
-    from mp_gym.envs._demo_tools import canonical_quaternions
-    from mp_gym.envs.protocol import train_seeds
-
-    env = PandaReach()
-    keys = ("Y", "Y_measured", "contexts", "context_index", "seeds", "success")
-    arrays: dict[str, list] = {k: [] for k in keys}
-    times = None
-    seeds = iter(train_seeds(n_contexts * (demos_per_context + 1)))
-    for c in range(n_contexts):
-        env.reset(seed=next(seeds))
-        context = env.context.copy()
-        for k in range(demos_per_context):
-            episode_seed = next(seeds)
-            env.reset(seed=episode_seed, options={"context": context})
-            rng = np.random.default_rng(10_000 * c + k)
-            times, poses = demonstrate(env, rng=rng, noise=0.0 if k == 0 else 0.1,
-                                       start=env.target_pose(0))
-            info, measured = execute(env, poses)
-            poses = poses.copy()  # the sign convention of every shipped set
-            poses[:, 3:] = canonical_quaternions(poses[:, 3:])
-            arrays["Y"].append(poses)
-            arrays["Y_measured"].append(measured)
-            arrays["contexts"].append(context)
-            arrays["context_index"].append(c)
-            arrays["seeds"].append(episode_seed)
-            arrays["success"].append(bool(info["is_success"]))
-    env.close()
-    return {"T": times, **{k: np.array(v) for k, v in arrays.items()}}

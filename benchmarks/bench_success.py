@@ -68,8 +68,11 @@ def demonstrator(env_id: str, contexts: np.ndarray, env_kwargs: dict) -> dict:
 
 def _summary(infos: list[dict], tolerances: dict[str, float]) -> dict:
     successes = np.array([bool(i.get("is_success", False)) for i in infos])
+    # further success criteria a task reports (PandaPickPlace: success_5cm, success_7cm)
+    extra = {k: float(np.mean([bool(i[k]) for i in infos])) for k in sorted(infos[0])
+             if k.startswith("success_") and k != "success_any" and all(k in i for i in infos)}
     return {"success": float(successes.mean()), "successes": successes.tolist(),
-            "error_margin": error_margin(infos, tolerances)}
+            "error_margin": error_margin(infos, tolerances), **extra}
 
 
 def imitation(env_id: str, contexts: np.ndarray, thetas: np.ndarray | None, workers: int

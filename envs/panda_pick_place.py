@@ -330,7 +330,7 @@ def _noisy_demo(env: PandaPickPlace, context: np.ndarray, rng: np.random.Generat
     return poses, gripper
 
 
-def make_demo_set(n_contexts: int = 10, demos_per_context: int = 3, seed: int = 0
+def make_demo_set(n_contexts: int = 30, demos_per_context: int = 1, seed: int = 0
                   ) -> dict[str, np.ndarray]:
     """The recorded demonstration set ``assets/demos/panda_pick_place.npz`` (deterministic).
 

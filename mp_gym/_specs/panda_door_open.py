@@ -16,12 +16,18 @@ class PandaDoorOpenAdapter(TaskAdapter):
 
     As for :class:`PandaPickPlaceAdapter`, the gripper is not a primitive dimension: it is
     pre-opened to 3.5 cm and closes at :data:`~mp_gym.envs.panda_door_open.CLOSE_TIME`
-    × θ's duration scale. Contextual mode: one reference demonstration per hinge side (the
-    box centre: door at (0.60, 0.00), width 0.325 m) mapped to the context by the similarity
-    about the hinge axis that takes the reference lever grasp point onto the context's (a
-    rotation and a scaling in the horizontal plane; heights and orientations unchanged), so
-    the arc about the hinge maps exactly onto the context's arc; blended in during the
-    approach so that the start stays the home pose.
+    × θ's duration scale.
+
+    Contextual mode (the held-out imitation): **learned** from the 30 recorded training
+    demonstrations of ``assets/demos/panda_door_open.npz`` (30 training contexts, one demo
+    each, opening to 0.45 rad × (1 + N(0, 0.05))): a ridge regression
+    (:class:`~mp_gym._specs._demo_regression.DemoRegression`) from the door's x, y and width
+    to the whole commanded pose trajectory, one model per hinge side (mirror images, not a
+    linear change). Why a linear model: the grasp path is an arc about the hinge, whose
+    centre moves with x, y and width and whose radius grows with the width, so each control
+    step's target is close to linear in them; why the trajectory and not the weights: the
+    same model serves CartesianDMP and ProMP. The demonstrator never runs on a held-out
+    context (oracle mode is separate).
     """
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -36,36 +42,25 @@ class PandaDoorOpenAdapter(TaskAdapter):
     def reference_context(self, env: Any) -> np.ndarray:
         return np.array([0.60, 0.0, 1.0, 0.325])
 
-    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
-        """The reference of the context's hinge side."""
-        return np.array([0.60, 0.0, 1.0 if context[2] > 0 else -1.0, 0.325])
-
     @staticmethod
-    def _hinge_and_grasp(context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from mp_gym.envs._door import HANDLE_HEIGHT, door_geometry, grasp_pose
-
-        x, y, side, width = (float(v) for v in context)
-        frame = np.array([x, y, HANDLE_HEIGHT])
-        hinge = frame + door_geometry(width, side)["hinge"]
-        return hinge[:2], grasp_pose(frame, width, side, 0.0, 0.0)[0][:2]
+    def features(context: np.ndarray) -> np.ndarray:
+        """Regression input of a context: door x, y and width (the side picks the model)."""
+        return np.array([context[0], context[1], context[3]])
 
     def contextual_demonstration(self, env: Any, context: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray]:
-        """The side's reference demonstration mapped to ``context`` (class docstring)."""
-        from mp_gym.envs.panda_door_open import PHASES
-        from mp_gym.policies._rotations import minimum_jerk
+        """The trajectory predicted for ``context`` by the regression over the recorded
+        demonstration set (class docstring), from the home pose over the whole episode."""
+        from mp_gym._specs._demo_regression import episode_prediction, fit_demo_set
 
-        reference, T, Y = self.reference_demonstration(env, context)
-        h_ref, g_ref = self._hinge_and_grasp(reference)
-        h_ctx, g_ctx = self._hinge_and_grasp(np.asarray(context, dtype=float))
-        a, b = g_ref - h_ref, g_ctx - h_ctx
-        scale = np.linalg.norm(b) / np.linalg.norm(a)
-        angle = np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b)
-        c, s = np.cos(angle), np.sin(angle)
-        mapped = h_ctx + scale * (Y[:, :2] - h_ref) @ np.array([[c, s], [-s, c]])
-        blend = minimum_jerk(T / PHASES["approach"])[0][:, None]
-        Y[:, :2] = (1.0 - blend) * Y[:, :2] + blend * mapped
-        return T, Y
+        fitted = self.__dict__.get("_fitted")
+        if fitted is None:
+            fitted = self._fitted = fit_demo_set(SPEC.demo_file, self.features,
+                                                 lambda c: float(np.sign(c[2])))
+        T, model = fitted
+        context = np.asarray(context, dtype=float)
+        Y = model.predict(self.features(context), float(np.sign(context[2])))
+        return episode_prediction(env, T, Y)
 
     def gripper_commands(self, env: Any, context: np.ndarray, times: np.ndarray,
                          time_scale: float) -> np.ndarray:

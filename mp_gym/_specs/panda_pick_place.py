@@ -12,7 +12,7 @@ __all__ = ["SPEC", "PandaPickPlaceAdapter"]
 
 
 class PandaPickPlaceAdapter(TaskAdapter):
-    """PandaPickPlace: imitate the waypoint demonstration; the gripper is a timed event.
+    """PandaPickPlace: imitate the waypoint demonstrations; the gripper is a timed event.
 
     The primitive (CartesianDMP or the ProMP mean) moves the TCP pose only; the gripper is a
     timed open/close event at fixed times of the movement (close at
@@ -21,10 +21,20 @@ class PandaPickPlaceAdapter(TaskAdapter):
     duration scale, so θ's ``duration`` entry times the events together with the motion.
     Why not one more primitive dimension: the Cartesian primitives' state is a pose (position
     and unit quaternion); an 8th "opening" dimension would need a new primitive type, and a
-    smoothed opening would close slowly and late (the grasp needs a step). Contextual mode:
-    two reference demonstrations (a table goal and an air goal) moved to the context: before
-    the grasp by the cube's offset and yaw, after the lift by the goal's offset, blended
-    during the lift and carry (:meth:`contextual_demonstration`).
+    smoothed opening would close slowly and late (the grasp needs a step).
+
+    Contextual mode (the held-out imitation): **learned** from the 30 recorded training
+    demonstrations of ``assets/demos/panda_pick_place.npz`` (30 training contexts, one demo
+    each, waypoints perturbed by N(0, 2 mm)): a ridge regression
+    (:class:`~mp_gym._specs._demo_regression.DemoRegression`) from the context features
+    (:meth:`features`) to the whole commanded pose trajectory, one model for table goals and
+    one for air goals (they differ in structure: put down and release, or hold). Why a
+    regression and not the nearest demonstration: every control step's target depends
+    almost linearly on the cube and goal positions (a pick-and-place path is a blend of the
+    two), so a linear model learns the contextual path from 30 demos, while the nearest of
+    30 demos in a 6-D box would be centimetres off; why the trajectory and not the weights:
+    the same model then serves CartesianDMP and ProMP. The demonstrator is never run on a
+    held-out context (oracle mode is separate).
     """
 
     def demonstration(self, env: Any, context: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -41,32 +51,34 @@ class PandaPickPlaceAdapter(TaskAdapter):
     def reference_context(self, env: Any) -> np.ndarray:
         return np.array([0.5, 0.0, 0.0, 0.5, 0.1, 0.025])
 
-    def contextual_reference(self, env: Any, context: np.ndarray) -> np.ndarray:
-        """The table reference for table goals, the air reference (goal 0.175 m up) else."""
-        from mp_gym.envs._pick_planner import is_table_goal
+    @staticmethod
+    def features(context: np.ndarray) -> np.ndarray:
+        """Regression input of a context: cube x, y, the grasp yaw g and g², goal x, y, z.
 
-        if is_table_goal(context[5]):
-            return self.reference_context(env)
-        return np.array([0.5, 0.0, 0.0, 0.5, 0.1, 0.175])
+        g is the cube's yaw folded into the hand's [−π/4, π/4) by the cube's quarter-turn
+        symmetry (:func:`~mp_gym.envs._pick_planner.grasp_yaw`): a raw angle of period 2π
+        is not a linear feature; g² carries the quaternion's second-order term.
+        """
+        from mp_gym.envs._pick_planner import grasp_yaw
+
+        g = grasp_yaw(context[2], 0.0)
+        return np.array([context[0], context[1], g, g * g, *context[3:6]])
 
     def contextual_demonstration(self, env: Any, context: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray]:
-        """The reference demonstration moved to ``context`` (see the class docstring)."""
-        from mp_gym.envs._pick_planner import PHASES, grasp_yaw
-        from mp_gym.policies._rotations import minimum_jerk, quaternion_product
+        """The trajectory predicted for ``context`` by the regression over the recorded
+        demonstration set (class docstring), from the home pose over the whole episode."""
+        from mp_gym._specs._demo_regression import episode_prediction, fit_demo_set
+        from mp_gym.envs._pick_planner import is_table_goal
 
-        reference, T, Y = self.reference_demonstration(env, context)
+        fitted = self.__dict__.get("_fitted")
+        if fitted is None:
+            fitted = self._fitted = fit_demo_set(
+                SPEC.demo_file, self.features, lambda c: bool(is_table_goal(c[5])))
+        T, model = fitted
         context = np.asarray(context, dtype=float)
-        blend = minimum_jerk((T - PHASES["close"]) / (PHASES["carry"] - PHASES["close"]))[0]
-        approach = minimum_jerk(T / PHASES["approach"])[0]
-        d_cube = np.r_[context[:2] - reference[:2], 0.0]
-        d_goal = context[3:6] - reference[3:6]
-        Y[:, :3] += ((1.0 - blend) * approach)[:, None] * d_cube + blend[:, None] * d_goal
-        half = 0.5 * (grasp_yaw(context[2], 0.0) - grasp_yaw(reference[2], 0.0)) * approach
-        zero = np.zeros_like(half)
-        turn = np.stack([np.cos(half), zero, zero, np.sin(half)], axis=1)
-        Y[:, 3:] = quaternion_product(turn, Y[:, 3:])
-        return T, Y
+        Y = model.predict(self.features(context), bool(is_table_goal(context[5])))
+        return episode_prediction(env, T, Y)
 
     def gripper_commands(self, env: Any, context: np.ndarray, times: np.ndarray,
                          time_scale: float) -> np.ndarray:

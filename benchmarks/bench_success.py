@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import time
 
 import gymnasium as gym
@@ -48,9 +49,9 @@ TASKS = {
 }
 
 
-def _tolerances(env_id: str) -> dict[str, float]:
+def _tolerances(env_id: str, env_kwargs: dict | None = None) -> dict[str, float]:
     """Success tolerances read from the built env (never copied)."""
-    env = gym.make(env_id)
+    env = gym.make(env_id, **(env_kwargs or {}))
     try:
         return task_spec(env_id).success_tolerances(env)
     finally:
@@ -63,7 +64,7 @@ def demonstrator(env_id: str, contexts: np.ndarray, env_kwargs: dict) -> dict:
     env = gym.make(env_id, **env_kwargs).unwrapped
     infos = [run(env, context_seed(c), context=c) for c in contexts]
     env.close()
-    return _summary(infos, _tolerances(env_id))
+    return _summary(infos, _tolerances(env_id, env_kwargs))
 
 
 def _summary(infos: list[dict], tolerances: dict[str, float]) -> dict:
@@ -75,24 +76,25 @@ def _summary(infos: list[dict], tolerances: dict[str, float]) -> dict:
             "error_margin": error_margin(infos, tolerances), **extra}
 
 
-def imitation(env_id: str, contexts: np.ndarray, thetas: np.ndarray | None, workers: int
-              ) -> dict:
+def imitation(env_id: str, contexts: np.ndarray, thetas: np.ndarray | None, workers: int,
+              env_kwargs: dict | None = None) -> dict:
     factory = _factory(env_id, None, "contextual", ("weights", "goal", "duration"),
-                       env_kwargs=None)
+                       env_kwargs=env_kwargs)
     if thetas is None:
         thetas = np.zeros((len(contexts), factory.theta_size))
     with make_evaluator(factory, "pool", workers) as runner:
         result = runner.evaluate(thetas, contexts, np.arange(len(contexts)))
-    return _summary(result.infos, _tolerances(env_id))
+    return _summary(result.infos, _tolerances(env_id, env_kwargs))
 
 
 def per_context(env_id: str, contexts: np.ndarray, failed: np.ndarray, budget: int,
-                workers: int, max_refined: int | None = None) -> dict:
+                workers: int, max_refined: int | None = None,
+                env_kwargs: dict | None = None) -> dict:
     runs = []
     for i in np.flatnonzero(failed)[:max_refined]:
         result = refine(env_id, mode="contextual", context=contexts[i], budget=budget,
                         target_success=1.0, seed=int(i), evaluator="pool", n_workers=workers,
-                        progress=False)
+                        progress=False, env_kwargs=env_kwargs)
         runs.append({"context": int(i), "success": bool(result.best_success_rate == 1.0),
                      "episodes": int(result.n_episodes)})
     return {"budget_per_context": budget, "refined": runs, "n_failed": int(failed.sum()),
@@ -111,6 +113,9 @@ def main() -> None:
     parser.add_argument("--name", default=None, help="results file name")
     parser.add_argument("--max-refined", type=int, default=None,
                         help="refine at most this many failed contexts per task (CPU)")
+    parser.add_argument("--env-kwargs", type=json.loads, default={},
+                        help='JSON options of the step-based tasks, e.g. '
+                             '\'{"position_tolerance": 0.01}\' (every run of every task)')
     parser.add_argument("--merge", action="store_true",
                         help="keep the other tasks of an existing results file")
     args = parser.parse_args()
@@ -119,18 +124,20 @@ def main() -> None:
     rows, results = [], {}
     for env_id in args.tasks:
         start = time.perf_counter()
-        env_kwargs = TASKS.get(env_id, {})
+        env_kwargs = {**TASKS.get(env_id, {}), **args.env_kwargs}
         contexts, seeds = held_out_contexts(env_id, n, env_kwargs=env_kwargs)
         demo = demonstrator(env_id, contexts, env_kwargs)
-        imit = imitation(env_id, contexts, None, args.workers)
+        imit = imitation(env_id, contexts, None, args.workers, args.env_kwargs)
         print(env_id, "demonstrator", demo["success"], "imitation", imit["success"],
               imit["error_margin"], flush=True)
         refined = refine(env_id, mode="contextual", n_contexts=4, budget=budget,
                          target_success=None, seed=0, evaluator="pool", n_workers=args.workers,
-                         progress=False)
-        after = imitation(env_id, contexts, np.tile(refined.mean_theta, (n, 1)), args.workers)
+                         progress=False, env_kwargs=args.env_kwargs or None)
+        after = imitation(env_id, contexts, np.tile(refined.mean_theta, (n, 1)), args.workers,
+                          args.env_kwargs)
         failed = ~np.array(imit["successes"])
-        pc = per_context(env_id, contexts, failed, per_budget, args.workers, args.max_refined)
+        pc = per_context(env_id, contexts, failed, per_budget, args.workers, args.max_refined,
+                         args.env_kwargs or None)
         # contexts beyond --max-refined count as not fixed
         per_context_success = (n - failed.sum() + pc["n_fixed"]) / n
         results[env_id] = {
@@ -148,7 +155,6 @@ def main() -> None:
         print(rows[-1], f"{time.perf_counter() - start:.0f} s", flush=True)
     name = args.name or ("bench_success" + ("_quick" if args.quick else ""))
     if args.merge:
-        import json
         from pathlib import Path
 
         old = Path(__file__).parent / "results" / f"{name}.json"

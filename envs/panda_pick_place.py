@@ -18,12 +18,14 @@ Randomised physics (:mod:`mp_gym.envs._randomise`, on by default): ``cube_mass``
 configuration noise, standard deviation, bounded to ±2σ).
 
 Success (held for the last 0.5 s): the cube centre within 2 cm of the goal
-(:data:`POS_TOL`), and on table goals released (neither pad touches the cube), on air goals
-held (both pads press on it). ``info`` also reports ``success_5cm`` and ``success_7cm`` (the
-same rule with 5 and 7 cm, held as long, as robosuite and Fetch report), the cube's
-``position_error``, ``slip_position`` / ``slip_angle`` (the cube's motion relative to the TCP
-since the grasp closed; :class:`~mp_gym.envs._grasp.GraspMonitor`), ``grasp_closed`` and
-``dropped`` (the pads lost the cube while the gripper was commanded closed).
+(:data:`POS_TOL`; the option ``position_tolerance`` sets another radius, e.g. the 1 cm
+precision setting of ``docs/envs.md``), and on table goals released (neither pad touches the
+cube), on air goals held (both pads press on it). ``info`` also reports ``success_5cm`` and
+``success_7cm`` (the same rule with 5 and 7 cm, held as long, as robosuite and Fetch report),
+the cube's ``position_error``, ``slip_position`` / ``slip_angle`` (the cube's motion relative
+to the TCP since the grasp closed; :class:`~mp_gym.envs._grasp.GraspMonitor`),
+``grasp_closed`` and ``dropped`` (the pads lost the cube while the gripper was commanded
+closed).
 
 Gripper in the primitive: a **timed open/close event** (:mod:`mp_gym.envs._pick_planner`):
 close at 1.3 s, open at 3.3 s on table goals, both stretched with θ's duration scale, see
@@ -49,6 +51,7 @@ from typing import Any, ClassVar
 import mujoco
 import numpy as np
 
+from mp_gym._checks import check_positive
 from mp_gym.envs import rewards
 from mp_gym.envs._base import MPGymEnv
 from mp_gym.envs._demo_tools import (
@@ -97,7 +100,15 @@ DEMO_SUCCESS_RATE = 1.0
 class PandaPickPlace(RandomisedTask, MPGymEnv):
     """Pick a cube by friction and place it on the table or hold it in the air (module doc).
 
-    Parameters: those of :class:`~mp_gym.envs._randomised_task.RandomisedTask`.
+    Parameters
+    ----------
+    position_tolerance : float
+        Success radius of the cube centre about the goal (m; default :data:`POS_TOL`, 2 cm,
+        the issue's criterion); the dense ``place`` term and the episodic success objective
+        use the same value. ``0.01`` is the precision setting of ``docs/envs.md`` (the learned
+        imitation's error is 4-5 mm median, up to 1.7 cm: at 2 cm it succeeds everywhere).
+    randomise, **kwargs
+        Those of :class:`~mp_gym.envs._randomised_task.RandomisedTask`.
     """
 
     default_episode_duration: ClassVar[float] = 4.4
@@ -116,11 +127,14 @@ class PandaPickPlace(RandomisedTask, MPGymEnv):
         "joint_noise": (0.0, 0.003, 0.0),
     })
 
-    def __init__(self, *, randomise: bool = True, **kwargs: Any) -> None:
+    def __init__(self, *, position_tolerance: float = POS_TOL, randomise: bool = True,
+                 **kwargs: Any) -> None:
+        self.position_tolerance = check_positive(position_tolerance, "position_tolerance")
         self._clear_metrics()
         self._goal = (0.0, 0.0, 0.0)  # the context's goal and kind (set at reset)
         self._table = True
         super().__init__(randomise=randomise, **kwargs)
+        self._init_kwargs.update(position_tolerance=self.position_tolerance)
 
     def _clear_metrics(self) -> None:
         self._err = 0.0
@@ -230,7 +244,7 @@ class PandaPickPlace(RandomisedTask, MPGymEnv):
         return self._err < tol and self._gripper_ok()
 
     def _success(self) -> bool:
-        return self._placed(POS_TOL)
+        return self._placed(self.position_tolerance)
 
     def _task_reward_terms(self) -> tuple[dict[str, float], dict[str, float]]:
         grasped = self.monitor.reference is not None
@@ -238,7 +252,7 @@ class PandaPickPlace(RandomisedTask, MPGymEnv):
         reach = 1.0 if grasped else float(rewards.tolerance(
             float(np.linalg.norm(self._tcp[0, :3] - cube)), (0.0, 0.01), 0.3))
         lifted = self._closed and cube[2] > CUBE_HALF + 0.01
-        place = float(rewards.tolerance(self._err, (0.0, POS_TOL), 0.3))
+        place = float(rewards.tolerance(self._err, (0.0, self.position_tolerance), 0.3))
         state = 0.2 if (self._gripper_ok() and self._err < REPORT_TOLS[0]) else 0.0
         dense = {"reach": 0.2 * reach, "lift": 0.2 if lifted else 0.0, "place": place,
                  "gripper_state": state, "dropped": -1.0 if self._dropped else 0.0}
@@ -255,7 +269,7 @@ class PandaPickPlace(RandomisedTask, MPGymEnv):
 
     def success_tolerances(self) -> dict[str, float]:
         """Terminal metric -> tolerance of this env's success criterion."""
-        return {"position_error": POS_TOL}
+        return {"position_error": self.position_tolerance}
 
     def _metrics(self) -> dict[str, Any]:
         need = self.hold_steps

@@ -101,7 +101,8 @@ SPEC = TaskSpec(
     adapter=PandaPickPlaceAdapter,
     primitives=("CartesianDMP", "ProMP"),
     demo_file="panda_pick_place.npz",
-    n_weights_per_dim=40,  # eight waypoint segments in 3.9 s need narrow basis functions (imitation error)
+    # eight waypoint segments in 3.9 s need narrow basis functions (imitation error)
+    n_weights_per_dim=40,
     gripper=1.0,  # open, except where the timed events (gripper_commands) close it
     search_scales={"goal_position": 0.004, "goal_rotation": 0.02, "weights": 0.05,
                    "duration": 0.01},

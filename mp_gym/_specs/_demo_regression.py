@@ -74,12 +74,14 @@ class DemoRegression:
     @staticmethod
     def _fit(X: np.ndarray, Y: np.ndarray, ridge: float) -> tuple[np.ndarray, ...]:
         mean, scale = X.mean(axis=0), X.std(axis=0)
-        scale = np.where(scale > 1e-12, scale, 1.0)  # a constant feature: its weight is 0
-        Z = (X - mean) / scale
+        varies = scale > 1e-12  # a constant feature (e.g. goal_z of table goals): weight 0
+        scale = np.where(varies, scale, 1.0)
+        Z = ((X - mean) / scale)[:, varies]
         targets = Y.reshape(len(Y), -1)
         intercept = targets.mean(axis=0)
         gram = Z.T @ Z + ridge * len(Z) * np.eye(Z.shape[1])
-        weights = np.linalg.solve(gram, Z.T @ (targets - intercept))
+        weights = np.zeros((X.shape[1], targets.shape[1]))
+        weights[varies] = np.linalg.solve(gram, Z.T @ (targets - intercept))
         return mean, scale, intercept, weights
 
     @property

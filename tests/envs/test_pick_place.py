@@ -249,3 +249,19 @@ def test_demo_set_regenerates_byte_identically():
         with np.load(io.BytesIO(data)) as new, np.load(shipped) as old:
             for key in old:
                 np.testing.assert_allclose(new[key], old[key], rtol=0, atol=1e-9)
+
+
+def test_position_tolerance_sets_the_success_radius_and_the_place_term():
+    infos, _ = _run(PandaPickPlace(), TABLE)
+    error = infos[-1]["position_error"]  # measured about 1 mm
+    assert infos[-1]["is_success"] and 1e-4 < error < POS_TOL
+    strict = PandaPickPlace(position_tolerance=error / 2)  # the same episode, a tighter radius
+    s_infos, _ = _run(strict, TABLE)
+    assert s_infos[-1]["position_error"] == error  # same physics, same result
+    assert not s_infos[-1]["is_success"] and s_infos[-1]["success_5cm"]
+    assert strict.success_tolerances() == {"position_error": error / 2}
+    assert s_infos[-1]["reward_place"] < infos[-1]["reward_place"] == 1.0
+    assert pickle.loads(pickle.dumps(strict)).position_tolerance == error / 2
+    for bad in (0.0, -0.01, float("nan")):
+        with pytest.raises(ValueError, match="position_tolerance"):
+            PandaPickPlace(position_tolerance=bad)

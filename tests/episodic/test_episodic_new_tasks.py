@@ -38,8 +38,8 @@ def door() -> object:
 
 
 def test_theta_zero_succeeds_and_fast_path_equals_closed_loop(pick, door) -> None:
-    # measured at θ = 0 over 100 held-out contexts: pick-place 100 % (per-context and
-    # contextual), door 6/6 on seeds 1000..1005 (docs/envs.md)
+    # the contextual imitation learned from the demo set at θ = 0: 100/100 held-out contexts
+    # on both tasks (benchmarks/results/bench_success_new_tasks.json, docs/envs.md)
     for env, seed in ((pick, 1000), (pick, 1001), (door, 1000)):
         context = env.reset(seed=seed)[0]
         zero = np.zeros(env.theta_size)

@@ -12,8 +12,10 @@ Per task:
 - ``demonstrator``: the scripted demonstrator on every held-out context;
 - ``imitation``: the contextual primitive at θ = 0 (PandaReach: one imitated demonstration
   whose goal follows the context; the panel: one per direction; the box push: the nearest of
-  28 reference demonstrations moved to the context), with the error margin: the median of
-  final error / tolerance per success metric;
+  28 reference demonstrations moved to the context; pick-and-place and the door: a ridge
+  regression context -> trajectory over the 30 recorded training demonstrations), with the
+  error margin: the median of final error / tolerance per success metric (and the further
+  ``success_*`` rates a task reports, e.g. the pick's 5 and 7 cm);
 - ``cmaes_contextual``: one shared θ refined by CMA-ES on training contexts (4 per
   candidate, ``--budget`` episodes), then evaluated on the held-out contexts;
 - ``cmaes_per_context``: CMA-ES from the imitation on each held-out context where it failed
@@ -21,6 +23,8 @@ Per task:
 
     python benchmarks/bench_success.py --n 100 --budget 200 --per-context-budget 60
     python benchmarks/bench_success.py --quick         # 10 contexts, tiny budgets
+    python benchmarks/bench_success.py --tasks mp_gym/PandaPickPlace-v0 \
+        --env-kwargs '{"position_tolerance": 0.01}'     # a task option on every run
 """
 
 from __future__ import annotations

@@ -121,13 +121,18 @@ def fit_demo_set(demo_file: str, features: Callable[[np.ndarray], np.ndarray],
 
 def episode_prediction(env: Any, T: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Times from 0 and poses over ``env``'s whole episode: the start pose (home) at t = 0,
-    then the predicted poses ``Y`` at the demonstration's control times ``T``, cut or held at
-    the episode's end."""
+    then the predicted poses ``Y`` (n, 7) at the demonstration's control times ``T`` (n,),
+    held after the demonstration's end and resampled (linear, quaternions renormalised) if
+    ``env``'s control period differs from the demonstrations'."""
     from mp_gym.envs._demo_tools import home_pose
 
     pos, quat = home_pose(env)
-    steps = int(env.episode_steps)
-    if steps > len(Y):
-        Y = np.vstack([Y, np.repeat(Y[-1:], steps - len(Y), axis=0)])
-    Y = np.vstack([np.r_[pos, np.sign(quat @ Y[0, 3:]) * quat], Y[:steps]])
-    return env.dt * np.arange(steps + 1), Y
+    sign = 1.0 if quat @ Y[0, 3:] >= 0.0 else -1.0  # the predictions' sign convention
+    times = env.dt * np.arange(int(env.episode_steps) + 1)
+    known_t = np.r_[0.0, T]
+    known = np.vstack([np.r_[pos, sign * quat], Y])
+    if len(known_t) >= len(times) and np.allclose(known_t[:len(times)], times, atol=1e-9):
+        return times, known[:len(times)]
+    poses = np.column_stack([np.interp(times, known_t, column) for column in known.T])
+    poses[:, 3:] /= np.linalg.norm(poses[:, 3:], axis=1, keepdims=True)
+    return times, poses

@@ -97,3 +97,23 @@ def test_contextual_imitation_is_learned_from_the_recorded_demonstrations(
         np.testing.assert_allclose(norms, 1.0, atol=1e-12)
     assert max(deviations) < plan_tol and min(deviations) > 1e-4
     env.close()
+
+
+def test_a_longer_episode_holds_the_last_prediction_and_another_dt_resamples() -> None:
+    from types import SimpleNamespace
+
+    from mp_gym._specs._demo_regression import episode_prediction
+
+    env = make_episodic("PandaPickPlace", mode="contextual").env
+    T = env.dt * np.arange(1, 4)
+    Y = np.tile([0.5, 0.0, 0.3, 0.0, 1.0, 0.0, 0.0], (3, 1))
+    Y[:, 0] += [0.01, 0.02, 0.03]
+    fake = SimpleNamespace(dt=env.dt, episode_steps=5, controller=env.controller, arms=env.arms)
+    times, poses = episode_prediction(fake, T, Y)
+    np.testing.assert_allclose(times, env.dt * np.arange(6), atol=1e-15)
+    np.testing.assert_array_equal(poses[1:4], Y)
+    np.testing.assert_array_equal(poses[4], Y[-1])  # held after the demonstrations' end
+    fake.dt, fake.episode_steps = env.dt / 2, 4  # half the control period: midpoints
+    times, poses = episode_prediction(fake, T, Y)
+    np.testing.assert_allclose(poses[3, 0], 0.5 * (Y[0, 0] + Y[1, 0]), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(poses[:, 3:], axis=1), 1.0, atol=1e-12)

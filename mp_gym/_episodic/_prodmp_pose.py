@@ -39,7 +39,8 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_array, check_choice, check_positive
+from mp_gym._checks import check_array, check_positive
+from mp_gym._episodic._theta_layout import PARTS, ThetaLayout
 from mp_gym.policies._rotations import (
     quaternion_conjugate,
     quaternion_exp,
@@ -49,7 +50,6 @@ from mp_gym.policies._rotations import (
 
 __all__ = ["PoseProDMP", "PoseProDMPSpace", "left_jacobian", "left_jacobian_inverse"]
 
-PARTS = ("weights", "goal", "duration")
 _MAX_CHART_ANGLE = 0.9 * math.pi
 """Largest demonstrated angle from the reference orientation that the chart accepts."""
 _ALPHA_Y = 25.0
@@ -317,7 +317,7 @@ class PoseProDMP:
         return PoseProDMPSpace(self, learn, **kwargs)
 
 
-class PoseProDMPSpace:
+class PoseProDMPSpace(ThetaLayout):
     """θ = [weight offsets / scale (6 k M) | goal offset (6 k: 3 m + 3 rad per pose) |
     log duration scale (1)].
 
@@ -331,9 +331,6 @@ class PoseProDMPSpace:
     def __init__(self, primitive: PoseProDMP, learn: Sequence[str] = PARTS, *,
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0)) -> None:
-        for part in learn:
-            check_choice(part, "learn", PARTS)
-        self.learn = tuple(p for p in PARTS if p in learn)
         self.base_weights = primitive.weights.copy()
         self.base_execution_time = primitive.execution_time_
         self.base_start_xd = primitive.start_xd.copy()
@@ -344,19 +341,7 @@ class PoseProDMPSpace:
         rms = np.maximum(np.sqrt(np.mean(W**2, axis=1)), 1e-3)
         self.weight_scale = np.repeat(rms, m)
         sizes = {"weights": W.size, "goal": 6 * self.n_poses, "duration": 1}
-        lo, hi = duration_bounds
-        bounds = {"weights": (-weight_bound, weight_bound), "goal": (-goal_bound, goal_bound),
-                  "duration": (math.log(lo), math.log(hi))}
-        self.slices, lower, upper, self.names, offset = {}, [], [], [], 0
-        for part in self.learn:
-            self.slices[part] = slice(offset, offset + sizes[part])
-            offset += sizes[part]
-            lower += [bounds[part][0]] * sizes[part]
-            upper += [bounds[part][1]] * sizes[part]
-            self.names += ([f"{part}[{i}]" for i in range(sizes[part])] if part != "duration"
-                           else ["log_duration_scale"])
-        self.size = offset
-        self.lower, self.upper = np.array(lower), np.array(upper)
+        self._lay_out(learn, sizes, weight_bound, goal_bound, duration_bounds)
 
     def apply(self, primitive: PoseProDMP, theta: npt.ArrayLike) -> PoseProDMP:
         """Configure ``primitive`` with θ; returns it."""

@@ -25,7 +25,8 @@ from typing import Any, Self
 import numpy as np
 import numpy.typing as npt
 
-from mp_gym._checks import check_array, check_choice, check_positive
+from mp_gym._checks import check_array, check_positive
+from mp_gym._episodic._theta_layout import PARTS, ThetaLayout
 from mp_gym.policies._rotations import (
     minimum_jerk,
     quaternion_conjugate,
@@ -36,7 +37,6 @@ from mp_gym.policies._rotations import (
 
 __all__ = ["PoseProMP", "PoseProMPSpace"]
 
-PARTS = ("weights", "goal", "duration")
 
 
 class PoseProMP:
@@ -113,7 +113,7 @@ class PoseProMP:
         return PoseProMPSpace(self, learn, **kwargs)
 
 
-class PoseProMPSpace:
+class PoseProMPSpace(ThetaLayout):
     """θ = [weight offsets / scale | goal offset (3 m + 3 rad) | log duration scale].
 
     The weight scale is the RMS of the imitated weights of each dimension (at least 1e-3).
@@ -124,9 +124,6 @@ class PoseProMPSpace:
     def __init__(self, primitive: PoseProMP, learn: Sequence[str] = PARTS, *,
                  weight_bound: float = 3.0, goal_bound: float = 0.1,
                  duration_bounds: tuple[float, float] = (0.5, 2.0)) -> None:
-        for part in learn:
-            check_choice(part, "learn", PARTS)
-        self.learn = tuple(p for p in PARTS if p in learn)
         self.base_weights = primitive.weights.copy()
         self.base_goal_offset = primitive.goal_offset.copy()
         self.base_execution_time = primitive.execution_time_
@@ -134,19 +131,7 @@ class PoseProMPSpace:
         rms = np.maximum(np.sqrt(np.mean(W**2, axis=1)), 1e-3)
         self.weight_scale = np.repeat(rms, W.shape[1])
         sizes = {"weights": W.size, "goal": 6, "duration": 1}
-        lo, hi = duration_bounds
-        bounds = {"weights": (-weight_bound, weight_bound), "goal": (-goal_bound, goal_bound),
-                  "duration": (math.log(lo), math.log(hi))}
-        self.slices, lower, upper, self.names, offset = {}, [], [], [], 0
-        for part in self.learn:
-            self.slices[part] = slice(offset, offset + sizes[part])
-            offset += sizes[part]
-            lower += [bounds[part][0]] * sizes[part]
-            upper += [bounds[part][1]] * sizes[part]
-            self.names += ([f"{part}[{i}]" for i in range(sizes[part])] if part != "duration"
-                           else ["log_duration_scale"])
-        self.size = offset
-        self.lower, self.upper = np.array(lower), np.array(upper)
+        self._lay_out(learn, sizes, weight_bound, goal_bound, duration_bounds)
 
     def apply(self, primitive: PoseProMP, theta: npt.ArrayLike) -> PoseProMP:
         """Configure ``primitive`` with θ; returns it."""

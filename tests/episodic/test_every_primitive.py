@@ -9,16 +9,21 @@ import pytest
 from mp_gym.episodic import make_episodic
 from mp_gym.specs import TASKS
 
-# (task, primitive, training seeds): measured at θ = 0 in contextual mode, seeds 0..9: 10/10
-# for every primitive on PandaReach and the panel (the coupled DualCartesianDMP: 7/10), 6/6 on
-# seeds 0..5 for pick-and-place and the door (docs/episodic.md)
+# (task, primitive, training seeds): measured at θ = 0 in contextual mode, seeds 0..9 (6/6 on
+# seeds 0..5 for pick-and-place and the door, docs/episodic.md). The panel under its per-physics-
+# step wrench limits (40 N, 2.5 N·m): DualCartesianDMP 5/10, DualProDMP 5/10 (1, 5, 6, 8, 9),
+# DualProDMP-Replan 3/10 (6, 8, 9), DualProMP 0/10 (its hands, held at the context's relative
+# grasp without the coupling's spring correction, twist the panel past 2.5 N·m); PandaReach under its 1 m/s speed limit:
+# CartesianDMP, ProDMP and ProDMP-Replan 6/10 (the same seeds: 2, 4, 5, 6, 7, 9; the far goals
+# overspeed), ProMP 10/10
 CASES = [
     ("PandaReach", "ProMP", (0, 1)),
-    ("PandaReach", "ProDMP", (0, 1)),
+    ("PandaReach", "ProDMP", (2, 4)),
     ("PandaReach", "ProDMP-Replan", (2,)),
-    ("DualPandaPanelRotate", "DualProMP", (0,)),
+    pytest.param("DualPandaPanelRotate", "DualProMP", (0,), marks=pytest.mark.xfail(
+        strict=True, reason="measured 0/10: the uncoupled dual ProMP exceeds the torque limit")),
     ("DualPandaPanelRotate", "DualProDMP", (1,)),
-    pytest.param("DualPandaPanelRotate", "DualProDMP-Replan", (3,), marks=pytest.mark.slow),
+    pytest.param("DualPandaPanelRotate", "DualProDMP-Replan", (6,), marks=pytest.mark.slow),
     pytest.param("PandaPickPlace", "ProMP", (0,), marks=pytest.mark.slow),
     ("PandaPickPlace", "ProDMP", (1,)),
     pytest.param("PandaDoorOpen", "ProMP", (0,), marks=pytest.mark.slow),

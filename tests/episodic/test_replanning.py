@@ -26,7 +26,7 @@ def test_every_segment_starts_at_the_measured_pose_and_twist(reach) -> None:
     _, info = reach.run_episode(np.zeros(reach.theta_size), context, return_trajectory=True)
     assert info["is_success"]
     replans = info["trajectory"]["replans"]
-    np.testing.assert_array_equal(replans["step"], [25, 50, 75, 100])
+    np.testing.assert_array_equal(replans["step"], np.arange(25, reach.env.episode_steps, 25))
     measured = replans["measured"]
     # the ProDMP's boundary conditions: exact up to the chart round trip (Log/Exp, J_l J_l^-1)
     np.testing.assert_allclose(replans["start_pose"][..., :3], measured[..., :3], atol=1e-12)
@@ -46,8 +46,8 @@ def test_every_segment_starts_at_the_measured_pose_and_twist(reach) -> None:
 
 
 def test_replanning_once_per_episode_is_the_open_loop() -> None:
-    once = make_episodic("PandaReach", "ProDMP", replan_every=125)
     open_loop = make_episodic("PandaReach", "ProDMP")
+    once = make_episodic("PandaReach", "ProDMP", replan_every=open_loop.env.episode_steps)
     context = open_loop.reset(seed=9)[0]
     theta = 0.3 * open_loop.action_space.high
     assert once.run_episode(theta, context)[0] == open_loop.run_episode(theta, context)[0]
@@ -66,7 +66,7 @@ def test_closed_loop_replanning_equals_the_batch_path(reach) -> None:
 
 def test_dual_replanning_starts_the_absolute_frame_at_the_measured_state() -> None:
     env = make_episodic("DualPandaPanelRotate", "DualProDMP-Replan")
-    context = env.reset(seed=2)[0]
+    context = env.reset(seed=6)[0]  # a training seed its imitation solves (6, 8, 9 of 0..9)
     _, info = env.run_episode(np.zeros(env.theta_size), context, return_trajectory=True)
     assert info["is_success"]
     replans = info["trajectory"]["replans"]
@@ -90,9 +90,9 @@ def test_replanning_ids_are_registered(env_id: str) -> None:
     assert gym.spec(env_id).kwargs["primitive"].endswith("-Replan")
 
 
-@pytest.mark.parametrize("k", [0, -3, 7, 126])
+@pytest.mark.parametrize("k", [0, -3, 7, 101])
 def test_replan_every_must_divide_the_episode(k: int) -> None:
-    with pytest.raises(ValueError, match=r"125 control steps \(2.5 s\)"):
+    with pytest.raises(ValueError, match=r"100 control steps \(2 s\)"):
         make_episodic("PandaReach", "ProDMP", replan_every=k)
 
 
@@ -123,7 +123,7 @@ def test_the_episodic_rl_view_takes_a_replanning_id(reach) -> None:
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
         check_env(env, skip_render_check=True)
-    env.reset(seed=3)
+    env.reset(seed=4)  # a seed the imitation solves under the speed limit
     _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
     assert terminated and info["is_success"]
     context = env.unwrapped.context

@@ -38,7 +38,6 @@ from mp_gym.policies._rotations import (
 __all__ = ["PoseProMP", "PoseProMPSpace"]
 
 
-
 class PoseProMP:
     """The mean of a ProMP over one TCP pose (7: position, quaternion wxyz) as a primitive.
 

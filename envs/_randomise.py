@@ -23,6 +23,7 @@ perturbation is bounded to ±2 standard deviations.
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -119,7 +120,7 @@ class PhysicsRanges:
         )
 
 
-class RandomisedPhysics:
+class RandomisedPhysics(abc.ABC):
     """Mixin for :class:`~mp_gym.envs._base.MPGymEnv` tasks with randomised physics.
 
     The task sets ``physics_ranges`` (class attribute, :class:`PhysicsRanges`), calls
@@ -174,8 +175,10 @@ class RandomisedPhysics:
         self._apply_physics(self.physics)
         return self.physics
 
-    def _apply_physics(self, params: dict[str, float]) -> None:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def _apply_physics(self, params: dict[str, float]) -> None:
+        """Write the episode's physics parameters (:class:`PhysicsRanges` names -> values)
+        into ``self.model`` / ``self.data``; a task that lacks it cannot be instantiated."""
 
     def _physics_state(self) -> tuple[dict[str, float], np.ndarray]:
         """Picklable physics of the episode."""

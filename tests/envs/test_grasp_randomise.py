@@ -92,3 +92,15 @@ def test_physics_ranges_draw_check_and_fix():
         PhysicsRanges({"x": (1.0, 0.0, 0.5)})
     with pytest.raises(ValueError, match="dict"):
         ranges.draw(np.random.default_rng(0), 3)
+
+
+def test_a_randomised_task_without_apply_physics_cannot_be_built() -> None:
+    # _apply_physics is abstract: a task that forgets it fails at construction, naming it
+    from mp_gym.envs._randomise import RandomisedPhysics
+    from mp_gym.envs.panda_reach import PandaReach
+
+    class Forgetful(PandaReach):
+        _apply_physics = RandomisedPhysics._apply_physics
+
+    with pytest.raises(TypeError, match="_apply_physics"):
+        Forgetful()
